@@ -218,7 +218,8 @@ def to_fit(model: ModelSpec, structure: Structure, res: EstimationResult, proble
         input_units=tuple(structure.display_units.get(n, m.units.get(n, "-")) for n in m.inputs),
         inputs=np.vstack([mm.u for mm in problem.maneuvers]), segments=segments,
         settings={"estimator": res.method, **{k: v for k, v in res.settings.items() if _scalar(v)},
-                  **({"a priori (prediction, σ 30 %)": ", ".join(structure.priors)} if structure.priors else {}),
+                  **({"a priori": "; ".join(f"{p.name} ({p.describe()})" for p in structure.a_priori())}
+                     if structure.a_priori() else {}),
                   **({"held at the prediction": ", ".join(structure.fixed)} if structure.fixed else {})},
         start_values=dict(starts),
     )
@@ -253,7 +254,7 @@ def identify(spec: StudySpec, ctx: StudyContext, records: Mapping[str, FlightRec
         trim = ctx.trims[spec.maneuver(model.maneuvers[0]).condition]
         first = records[spec.estimation_maneuvers(model)[0].name]
         try:
-            structure = STRUCTURES[model.structure](trim, spec, tuple(first.measured.names))
+            structure = STRUCTURES[model.structure](trim, spec, tuple(first.measured.names)).with_priors(model.priors)
             est = [_segment(structure, records[m.name], ctx.trims[m.condition])
                    for m in spec.estimation_maneuvers(model)]
             val = [_segment(structure, records[m.name], ctx.trims[m.condition])

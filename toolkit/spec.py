@@ -57,6 +57,16 @@ LON_PARAMETERS = ("CL0", "CLalpha", "CLq", "CLadot", "CLde", "CD0", "CDalpha", "
 LAT_PARAMETERS = ("Lp", "Lr", "Lda", "Ldr", "Lv", "Np", "Nr", "Nda", "Ndr", "Nv", "Yp", "Yr", "Yda", "Ydr", "Yv",
                   "CYbeta", "CYp", "CYr", "CYda", "CYdr", "Clbeta", "Clp", "Clr", "Clda", "Cldr", "Cnbeta", "Cnp",
                   "Cnr", "Cnda", "Cndr")
+# A priori information per model parameter ([models.priors]): where the value comes from and how its σ is given.
+PRIOR_SOURCES = ("prediction", "value")
+PRIOR_KEYS: dict[str, Key] = {
+    "source": Key("str", "", choices=PRIOR_SOURCES, doc="'prediction' (DATCOM-style, at the trim point) or 'value'"),
+    "value": Key("float", None, doc="the a priori value (source 'value'), SI per rad"),
+    "std": Key("float", None, lo=0.0, lo_open=True, doc="σ in the parameter's unit"),
+    "rel_std": Key("float", None, lo=0.0, hi=10.0, lo_open=True, doc="σ as a fraction of |value|"),
+}
+# Biases have no predicted value: a prior on them must be typed in.
+NO_PREDICTION_PREFIXES = ("bx_", "by_")
 STRUCTURE_SURFACES = {"lon_nonlinear": ("elevator",), "lat_linear": ("aileron", "rudder")}
 STRUCTURE_PARAMETERS = {"lon_nonlinear": LON_PARAMETERS, "lat_linear": LAT_PARAMETERS}
 
@@ -106,6 +116,9 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "maneuvers": Key("list[str]", doc="maneuver names; estimation ones are estimated jointly"),
         "methods": Key("list[str]", ["fem", "oem"], choices=METHODS),
         "primary": Key("list[str]", [], doc="derivatives that must be identified (acceptance: within 3σ)"),
+        "priors": Key("table", None, doc="a priori value and σ per parameter ([models.priors]: NAME = { source = "
+                      "\"prediction\", rel_std = 0.3 } or { value = -1.1, std = 0.2 }); absent: the structure's "
+                      "defaults, {} none (docs/study.md, Priors)"),
     },
     "estimation": {
         "max_iterations": Key("int", 15, lo=1, hi=100),
@@ -183,12 +196,42 @@ class ManeuverSpec:
 
 
 @dataclass(frozen=True)
+class PriorSpec:
+    """A priori value and σ of one model parameter (a priori weighting, Jategaonkar 2015, Sect. 4.17).
+
+    ``source`` "prediction": the DATCOM-style value at the trim point; "value": ``value`` as typed. σ is ``std``
+    (the parameter's unit) or ``rel_std``·|value|.
+    """
+
+    name: str
+    source: str
+    value: float | None = None
+    std: float | None = None
+    rel_std: float | None = None
+
+    def resolve(self, prediction: Mapping[str, float]) -> tuple[float, float] | None:
+        """(value, σ) at this trim point; None when the prediction has no (finite, non-zero-σ) value for it."""
+        v = self.value if self.source == "value" else prediction.get(self.name)
+        if v is None or not math.isfinite(float(v)):
+            return None
+        s = self.std if self.std is not None else float(self.rel_std or 0.0) * abs(float(v))
+        if not (math.isfinite(s) and s > 0.0):
+            return None
+        return float(v), float(s)
+
+    def describe(self) -> str:
+        sigma = f"σ {self.std:g}" if self.std is not None else f"σ {100.0 * float(self.rel_std):g} %"
+        return f"prediction, {sigma}" if self.source == "prediction" else f"{self.value:g}, {sigma}"
+
+
+@dataclass(frozen=True)
 class ModelSpec:
     name: str
     structure: str
     maneuvers: tuple[str, ...]
     methods: tuple[str, ...]
     primary: tuple[str, ...]
+    priors: tuple[PriorSpec, ...] | None = None  # None: the structure's default priors (study_structures)
 
 
 @dataclass(frozen=True)
@@ -430,6 +473,8 @@ def _check_cross(col: _Collector, doc: Mapping[str, Any], clean: dict[str, Any])
             col.add(("models", i, "maneuvers"), f"model '{model.get('name')}' lists no maneuvers")
         if not model.get("methods") and "methods" in model:
             col.add(("models", i, "methods"), f"model '{model.get('name')}' lists no methods; allowed: fem, oem")
+        if model.get("priors") is not None and structure in STRUCTURES:
+            _check_priors(col, i, structure, model["priors"])
         allowed = STRUCTURE_PARAMETERS.get(structure, ())
         for j, p in enumerate(model.get("primary") or []):
             if allowed and p not in allowed:
@@ -452,6 +497,58 @@ def _check_cross(col: _Collector, doc: Mapping[str, Any], clean: dict[str, Any])
                     f"condition airspeed {v:g} m/s lies outside the briefing limits {lo:g}..{hi:g} m/s")
 
 
+def model_parameters(structure: str) -> tuple[str, ...]:
+    """Every parameter of a study model structure (what may carry a prior): from ``toolkit.study_structures``."""
+    from toolkit import study_structures as ss  # late: the structures import this module
+
+    return {"lon_nonlinear": ss.LON_PARAMETERS, "lat_linear": ss.LAT_DERIVATIVES + ss.LAT_BIASES}[structure]
+
+
+def _check_priors(col: _Collector, i: int, structure: str, priors: Mapping[str, Any]) -> None:
+    """[models.priors]: each key a parameter of the structure, each value a {source, value, std | rel_std} table."""
+    allowed = model_parameters(structure)
+    for name, entry in priors.items():
+        where: KeyPath = ("models", i, "priors", name)
+        label = f"models[{i}].priors.{name}"
+        if name not in allowed:
+            close = difflib.get_close_matches(name, list(allowed), n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            col.add(where, f"prior on '{name}': not a parameter of a {structure} model{hint}; allowed values: "
+                    f"{', '.join(allowed)}")
+            continue
+        if not isinstance(entry, Mapping):
+            col.add(where, f"'{label}' must be a table such as {{ source = \"prediction\", rel_std = 0.3 }} or "
+                    f"{{ value = -1.1, std = 0.2 }}, got {_describe(entry)}")
+            continue
+        n_before = len(col.messages)
+        clean = _check_table(col, where, entry, PRIOR_KEYS)
+        if len(col.messages) > n_before:
+            continue
+        source = clean["source"] or ("value" if clean["value"] is not None else "prediction")
+        if clean["value"] is not None and not math.isfinite(clean["value"]):
+            col.add((*where, "value"), f"'{label}.value' = {clean['value']!r} must be a finite number")
+        if source == "value" and clean["value"] is None:
+            col.add(where, f"'{label}': source 'value' needs 'value' (the a priori value)")
+        if source == "prediction" and clean["value"] is not None:
+            col.add((*where, "value"), f"'{label}': 'value' is given but source is 'prediction'; drop one")
+        if source == "prediction" and name.startswith(NO_PREDICTION_PREFIXES):
+            col.add(where, f"'{label}': the prediction has no value for the bias '{name}'; give value and std")
+        if (clean["std"] is None) == (clean["rel_std"] is None):
+            col.add(where, f"'{label}' needs exactly one of 'std' (absolute σ) or 'rel_std' (σ / |value|)")
+
+
+def _prior_specs(raw: Mapping[str, Any] | None) -> tuple[PriorSpec, ...] | None:
+    if raw is None:
+        return None
+    out = []
+    for name, e in raw.items():
+        value = None if e.get("value") is None else float(e["value"])
+        source = e.get("source") or ("value" if value is not None else "prediction")
+        out.append(PriorSpec(name, source, value, None if e.get("std") is None else float(e["std"]),
+                             None if e.get("rel_std") is None else float(e["rel_std"])))
+    return tuple(out)
+
+
 # ---------------------------------------------------------------------------------------------- load
 def _build(path: Path, c: dict[str, Any], digest: str) -> StudySpec:
     st, br, tu = c["study"], c["briefing"], c["turbulence"]
@@ -467,7 +564,7 @@ def _build(path: Path, c: dict[str, Any], digest: str) -> StudySpec:
             alternate_polarity=m["alternate_polarity"], use=m["use"], condition=m["condition"] or conditions[0].name,
         ) for m in c["maneuvers"])
     models = tuple(ModelSpec(x["name"], x["structure"], tuple(x["maneuvers"]), tuple(dict.fromkeys(x["methods"])),
-                             tuple(x["primary"])) for x in c["models"])
+                             tuple(x["primary"]), _prior_specs(x["priors"])) for x in c["models"])
     est, mc = c["estimation"], c["monte_carlo"]
     briefing = BriefingSpec(
         card_prefix=br["card_prefix"], control_mode=br["control_mode"], recovery_mode=br["recovery_mode"],

@@ -16,14 +16,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
 from toolkit.errors import InputError
 from toolkit.estimation import Model, pack, unpack
-from toolkit.spec import StudySpec
+from toolkit.spec import PriorSpec, StudySpec
 from toolkit.timehistory import TimeHistory
 from toolkit.units import G0
 
@@ -32,7 +32,8 @@ LON_PARAMETERS = ("CD0", "CDalpha", "CDalpha2", "CL0", "CLalpha", "CLq", "CLadot
 # With multistep elevator inputs the α̇ terms can hardly be told from the q terms (α̇ ≈ q in the short period) and
 # CLq is swamped by CLα: they are estimated with the DATCOM-style prediction as a priori information
 # (Jategaonkar 2015, Sect. 4.17: a priori weighting), σ = 30 % of the predicted value — the band the prediction
-# meets for the dynamic derivatives (../shared/notes/prediction.md, acceptance bands of issue 5).
+# meets for the dynamic derivatives (../shared/notes/prediction.md, acceptance bands of issue 5). These are the
+# defaults of a [[models]] block without [models.priors]; the shipped specs state them (docs/study.md, Priors).
 LON_PRIORS = ("CLq", "CLadot", "Cmadot")
 PRIOR_REL_STD = 0.3
 LON_FIXED: tuple[str, ...] = ()
@@ -67,18 +68,40 @@ class Structure:
     defaults: Mapping[str, float]
     display_units: Mapping[str, str] = field(default_factory=dict)
     fixed: tuple[str, ...] = ()
-    priors: tuple[str, ...] = ()
+    priors: tuple[str, ...] = ()  # default a priori names: the prediction, σ = PRIOR_REL_STD of it
+    prior_specs: tuple[PriorSpec, ...] | None = None  # from the spec's [models.priors]; None: the defaults
+
+    def a_priori(self) -> tuple[PriorSpec, ...]:
+        """The a priori information of this structure: the spec's, else the defaults."""
+        if self.prior_specs is not None:
+            return self.prior_specs
+        return tuple(PriorSpec(n, "prediction", rel_std=PRIOR_REL_STD) for n in self.priors)
+
+    def with_priors(self, specs: tuple[PriorSpec, ...] | None) -> Structure:
+        """This structure with the spec's priors (None keeps the defaults)."""
+        return self if specs is None else replace(self, prior_specs=tuple(specs))
+
+    def prior_values(self, prediction: Mapping[str, float]) -> dict[str, tuple[float, float]]:
+        """(value, σ) per free parameter with a prior; one whose predicted value is missing or 0 gets none."""
+        out = {}
+        for p in self.a_priori():
+            if p.name in self.model.parameters and p.name not in self.fixed:
+                got = p.resolve(prediction)
+                if got is not None:
+                    out[p.name] = got
+        return out
 
     def parameter_table(self, values: Mapping[str, float], prior: Mapping[str, float] | None = None,
                         ) -> dict[str, Any]:
-        """Start values for build_problem: fixed ones marked, a priori ones with the prediction and its σ."""
+        """Start values for build_problem: fixed ones marked, a priori ones with their value and σ (``prior``: the
+        prediction; None: no a priori information, as for the equation-error start)."""
+        table = {} if prior is None else self.prior_values(prior)
         out: dict[str, Any] = {}
         for n in self.model.parameters:
             if n in self.fixed:
                 out[n] = {"start": float(values[n]), "free": False}
-            elif prior is not None and n in self.priors and prior.get(n):
-                out[n] = {"start": float(values[n]), "prior": float(prior[n]),
-                          "prior_std": PRIOR_REL_STD * abs(float(prior[n]))}
+            elif n in table:
+                out[n] = {"start": float(values[n]), "prior": table[n][0], "prior_std": table[n][1]}
             else:
                 out[n] = float(values[n])
         return out

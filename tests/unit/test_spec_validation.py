@@ -115,3 +115,86 @@ def test_docs_list_every_schema_key() -> None:
         assert f"[{table}]" in doc, table
         for key in keys:
             assert f"`{key}`" in doc, f"{table}.{key}"
+
+
+# ---------------------------------------------------------------------------------------------- priors (issue 8)
+def test_shipped_specs_state_the_structure_default_priors() -> None:
+    """The lon priors in the shipped specs are exactly the structure's defaults (same estimates as without them)."""
+    from toolkit.study_structures import LON_PRIORS, PRIOR_REL_STD
+
+    for name in ("trainer", "c172p"):
+        spec = load_study_spec(ROOT / "maneuvers" / f"{name}.toml")
+        by = {m.structure: m for m in spec.models}
+        lon = by["lon_nonlinear"].priors
+        assert lon is not None and tuple(p.name for p in lon) == LON_PRIORS
+        assert all(p.source == "prediction" and p.rel_std == PRIOR_REL_STD and p.std is None for p in lon)
+        assert by["lat_linear"].priors == ()
+
+
+def test_absent_priors_mean_the_defaults_and_typed_values_resolve() -> None:
+    from toolkit.spec import PriorSpec
+
+    text = TRAINER.read_text()
+    start = text.index("[models.priors]")
+    stop = text.index("[[models]]", start)
+    spec = validate_text(text[:start] + text[stop:], TRAINER)
+    assert spec.models[0].priors is None  # the structure's defaults apply (study_structures.LON_PRIORS)
+    typed = text[:start] + "[models.priors]\nCmde = { value = -1.1, std = 0.2 }\nCmq = { rel_std = 0.5 }\n" \
+        + text[stop:]
+    cmde, cmq = validate_text(typed, TRAINER).models[0].priors
+    assert cmde == PriorSpec("Cmde", "value", -1.1, 0.2, None)
+    assert cmq == PriorSpec("Cmq", "prediction", None, None, 0.5)
+    assert cmde.resolve({}) == (-1.1, 0.2)
+    assert cmq.resolve({"Cmq": -12.0}) == (-12.0, 6.0)
+    assert cmq.resolve({}) is None and cmq.resolve({"Cmq": 0.0}) is None  # no prediction: no prior
+    # a typed prior on a parameter's value changes the hash; the priors table is part of the validated content
+    assert validate_text(typed, TRAINER).sha256 != validate_text(text, TRAINER).sha256
+
+
+def test_prior_errors_name_the_parameter_and_the_line() -> None:
+    text = TRAINER.read_text()
+    text, l_name = _edit(text, "Cmadot = {", 'Cmadott = { source = "prediction", rel_std = 0.3 }')
+    text, l_both = _edit(text, "CLadot = {", 'CLadot = { source = "prediction", rel_std = 0.3, std = 0.5 }')
+    text, l_range = _edit(text, "CLq = {", "CLq = { value = 3.0, std = -1.0 }")
+    text, l_lat = _edit(text, "priors = {}", 'priors = { Clp = { value = -0.4, std = 0.1 } }')
+    with pytest.raises(SpecError) as info:
+        validate_text(text, "maneuvers/bad.toml")
+    msg = str(info.value)
+    assert (f"maneuvers/bad.toml:{l_name}: prior on 'Cmadott': not a parameter of a lon_nonlinear model "
+            "(did you mean 'Cmadot'?); allowed values: CD0,") in msg
+    assert f"maneuvers/bad.toml:{l_both}: 'models[0].priors.CLadot' needs exactly one of 'std'" in msg
+    assert f"maneuvers/bad.toml:{l_range}: 'models[0].priors.CLq.std' = -1.0 is out of range; allowed: 0 < x" in msg
+    # lat_linear is dimensional: Clp (non-dimensional) is not one of its parameters, Lp is
+    assert f"maneuvers/bad.toml:{l_lat}: prior on 'Clp': not a parameter of a lat_linear model" in msg
+    assert "Lp, Lr" in msg and "by_ay" in msg
+
+
+@pytest.mark.parametrize(("entry", "message"), [
+    ('{ source = "value", std = 0.1 }', "source 'value' needs 'value'"),
+    ('{ source = "prediction", value = 1.0, std = 0.1 }', "'value' is given but source is 'prediction'"),
+    ('{ source = "handbook", std = 0.1 }', "'handbook' is not allowed; allowed values: prediction, value"),
+    ("{ value = nan, std = 0.1 }", "must be a finite number"),
+    ("0.3", "must be a table such as"),
+    ('{ value = 1.0, sigma = 0.1 }', "unknown key 'sigma'"),
+])
+def test_prior_entry_forms(entry: str, message: str) -> None:
+    text, line = _edit(TRAINER.read_text(), "CLq = {", f"CLq = {entry}")
+    with pytest.raises(SpecError, match=rf":{line}: .*{re.escape(message)}"):
+        validate_text(text, TRAINER)
+
+
+def test_bias_prior_must_be_typed() -> None:
+    text, line = _edit(TRAINER.read_text(), "priors = {}", 'priors = { by_ay = { rel_std = 0.3 } }')
+    with pytest.raises(SpecError, match=rf":{line}: .*no value for the bias 'by_ay'"):
+        validate_text(text, TRAINER)
+    ok, _ = _edit(TRAINER.read_text(), "priors = {}", 'priors = { by_ay = { value = 0.0, std = 0.05 } }')
+    assert validate_text(ok, TRAINER).models[1].priors[0].resolve({}) == (0.0, 0.05)
+
+
+def test_prior_parameters_are_the_structure_parameters() -> None:
+    """The names a prior may take are the model's own parameters, built from a trim point."""
+    from toolkit.spec import model_parameters
+    from toolkit.study_structures import LAT_BIASES, LAT_DERIVATIVES, LON_PARAMETERS
+
+    assert model_parameters("lon_nonlinear") == LON_PARAMETERS
+    assert model_parameters("lat_linear") == LAT_DERIVATIVES + LAT_BIASES
