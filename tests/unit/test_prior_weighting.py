@@ -190,3 +190,55 @@ def test_priors_from_a_prediction_table() -> None:
     got = priors_from(pred, ["Cmq", "Cmadot", "CLq", "Cnr", "Clp"], {"Cmq": 0.3, "Cmadot": 1.0, "CLq": 0.3})
     assert got == {"Cmq": (-12.0, pytest.approx(3.6)), "Cmadot": (-4.0, 4.0)}  # CLq: σ 0 -> no prior
     assert priors_from(pred, ["CLq"], 0.3, floor=0.5) == {"CLq": (0.0, 0.5)}
+
+
+# ---------------------------------------------------------------------------------------------- equation error
+def test_equation_error_infinite_sigma_equals_unconstrained(data) -> None:
+    """Augmented least squares: a prior of σ → ∞ adds rows of weight 1e-16, the estimate is the plain one."""
+    from toolkit.estimation import equation_error
+
+    model, man = data
+    free = build_problem(model, [man], _table(False))
+    ref = equation_error(free)
+    pri = equation_error(with_priors(free, {n: (0.5 * v, SIGMA_HUGE) for n, v in TRUTH.items() if n not in
+                                            ("Zdx", "Mdx")}))
+    assert pri.prior_names and not ref.prior_names
+    np.testing.assert_allclose(pri.values, ref.values, rtol=TOL_UNCONSTRAINED, atol=0)
+    f = ref.free
+    np.testing.assert_allclose(pri.std[f], ref.std[f], rtol=TOL_UNCONSTRAINED, atol=0)
+    assert pri.iterations == ref.iterations
+
+
+def test_equation_error_zero_sigma_equals_the_prior(data) -> None:
+    from toolkit.estimation import equation_error
+
+    model, man = data
+    prior = -1.5
+    ref = equation_error(build_problem(model, [man], _table(False)))
+    res = equation_error(build_problem(model, [man], _table(False), priors={"Mq": (prior, SIGMA_TINY)}))
+    assert res.converged, res.stop_reason
+    assert res.value("Mq") == pytest.approx(prior, rel=TOL_AT_PRIOR)
+    assert res.sigma("Mq") <= SIGMA_TINY
+    assert ref.value("Mq") != pytest.approx(prior, rel=0.1)  # the data alone say otherwise
+    # the other parameters re-fit around the pinned Mq: Mw, Mde move, Zw (w equation only) does not
+    assert res.value("Zw") == pytest.approx(ref.value("Zw"), rel=1e-9)
+    assert res.value("Mde") != pytest.approx(ref.value("Mde"), rel=1e-3)
+
+
+def test_equation_error_prior_on_an_unexcited_parameter(data) -> None:
+    """Mdx enters no equation (dx never moves): dropped without a prior, estimated at it with σ = σp with one."""
+    from toolkit.estimation import equation_error
+
+    model, man = data
+    problem = build_problem(model, [man], _table(True))
+    plain = equation_error(problem)
+    assert "not estimated (enter no equation): Mdx" in plain.stop_reason and not plain.free[plain.names.index("Mdx")]
+    prior_std = 0.2
+    res = equation_error(with_priors(problem, {"Mdx": (0.3, prior_std)}))
+    assert "Mdx" not in res.stop_reason
+    assert res.value("Mdx") == pytest.approx(0.3, rel=1e-12)
+    assert res.sigma("Mdx") == pytest.approx(prior_std, rel=1e-9)  # the data add nothing: posterior σ = prior σ
+    (row,) = res.prior_table()
+    assert row["std_ratio"] == pytest.approx(1.0, rel=1e-9)
+    for n in ("Zw", "Mw", "Mq", "Zde", "Mde"):  # the rest is the plain estimate
+        assert res.value(n) == pytest.approx(plain.value(n), rel=1e-9), n

@@ -7,6 +7,12 @@ are dropped. θ̂ minimises Σ_i Σ_k r_ik² / σ_i² with σ_i² re-estimated f
 for models linear in θ each pass is the ordinary LS solution θ̂ = (XᵀWX)⁻¹XᵀWz (solved by lstsq), and
 Cov θ̂ = (XᵀWX)⁻¹ with σ̂_i² = ε̂ᵢᵀε̂ᵢ/(N − p) (book Eq. 6.8). Parameters that enter no equation keep
 their start values and are reported as not estimated.
+
+A priori weighting (Jategaonkar 2015, Sect. 4.17; the same formulation as ``stats.normal_equations``): a free
+parameter with a prior (θp, σp) adds the pseudo-observation θ = θp with weight 1/σp², i.e. the augmented least
+squares  min Σ_i Σ_k r_ik²/σ_i² + Σ_j (θ_j − θp_j)²/σp_j²: each pass solves [√W·X; diag(1/σp)]·Δθ =
+[√W·r; −(θ − θp)/σp] and Cov θ̂ = (XᵀWX + diag(1/σp²))⁻¹. A parameter that enters no equation but carries a
+prior is estimated (at the prior, with σ = σp) instead of being dropped.
 """
 
 from __future__ import annotations
@@ -44,6 +50,18 @@ def _residuals(problem: Problem, rows: np.ndarray, Xm: list, Xd: list, cols: np.
     return np.concatenate(out, axis=1)
 
 
+def _augmented(A: np.ndarray, b: np.ndarray, prior: stats.Prior | None, theta: np.ndarray,
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """The weighted LS system [A; diag(1/σp)] Δθ = [b; −(θ − θp)/σp] over the parameters with a prior."""
+    if prior is None:
+        return A, b
+    j = np.flatnonzero(prior.weight > 0)
+    root = np.sqrt(prior.weight[j])
+    rows = np.zeros((j.size, A.shape[1]))
+    rows[np.arange(j.size), j] = root
+    return np.vstack([A, rows]), np.concatenate([b, -root * (theta[j] - prior.value[j])])
+
+
 @single_threaded
 def equation_error(problem: Problem, options: EEMOptions | None = None) -> EstimationResult:
     opt = options or EEMOptions()
@@ -66,7 +84,8 @@ def equation_error(problem: Problem, options: EEMOptions | None = None) -> Estim
     rows[np.arange(idx.size), idx] += d
     r0 = _residuals(problem, values[None], Xm, Xd, cols)[0]
     J = (r0[None] - _residuals(problem, rows, Xm, Xd, cols)) / d[:, None, None]  # ∂(−r)/∂θ (p, N, neq)
-    used_p = np.any(np.abs(J) > 0, axis=(1, 2))
+    with_prior = np.array([problem.parameters[i].has_prior for i in idx], bool)
+    used_p = np.any(np.abs(J) > 0, axis=(1, 2)) | with_prior
     used_eq = np.any(np.abs(J) > 0, axis=(0, 1))
     not_estimated = [problem.names[i] for i, u in zip(idx, used_p, strict=True) if not u]
     free[idx[~used_p]] = False
@@ -76,7 +95,7 @@ def equation_error(problem: Problem, options: EEMOptions | None = None) -> Estim
                         for p, f in zip(problem.parameters, free, strict=True)),
                   problem.sys_index, None, problem.x0_index, problem.output_names)
     weights = 1.0 / np.maximum(np.var(r0[:, used_eq], axis=0), 1e-300)
-    M = None
+    prior = stats.prior_of(sub)  # over sub's free entries, in the order of idx
     it, converged, reason = 0, False, ""
     hist_v, hist_c = [values.copy()], []
     for _ in range(opt.max_iterations):
@@ -87,18 +106,16 @@ def equation_error(problem: Problem, options: EEMOptions | None = None) -> Estim
         r0 = _residuals(sub, values[None], Xm, Xd, cols)[0][:, used_eq]
         J = (r0[None] - _residuals(sub, rows, Xm, Xd, cols)[..., used_eq]) / d[:, None, None]
         S = np.moveaxis(J, 0, -1)  # (N, neq, p): ∂(model side)/∂θ
-        ne = stats.normal_equations([S], [r0], weights)
-        M = ne.M
         sw = np.sqrt(weights)
-        A = (S * sw[None, :, None]).reshape(-1, idx.size)
-        delta = np.linalg.lstsq(A, (r0 * sw).reshape(-1), rcond=None)[0]
+        A, b = _augmented((S * sw[None, :, None]).reshape(-1, idx.size), (r0 * sw).reshape(-1), prior, values[idx])
+        delta = np.linalg.lstsq(A, b, rcond=None)[0]
         values = values.copy()
         values[idx] += delta
         r1 = _residuals(sub, values[None], Xm, Xd, cols)[0][:, used_eq]
         n_dof = max(r1.shape[0] - idx.size, 1)
         weights = 1.0 / np.maximum(np.sum(r1 * r1, axis=0) / n_dof, 1e-300)
         hist_v.append(values.copy())
-        hist_c.append(float(np.sum(r1 * r1 * weights)))
+        hist_c.append(float(np.sum(r1 * r1 * weights)) + (0.0 if prior is None else 2.0 * prior.penalty(values[idx])))
         scale = np.maximum(np.abs(values[idx]), 1e-12)
         if np.max(np.abs(delta) / scale) < opt.tolerance:
             converged, reason = True, f"parameter change below {opt.tolerance:g}"
@@ -113,7 +130,7 @@ def equation_error(problem: Problem, options: EEMOptions | None = None) -> Estim
     rows[np.arange(idx.size), idx] += d
     r0 = _residuals(sub, values[None], Xm, Xd, cols)[0][:, used_eq]
     J = (r0[None] - _residuals(sub, rows, Xm, Xd, cols)[..., used_eq]) / d[:, None, None]
-    M = stats.normal_equations([np.moveaxis(J, 0, -1)], [r0], weights).M
+    M = stats.normal_equations([np.moveaxis(J, 0, -1)], [r0], weights, prior, values[idx]).M
     R = 1.0 / weights
     Y = [model.g(m.time[None], x[None], m.u[None], sub.split(values[None], k)[0][:, None, :])[0]
          for k, (m, x) in enumerate(zip(problem.maneuvers, Xm, strict=True))]
