@@ -217,7 +217,8 @@ def run_study(spec: StudySpec, *, out_root: Path | None = None, run_id: str | No
                           maneuvers=maneuver_records(spec, ctx, records), fits=result.fits, scorecards=cards,
                           validations=result.validations, truth=ctx.truth, prediction=ctx.prediction,
                           monte_carlo=mc, stage_seconds=st.seconds, notes=ctx.notes + result.notes,
-                          checks=result.checks)
+                          checks=result.checks,
+                          priors={k: r.prior_table() for k, r in result.results.items()})
         with st.stage(STAGES[4]):
             figs = report_figures(rep)
             write_html(rep, staging / "report.html", figs)

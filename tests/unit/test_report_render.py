@@ -22,6 +22,7 @@ import pytest
 from test_report_fixture import TRUTH, build_report
 
 from toolkit.report.briefing import input_steps, write_briefing
+from toolkit.report.content import Mode
 from toolkit.report.html import render_html, write_html
 from toolkit.report.pdf import report_pages, write_pdf
 
@@ -156,3 +157,89 @@ def test_monte_carlo_table_when_the_spec_asks(report) -> None:
     html = render_html(replace(report, monte_carlo={"runs": 3, "rows": [row]}))
     assert "Monte Carlo (3 runs" in html and "<td>1.11</td>" in html
     assert "Monte Carlo (" not in render_html(report)
+
+
+# ---------------------------------------------------------------------------------------------- issue 8
+PRIOR_MQ_STD = 1.0  # wide prior on Mq: the data narrow it (σ_post/σ_prior ≪ 0.9)
+PRIOR_MDX_STD = 0.2  # prior on a derivative of an input that never moves: the data add nothing (ratio 1)
+
+
+@pytest.fixture(scope="module")
+def identified():
+    """A real estimation with priors (toolkit output error, short period with an unexcited input) and its
+    validation report (whiteness, modes, signs) on a maneuver not used for estimation."""
+    from toolkit.estimation import Maneuver, build_problem, linear_model, output_error, validation
+    from toolkit.estimation.simulate import simulate_outputs
+
+    spec = {"A": {"w": ["Zw", 1.0], "q": ["Mw", "Mq"]}, "B": {"w": ["Zde", "Zdx"], "q": ["Mde", "Mdx"]},
+            "C": {"w": [1, 0], "q": [0, 1]}}
+    model = linear_model("sp", ["w", "q"], ["de", "dx"], ["w", "q"], spec)
+    truth = {"Zw": -0.867, "Mw": -3.49, "Mq": -2.04, "Zde": -0.11, "Zdx": 0.0, "Mde": -5.09, "Mdx": 0.5}
+    th = np.array([truth[n] for n in model.parameters])
+    rng = np.random.default_rng(11)
+    mans = []
+    for name, k in (("est", 1.0), ("val", -1.0)):
+        t = np.arange(600) * 0.02
+        de = k * 0.05 * (((t > 1) & (t < 2)).astype(float) - ((t > 2) & (t < 3)).astype(float))
+        u = np.column_stack([de, np.zeros_like(t)])
+        y = simulate_outputs(model, t, u, np.zeros((1, 2)), th[None])[0]
+        mans.append(Maneuver(name, t, u, y + rng.normal(size=y.shape) * [0.002, 0.004], [0.0, 0.0]))
+    table = {n: {"start": 0.8 * v} for n, v in truth.items()}
+    table["Zdx"] = {"start": 0.0, "free": False}
+    problem = build_problem(model, mans[:1], table, priors={"Mq": (-2.5, PRIOR_MQ_STD), "Mdx": (0.3, PRIOR_MDX_STD)})
+    res = output_error(problem)
+    a = np.array([[truth["Zw"], 1.0], [truth["Mw"], truth["Mq"]]])
+    lam = np.linalg.eigvals(a)[0]
+    ref = Mode("short_period", float(abs(lam)), float(-lam.real / abs(lam)), "truth")
+    return res, validation.validate(res, problem, mans[1:], reference_modes=[ref])
+
+
+def test_priors_table_in_html_and_pdf(report, identified, tmp_path: Path) -> None:
+    from dataclasses import replace
+
+    from toolkit.report import tables as tb
+
+    res, _ = identified
+    rows = res.prior_table()
+    by = {r["name"]: r for r in rows}
+    assert by["Mdx"]["std_ratio"] > tb.PRIOR_DOMINATED and by["Mq"]["std_ratio"] < tb.PRIOR_DOMINATED
+    rep = replace(report, priors={("longitudinal", "oem"): rows})
+    html = render_html(rep)
+    assert "A priori information" in html
+    for h in tb.PRIOR_HEADER:
+        assert f">{h}</th>" in html, h
+    for r in rows:  # every constrained parameter with its prior, prior σ, estimate, posterior σ and ratio
+        cells = tb.prior_cells(r)
+        left = ' class="l"'
+        assert "".join(f"<td{left if i in (0, 7) else ''}>{c}</td>" for i, c in enumerate(cells)) in html
+    assert tb.prior_cells(by["Mdx"])[-1] == "prior-dominated" and tb.prior_cells(by["Mq"])[-1] == "—"
+    assert "prior-dominated (σ_post/σ_prior &gt; 0.9): Mdx" in html  # the summary line
+    # the spec's own priors (CLq, CLadot, Cmadot) are not parameters of this fixture's fit: listed as not applied
+    assert "not applied (no predicted value,\nor held fixed): CLq, CLadot, Cmadot" in html
+    assert "A priori information" not in render_html(report)  # no priors: no section
+    text = _pdf_text(write_pdf(rep, tmp_path / "report.pdf"))
+    assert "A priori information" in text and "prior-dominated" in text and "posterior σ (CRB)" in text
+    assert f"{tb.prior_cells(by['Mq'])[5]}" in text
+
+
+def test_checks_section_in_pdf(report, identified, tmp_path: Path) -> None:
+    from dataclasses import replace
+
+    _, vrep = identified
+    rep = replace(report, checks={("longitudinal", "oem"): vrep})
+    html = render_html(rep)
+    text = _pdf_text(write_pdf(rep, tmp_path / "report.pdf"))
+    head = "Residuals, modes and signs of the identified models"
+    assert head in html and head in text
+    assert "Ljung-Box Q" in text and vrep.verdict().split(":")[0] in text
+    for w in vrep.whiteness:  # one row per output, as in report.html
+        assert f"{w.q:.1f}" in text
+    assert "identified ωn [rad/s]" in text and "short period" in text
+    assert len(report_pages(rep)) == len(report_pages(report)) + 1
+    assert head not in _pdf_text(write_pdf(report, tmp_path / "plain.pdf"))
+
+
+def _pdf_text(pdf: Path) -> str:
+    res = subprocess.run([_tool("pdftotext"), str(pdf), "-"], capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    return res.stdout

@@ -5,7 +5,7 @@ Everything is SI and radians; conversion for display happens in the renderers (`
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -66,6 +66,9 @@ class StudyReport:
     notes: tuple[str, ...] = ()
     # (model, method) -> estimation.validation.ValidationReport (whiteness, identified modes, signs)
     checks: Mapping[tuple[str, str], Any] = field(default_factory=dict)
+    # (model, method) -> EstimationResult.prior_table(): per parameter with a prior its value and σ, the estimate,
+    # the posterior σ (CRB with the prior), σ_post/σ_prior and the shift (estimate − prior)/σ_prior
+    priors: Mapping[tuple[str, str], Sequence[Mapping[str, Any]]] = field(default_factory=dict)
 
     def maneuver(self, name: str) -> ManeuverRecord:
         for m in self.maneuvers:

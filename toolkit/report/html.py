@@ -35,7 +35,8 @@ def html_context(rep: StudyReport, figs: dict[str, Any] | None = None) -> dict[s
                       _img(figs[f"{key}/residuals"], f"{name} {fit.method} residuals")]
             fits.append({"method_label": {"fem": "Filter error", "oem": "Output error"}.get(fit.method, fit.method),
                          "verdict": card.verdict_line(), "settings": tb.fit_settings(fit),
-                         "rows": [tb.score_cells(r) for r in card.rows], "images": images})
+                         "rows": [tb.score_cells(r) for r in card.rows], "images": images,
+                         "priors": tb.fit_priors(rep, fit)})
         models.append({"name": name, "structure": structure, "fits": fits})
     outputs, vrows = tb.validation_rows(rep)
     for v in vrows:
@@ -57,6 +58,8 @@ def html_context(rep: StudyReport, figs: dict[str, Any] | None = None) -> dict[s
         else None,
         "validations": vrows, "validation_outputs": outputs, "theil_ok": tb.THEIL_OK,
         "checks": tb.check_rows(rep),
+        "prior_header": tb.PRIOR_HEADER, "prior_dominated": f"{tb.PRIOR_DOMINATED:g}",
+        "prior_summary": tb.prior_summary(rep),
         "mc_rows": tb.monte_carlo_rows(rep), "mc_runs": (rep.monte_carlo or {}).get("runs", 0),
         "stage_rows": [(k, f"{v:.2f}") for k, v in rep.stage_seconds.items()],
         "versions": sorted(man.get("versions", {}).items()), "seeds": json.dumps(man.get("seeds", {})),

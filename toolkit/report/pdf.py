@@ -67,6 +67,82 @@ def _table_page(title: str, header: Sequence[str], rows: Sequence[Sequence[str]]
 
 _COLOURS = {"good": "#e3f4e3", "fair": "#fdf6d8", "poor": "#f8dede"}
 
+# Stacked tables on one landscape page: row height and gaps in figure fractions (7-pt text at 1.25 line scale).
+ROW_H, HEAD_GAP, SECTION_GAP, PAGE_TOP, PAGE_BOTTOM = 0.03, 0.035, 0.025, 0.9, 0.1
+
+Section = tuple[str, Sequence[str], Sequence[Sequence[str]]]
+
+
+def _sections_pages(title: str, sections: Sequence[Section], note: str = "",
+                    colours: dict[int, Sequence[str]] | None = None) -> list[Figure]:
+    """Several titled tables stacked on landscape pages (a new page when the next one does not fit)."""
+    pages: list[Figure] = []
+    fig, y = None, PAGE_TOP
+    for k, (head, header, rows) in enumerate(sections):
+        height = ROW_H * (len(rows) + 1)
+        if fig is None or y - HEAD_GAP - height < PAGE_BOTTOM:
+            fig = Figure(figsize=(A4[1], A4[0]))
+            fig.text(0.03, 0.95, title + (" (continued)" if pages else ""), fontsize=12, weight="bold", va="top")
+            if note:
+                fig.text(0.03, 0.04, "\n".join(textwrap.wrap(note, 190)), fontsize=7, va="bottom")
+            pages.append(fig)
+            y = PAGE_TOP
+        fig.text(0.03, y, head, fontsize=9, weight="bold", va="top")
+        y -= HEAD_GAP
+        if rows:
+            ax = fig.add_axes((0.03, y - height, 0.94, height))
+            ax.axis("off")
+            table = ax.table(cellText=[list(r) for r in rows], colLabels=list(header), cellLoc="right",
+                             colLoc="center", bbox=(0.0, 0.0, 1.0, 1.0))
+            table.auto_set_font_size(False)
+            table.set_fontsize(7)
+            for i, c in enumerate((colours or {}).get(k, ()), start=1):
+                for j in range(len(header)):
+                    table[i, j].set_facecolor(c)
+        y -= height + SECTION_GAP
+    return pages
+
+
+def check_pages(rep: StudyReport) -> list[Figure]:
+    """"Residuals, modes and signs of the identified models" (as in report.html): per model and method the
+    validation verdict, the Ljung-Box whiteness per output, identified modes vs truth/prediction, signs."""
+    sections: list[Section] = []
+    for c in tb.check_rows(rep):
+        label = f"{c['model']} — {c['method']}"
+        sections.append((f"{c['model']} — {c['verdict']}", ["output", "Ljung-Box Q", "dof", "p", "residuals"],
+                         c["white"]))
+        if c["modes"]:
+            sections.append((f"{label}: identified modes", ["mode", "reference", "identified ωn [rad/s]",
+                                                            "identified ζ", "reference ωn [rad/s]", "reference ζ",
+                                                            "eigenvalue error [%]"], c["modes"]))
+        if c["signs"]:
+            sections.append((f"{label}: signs of the primary derivatives", ["derivative", "estimate",
+                                                                             "expected sign", "check"], c["signs"]))
+    if not sections:
+        return []
+    note = ("Whiteness: Ljung-Box over the innovations (filter error) or output residuals (output error) of the "
+            "estimation maneuvers, 5 % level. Eigenvalues of the identified linearised model against the simulator "
+            "truth's and the prediction's; expected signs from toolkit/estimation/data/expected_signs.csv.")
+    return _sections_pages("Residuals, modes and signs of the identified models", sections, note)
+
+
+def prior_pages(rep: StudyReport) -> list[Figure]:
+    """"A priori information": per model and method the constrained parameters, prior vs posterior σ, shift."""
+    sections: list[Section] = []
+    colours: dict[int, Sequence[str]] = {}
+    for r in tb.prior_rows(rep):
+        head = f"{r['model']} — {r['method']}"
+        if r["not_applied"]:
+            head += f" (requested but not applied: {', '.join(r['not_applied'])})"
+        colours[len(sections)] = [_COLOURS["fair"] if c[-1] == "prior-dominated" else "white" for c in r["rows"]]
+        sections.append((head, tb.PRIOR_HEADER, r["rows"]))
+    if not sections:
+        return []
+    note = (f"A priori weighting: cost + ½ Σ ((θ − θp)/σp)², information + diag(1/σp²); posterior σ ≤ prior σ. "
+            f"σ_post/σ_prior > {tb.PRIOR_DOMINATED:g}: prior-dominated (the data added almost nothing); shift = "
+            "(estimate − prior)/σ_prior.")
+    return _sections_pages("A priori information", sections, note, colours)
+
 
 def report_pages(rep: StudyReport, figs: dict[str, Figure] | None = None) -> list[Figure]:
     figs = fg.report_figures(rep) if figs is None else figs
@@ -79,6 +155,7 @@ def report_pages(rep: StudyReport, figs: dict[str, Figure] | None = None) -> lis
         ("Summary: one verdict per model structure and method", verdicts),
         ("Identified well (within 2σ of truth, σ small)", [good or "none"]),
         ("Identified poorly, and why", poor or ["none"]),
+        *([("A priori information", tb.prior_summary(rep))] if tb.prior_summary(rep) else []),
         ("Notes", list(rep.notes) or ["none"]),
         ("Flight condition and trim", [f"{a}: {b} {c}" for a, b, c in tb.trim_rows(rep)]
          + [f"sensors: suite {rep.spec.sensor_suite}; turbulence: {tb.turbulence_text(rep)} (Dryden, MIL-F-8785C)"]),
@@ -103,6 +180,7 @@ def report_pages(rep: StudyReport, figs: dict[str, Figure] | None = None) -> lis
                                      colours=[_COLOURS[c["verdict"]] for c in cells], last_wide=True))
             key = f"{fit.model}/{fit.method}"
             pages += [figs[f"{key}/responses"], figs[f"{key}/convergence"], figs[f"{key}/residuals"]]
+    pages += prior_pages(rep)
     if "comparison" in figs:
         pages.append(figs["comparison"])
     mc = tb.monte_carlo_rows(rep)
@@ -116,6 +194,7 @@ def report_pages(rep: StudyReport, figs: dict[str, Figure] | None = None) -> lis
                                  ["model", "method", "maneuver", *outputs, "result"],
                                  [[v["model"], v["method"], v["maneuver"], *v["cells"], v["result"]] for v in vrows]))
         pages += [figs[f"validation/{v['record'].model}/{v['record'].method}/{v['record'].maneuver}"] for v in vrows]
+    pages += check_pages(rep)
     return pages
 
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from typing import Any
 
 from toolkit.report.content import ManeuverRecord, StudyReport
@@ -13,6 +13,10 @@ from toolkit.scoring import SMALL_REL_STD_PCT, Fit, Scorecard, ScoreRow, Validat
 # A proof-of-match Theil coefficient below 0.3 is the usual "good agreement" threshold (Jategaonkar 2015,
 # Sect. 11.4.2: values of 0.25 to 0.3 indicate good agreement).
 THEIL_OK = 0.3
+# A prior dominates when the posterior σ is above 0.9 of the prior σ: σ_post² = 1/(M_data + 1/σp²) for one parameter,
+# so σ_post/σp > 0.9 means M_data < (1/0.81 − 1)/σp² ≈ 0.23/σp², the data carry less than a quarter of the prior's
+# information and the estimate is mostly the prior (issue 8: "the data added almost nothing").
+PRIOR_DOMINATED = 0.9
 # Trim values below this (in display units: deg, m/s, %) are shown as 0: the trim solver leaves 1e-14-level residue.
 TRIM_ZERO = 1e-9
 
@@ -142,3 +146,49 @@ def check_rows(rep: StudyReport) -> list[dict[str, Any]]:
         rows.append({"model": model, "method": method, "verdict": chk.verdict(), "white": white, "modes": modes,
                      "signs": signs, "wrong": list(chk.wrong_signs)})
     return rows
+
+
+PRIOR_HEADER = ("parameter", "prior", "prior σ", "estimate", "posterior σ (CRB)", "σ_post/σ_prior",
+                "shift [σ_prior]", "flag")
+
+
+def prior_cells(row: Mapping[str, Any]) -> list[str]:
+    """One parameter's a priori row: prior, σ, estimate, posterior σ, ratio, shift (estimate − prior)/σ, flag."""
+    ratio = float(row["std_ratio"])
+    flag = "prior-dominated" if ratio > PRIOR_DOMINATED else "—"
+    return [str(row["name"]), fmt(row["prior"]), fmt(row["prior_std"], 3), fmt(row["value"]),
+            fmt(row["posterior_std"], 3), fmt(ratio, 3), f"{float(row['shift_sigmas']):+.2f}", flag]
+
+
+def prior_rows(rep: StudyReport) -> list[dict[str, Any]]:
+    """Per (model, method) with a priori information: the rows of PRIOR_HEADER, and the spec's priors that were not
+    applied (no predicted value, or the parameter held fixed)."""
+    out = []
+    wanted = {m.name: m.priors for m in rep.spec.models}
+    for (model, method), rows in rep.priors.items():
+        applied = {str(r["name"]) for r in rows}
+        missing = [p.name for p in (wanted.get(model) or ()) if p.name not in applied]
+        if not rows and not missing:
+            continue
+        cells = [prior_cells(r) for r in rows]
+        out.append({"model": model, "method": method.upper(), "rows": cells,
+                    "dominated": [c[0] for c in cells if c[-1] == "prior-dominated"], "not_applied": missing})
+    return out
+
+
+def fit_priors(rep: StudyReport, fit: Fit) -> dict[str, Any] | None:
+    for r in prior_rows(rep):
+        if r["model"] == fit.model and r["method"] == fit.method.upper():
+            return r
+    return None
+
+
+def prior_summary(rep: StudyReport) -> list[str]:
+    """One line per (model, method) with priors: which parameters were constrained, which the prior dominated."""
+    lines = []
+    for r in prior_rows(rep):
+        names = ", ".join(c[0] for c in r["rows"]) or "none applied"
+        dom = f"; prior-dominated (σ_post/σ_prior > {PRIOR_DOMINATED:g}): {', '.join(r['dominated'])}" \
+            if r["dominated"] else "; the data narrowed every one"
+        lines.append(f"{r['model']} / {r['method']}: constrained by priors: {names}{dom if r['rows'] else ''}")
+    return lines
