@@ -1,29 +1,35 @@
 """Acceptance 2, second half (issue 7): filter-error estimates from the exported-and-ingested log agree with
-those from the direct record within 0.2σ.
+those from the direct record within 0.2σ, for every free parameter, longitudinal and lateral-directional.
 
 The trainer study (maneuvers/trainer.toml: fti sensor suite at 100 Hz, light turbulence) is flown once
-(seed 1). Every measured record is exported as a DataFlash log with every message at the record's 100 Hz
-(ArduPilot's fast-logging set-up; at the default 25 Hz servo logging the input steps move by up to 40 ms, see
-docs/logs.md), ingested with the trainer's servo calibration, time-aligned like the direct record
-(study_stages.align with the suite's known delays, as toolkit.experiment.fly does) and estimated again on the
-same code path (toolkit.experiment.identify), for the longitudinal (nonlinear) and lateral (linear) models.
+(seed 1). Every measured record is exported as a DataFlash log with every message at the record's 100 Hz,
+ingested with the trainer's servo calibration, time-aligned like the direct record (study_stages.align with
+the suite's known delays, as toolkit.experiment.fly does) and estimated again on the same code path
+(toolkit.experiment.identify): the longitudinal model (lon_nonlinear, elevator 3-2-1-1 and doublet) and the
+lateral-directional model (lat_linear, aileron and rudder doublets; derivatives, output biases and the process
+noise F_p, F_r are all free).
 
+Log set-up: IMU and ATT once per main loop at SCHED_LOOP_RATE = 100 (LOG_BITMASK IMU + ATTITUDE_FULLRATE) is
+what an ArduPlane writes. The inputs are also logged at 100 Hz here, which stock ArduPlane does not do (RCOU,
+RCIN, AETR are written at 25 Hz whatever the loop rate; at 25 Hz the input steps move by up to 40 ms and the
+estimates by tens of σ, docs/logs.md), so the test isolates the log path's resolution, not its input rate.
 Surfaces come from AETR (ArduPilot ≥ 4.1 logs the demands as floats): what differs from the direct record is
-then only the sensor-channel quantization (0.01° attitude, float32). Measured: largest |Δθ|/σ 0.027, 0.021,
-0.051 for seeds 1, 2, 3 (longitudinal; both runs stop the same way). The lateral (linear) model is not
-asserted: it agreed to 0.02σ while both runs converged, but with the estimator as of this writing the direct
-run stops by step halving (iteration 6) where the log run goes on to convergence (iteration 8), so the
-difference (0.6–1.4σ over seeds 1–3) measures the optimiser's stopping point, not the log path.
+then only the sensor-channel quantization (0.01° attitude, XKF2 wind 0.01 m/s inside β, float32).
 
-With surfaces from RCOU (whole µs, 0.04°/µs on the elevator) the input quantization acts as extra process
-noise: measured largest |Δθ|/σ 0.16 (seed 1) and 0.26 (seed 2) longitudinal, 0.10 lateral seed 2, and on
-lateral seed 1 the estimator stops after 3 iterations on the RCOU record (170σ on F_r). That is reported,
-not asserted here (docs/logs.md, "PWM inputs and the estimator").
+Measured largest |Δθ|/σ (σ: Cramér-Rao bound of the direct run), both runs converged on seeds 1-3:
+longitudinal 0.027, 0.021, 0.051; lateral 0.048 (Yv), 0.036 (F_r), 0.024 (Yda); lateral on the study's own
+master seed 0.055, and without turbulence 0.089 (Nr).
+
+With surfaces from RCOU (whole µs, 0.04°/µs) the input quantization acts as extra process noise: largest
+|Δθ|/σ 0.16 (seed 1) and 0.26 (seed 2) longitudinal, 0.64 (F_p, seed 1) and 0.31 (Lp, seed 2) lateral. That is
+reported, not asserted here (docs/logs.md, "Logging rates, PWM inputs and the estimator").
 """
 
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -34,37 +40,53 @@ AGREE_SIGMA = 0.2  # issue 7 acceptance 2
 LOG_RATE_HZ = 100.0  # = the sensor suite's rate in maneuvers/trainer.toml
 SEED = 1
 MESSAGES = ("IMU", "ATT", "RCOU", "RCIN", "AETR", "CTUN", "XKF1", "XKF2", "ARSP", "BARO", "AOA", "GPS")
+MIN_FREE = {"longitudinal": 6, "lateral": 15}  # the structures' free parameters: a lost parameter fails the test
+ROOT = Path(__file__).resolve().parents[2]
 
 
-@pytest.mark.parametrize("model", ["longitudinal"])
-def test_fem_estimates_from_the_log_agree_with_the_direct_record(model, tmp_path, project_root) -> None:
+@pytest.fixture(scope="module")
+def flown(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
+    """The study flown once; every record also as exported-and-ingested from a DataFlash log."""
     from toolkit import study_stages as stages
-    from toolkit.experiment import fly, identify, prepare
+    from toolkit.experiment import fly, prepare
     from toolkit.io import export_record, ingest
     from toolkit.spec import load_study_spec
 
-    spec = load_study_spec(project_root / "maneuvers" / "trainer.toml")
-    mod = next(m for m in spec.models if m.name == model)
-    spec = dataclasses.replace(spec, models=(dataclasses.replace(mod, methods=("fem",)),))
+    spec = load_study_spec(ROOT / "maneuvers" / "trainer.toml")
+    spec = dataclasses.replace(spec, models=tuple(dataclasses.replace(m, methods=("fem",)) for m in spec.models))
     ctx = prepare(spec)
     records = fly(spec, ctx, SEED)
     delays = stages.channel_delays(spec.sensor_suite)
+    tmp = tmp_path_factory.mktemp("logs")
     logged = {}
-    for name in mod.maneuvers:
+    for name in sorted({n for m in spec.models for n in m.maneuvers}):
         rec = records[name]
         assert rec.measured.dt == pytest.approx(1.0 / LOG_RATE_HZ)
-        path = export_record(rec.measured, "dataflash", tmp_path / f"{name}.bin",
+        path = export_record(rec.measured, "dataflash", tmp / f"{name}.bin",
                              rates=dict.fromkeys(MESSAGES, LOG_RATE_HZ))
         th = ingest(path, "trainer", input_source="aetr")
         np.testing.assert_array_equal(np.round(th.time * 1e6), np.round(rec.measured.time * 1e6))
         m = th.select(rec.measured.names).with_meta(**rec.measured.meta)
         logged[name] = dataclasses.replace(rec, measured=m, aligned=stages.align(m, delays))
-    direct = identify(spec, ctx, records).results[(model, "fem")]
-    via_log = identify(spec, ctx, {**records, **logged}).results[(model, "fem")]
+    return {"spec": spec, "ctx": ctx, "records": records, "logged": logged}
+
+
+@pytest.mark.parametrize("model", ["longitudinal", "lateral"])
+def test_fem_estimates_from_the_log_agree_with_the_direct_record(model: str, flown: dict[str, Any]) -> None:
+    from toolkit.experiment import identify
+
+    spec = flown["spec"]
+    spec = dataclasses.replace(spec, models=tuple(m for m in spec.models if m.name == model))
+    records = flown["records"]
+    with np.errstate(all="ignore"):  # rejected trial steps overflow; the estimator handles them
+        direct = identify(spec, flown["ctx"], records).results[(model, "fem")]
+        via_log = identify(spec, flown["ctx"], {**records, **flown["logged"]}).results[(model, "fem")]
     free = np.flatnonzero(direct.free)
-    assert via_log.names == direct.names and free.size >= 6 and np.all(np.isfinite(direct.std[free]))
-    # The stopping rule is not asserted (at the time of writing the longitudinal run ends in step halving at
-    # the optimum, which the estimator reports as not converged); compared is where the same estimator ends.
+    assert via_log.names == direct.names and free.size >= MIN_FREE[model]
+    assert np.array_equal(via_log.free, direct.free) and np.all(np.isfinite(direct.std[free]))
+    # The stopping rule is not asserted (the longitudinal run ends in step halving at the optimum, which the
+    # estimator reports as not converged); compared is where the same estimator ends on the two records.
     z = {direct.names[i]: float((via_log.values[i] - direct.values[i]) / direct.std[i]) for i in free}
-    bad = {k: round(v, 3) for k, v in z.items() if abs(v) > AGREE_SIGMA}
-    assert not bad, f"{model}: estimates from the log differ by more than {AGREE_SIGMA}σ: {bad}"
+    bad = {k: round(v, 3) for k, v in z.items() if not abs(v) <= AGREE_SIGMA}
+    stops = f"direct: {direct.stop_reason} ({direct.iterations}), log: {via_log.stop_reason} ({via_log.iterations})"
+    assert not bad, f"{model}: estimates from the log differ by more than {AGREE_SIGMA}σ: {bad}; {stops}"

@@ -8,7 +8,8 @@ ArduPlane 4.x (instance fields ``I``/``C``, float AETR); rates are those of Ardu
 logging bitmask (mavlink.md sections 2 and 6): IMU 50 Hz, ATT/RCOU/RCIN/AETR/CTUN/XKF1/XKF2 25 Hz,
 ARSP/BARO/AOA 10 Hz, GPS 5 Hz. Every logged value is a sample of the record (no interpolation), so the
 round trip is exact at the logged instants up to the logged quantization (0.01° for ATT/XKF1 angles,
-1 µs PWM, 0.01 m/s wind, float32 elsewhere).
+1 µs PWM, 0.01 m/s wind, float32 elsewhere). PARM holds the SERVOn_* of the calibration and the LOG_BITMASK and
+SCHED_LOOP_RATE under which ArduPlane would log at the chosen rates (``toolkit.io.advice.setup_params``).
 
 Records are built per type as numpy byte matrices and interleaved by time stamp in one vectorised scatter.
 """
@@ -16,13 +17,14 @@ Records are built per type as numpy byte matrices and interleaved by time stamp 
 from __future__ import annotations
 
 from collections.abc import Collection, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
 from toolkit.atomic import atomic_path
 from toolkit.errors import InputError
+from toolkit.io.advice import setup_params
 from toolkit.io.dataflash import _FORMAT
 from toolkit.io.servos import ServoSet
 from toolkit.io.synth import Flight, decimate, flight_from_record
@@ -227,7 +229,9 @@ def dataflash_bytes(th: TimeHistory, servos: ServoSet | None, rates: Mapping[str
     if bad:
         raise InputError(f"cannot omit unknown message(s) {', '.join(sorted(bad))}")
     keep = {DEFS[n].type for n in DEFS if n not in omit} | {128}
-    blocks = [(t, b) for t, b in _blocks(flight_from_record(th, servos), r) if int(b[0, 2]) in keep]
+    fl = flight_from_record(th, servos)
+    fl = replace(fl, params={**setup_params(r), **fl.params})  # LOG_BITMASK, SCHED_LOOP_RATE for these rates
+    blocks = [(t, b) for t, b in _blocks(fl, r) if int(b[0, 2]) in keep]
     times = np.concatenate([t for t, _ in blocks])
     lens = np.concatenate([np.full(b.shape[0], b.shape[1], dtype=np.int64) for _, b in blocks])
     order = np.argsort(times, kind="stable")  # stable: within one time stamp, header blocks keep their order
