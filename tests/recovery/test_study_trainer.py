@@ -138,3 +138,28 @@ def test_report_checks_residuals_modes_and_signs(runs: tuple[StudyRun, StudyRun]
         assert chk.signs, (model, method)
     html = (runs[0].run_dir / "report.html").read_text(encoding="utf-8")
     assert 'id="checks"' in html and "Ljung-Box" in html
+
+
+def test_report_lists_the_spec_priors(runs: tuple[StudyRun, StudyRun]) -> None:
+    """Issue 8: the priors the spec states are applied, and report.html and report.pdf list them per model and
+    method with prior σ against posterior σ (which the a priori weighting bounds by the prior σ)."""
+    from toolkit.report.tables import PRIOR_HEADER, prior_cells
+
+    run = runs[0]
+    rep = run.report
+    html = (run.run_dir / "report.html").read_text(encoding="utf-8")
+    text = subprocess.run([_tool("pdftotext"), str(run.run_dir / "report.pdf"), "-"], capture_output=True,
+                          text=True, timeout=180).stdout
+    assert "A priori information" in html and "A priori information" in text
+    for model in rep.spec.models:
+        wanted = tuple(p.name for p in model.priors or ())
+        for method in model.methods:
+            rows = rep.priors[(model.name, method)]
+            assert tuple(r["name"] for r in rows) == wanted, (model.name, method)
+            for r in rows:
+                assert r["posterior_std"] <= r["prior_std"], (model.name, method, r["name"])
+                cells = prior_cells(r)
+                assert f'<td class="l">{r["name"]}</td><td>{cells[1]}</td><td>{cells[2]}</td>' in html
+            if rows:
+                assert f'id="priors-{model.name}-{method.upper()}"' in html
+    assert all(f">{h}</th>" in html for h in PRIOR_HEADER)
