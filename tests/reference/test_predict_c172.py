@@ -40,13 +40,6 @@ OUTSIDE = {
             "puts the elevator 2.6 c-bar behind the c.g., while its own Cmq/CLq puts the tail at 3.18 c-bar "
             "(15.6 ft, the JSBSim htailarm); the other transcription, -1.369, is consistent with that arm and "
             "is 16 % from this prediction",
-    "Clda": "predicted 0.313 (+37 %): lifting line with the DATCOM 6.1.1.1 flap effectiveness tau 0.51 for the "
-            "deck's 1.02 ft aileron (22 % chord) over y 8.0-16.9 ft; AVL 0.313 and DATCOM 0.278 on the same "
-            "geometry (prediction.md section 4); c182.xml carries 0.15 per left-aileron deflection",
-    "Cnbeta": "predicted 0.026 (0.44x): the fin gives +0.071 (DATCOM 5.3.1.1 effective aspect ratio 1.57, "
-              "sidewash 0.73 for a high wing, k_v 0.98) and the fuselage -0.046 (Raymer eq. 16.47); DATCOM "
-              "5.2.3.1 (K_N, K_Rl) is not implemented: its K_N nomogram was not found in a checkable public "
-              "digitisation. Roskam's CYr 0.214 implies a fin CYbeta near -0.25 (ours -0.145)",
 }
 
 

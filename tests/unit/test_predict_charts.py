@@ -82,3 +82,82 @@ def test_k_v_and_k_i_charts() -> None:
     # K_i: 1 for a mid wing, larger for a high wing (-1) than for a low wing (+1)
     assert lat.wing_body_interference_ki(0.0) == pytest.approx(1.0, abs=DIGITISATION)
     assert lat.wing_body_interference_ki(-1.0) > lat.wing_body_interference_ki(1.0) > 1.0
+
+
+def _trapezoid(aspect_ratio: float, taper: float, cl_alpha: float = 2 * math.pi):
+    from toolkit.predict.geometry import Surface
+
+    b = 10.0
+    S = b * b / aspect_ratio
+    cr = 2 * S / (b * (1 + taper))
+    # leading-edge sweep that makes the quarter-chord line unswept
+    sweep_le = math.atan(0.25 * (cr - taper * cr) / (b / 2))
+    return Surface(area=S, span=b, root_chord=cr, tip_chord=taper * cr, break_y=0.0, sweep_le=sweep_le,
+                   thickness_ratio=0.1, cl_alpha_section=cl_alpha)
+
+
+# Prandtl's lifting line over-predicts antisymmetric loads against lifting-surface theory (the DATCOM charts), the
+# more so the lower the aspect ratio; at βA/κ 4-10 the deficit is a few % to about 20 %.
+LIFTING_SURFACE_DEFICIT = (0.0, 0.22)
+
+
+@pytest.mark.parametrize("taper", [0.5, 1.0])
+def test_roll_damping_chart_lies_below_the_lifting_line_and_tends_to_it(taper: float) -> None:
+    from toolkit.predict import liftingline as ll
+
+    deficits = []
+    for A in (4.0, 6.0, 10.0):
+        w = _trapezoid(A, taper)
+        lifting_line = ll.solve(w, lambda y, w=w: y / (w.span / 2)).rolling_moment()
+        chart = lat.roll_damping_datcom(A, taper, 0.0, 0.0, 2 * math.pi)
+        deficits.append(1.0 - chart / lifting_line)
+    lo, hi = LIFTING_SURFACE_DEFICIT
+    assert all(lo < d < hi for d in deficits), deficits
+    assert deficits[0] > deficits[1] > deficits[2]  # the gap closes as the aspect ratio grows
+    # Prandtl-Glauert: at M 0.5 the damping of the same wing grows (βA/κ smaller, κ/β larger)
+    assert lat.roll_damping_datcom(6.0, taper, 0.0, 0.5, 2 * math.pi) < lat.roll_damping_datcom(6.0, taper, 0.0, 0.0,
+                                                                                                 2 * math.pi)
+
+
+@pytest.mark.parametrize(("A", "taper"), [(4.0, 0.5), (8.0, 0.5), (8.0, 1.0)])
+def test_aileron_chart_against_the_lifting_line(A: float, taper: float) -> None:
+    from toolkit.predict import liftingline as ll
+
+    w = _trapezoid(A, taper)
+    # a control from 40 % to 95 % semi-span, unit section angle change (tau delta = 1) on both panels
+    lifting_line = ll.solve(w, lambda y: np.where((np.abs(y) >= 2.0) & (np.abs(y) <= 4.75), -np.sign(y),
+                                                  0.0)).rolling_moment()
+    chart = lat.aileron_rolling_datcom(A, taper, 0.0, 2 * math.pi, 0.4, 0.95, 1.0)
+    lo, hi = LIFTING_SURFACE_DEFICIT
+    assert lo < 1.0 - chart / lifting_line < hi
+    # no control, no moment; the curve rises monotonically towards the tip
+    assert lat.aileron_rolling_datcom(A, taper, 0.0, 2 * math.pi, 0.5, 0.5, 1.0) == pytest.approx(0.0, abs=1e-12)
+    values = [charts.family2("aileron_rolling_parameter", A, taper, e) for e in np.linspace(0, 1, 11)]
+    assert values[0] == pytest.approx(0.0, abs=DIGITISATION) and all(np.diff(values) > 0)
+
+
+def test_kn_nomogram_structure() -> None:
+    # the second panel multiplies by about sqrt(h1/h2) (its lines through a common point near the origin); the
+    # digitised slopes depart from sqrt(h1/h2) by up to 3 % (0.778 at 0.8): 2 digitisation errors
+    for p in (0.8, 1.0, 1.2, 1.4, 1.6):
+        assert charts.family("body_kn_panel2", p, 2.0) == pytest.approx(2.0 * p, rel=2 * DIGITISATION)
+    # a c.g. further aft (longer lever to the destabilising nose) or a stubbier body (l^2/S small) raises K_N
+    base = lat.body_kn(0.3, 8.0, 1.2, 1.0)
+    assert lat.body_kn(0.5, 8.0, 1.2, 1.0) > base
+    assert lat.body_kn(0.3, 5.0, 1.2, 1.0) > base
+    assert 0.0 < base < 0.005  # per degree: the chart's range
+    # K_Rl: 1 at Re 1e6, growing with the body Reynolds number
+    assert lat.body_reynolds_factor(1e6) == pytest.approx(1.0)
+    assert 1.0 < lat.body_reynolds_factor(1e7) < lat.body_reynolds_factor(1e8) < 2.1
+
+
+def test_datcom_and_raymer_fuselage_cn_beta_agree_for_the_c172() -> None:
+    # two independent fuselage methods (DATCOM 5.2.3.1 nomogram, Raymer eq. 16.47) on the same body: a chart
+    # read wrongly by a factor (per degree vs per rad, a misplaced panel) would show here
+    from toolkit import units
+    from toolkit.predict import predict
+
+    p = predict("c172p", 220.1 * units.FT, 5000.0 * units.FT, weight_n=2650.0 * units.LBF, cg_x_frac_mac=0.264)
+    datcom, raymer = p.details["Cnbeta_body"], p.details["Cnbeta_body_raymer"]
+    assert datcom < 0 and raymer < 0
+    assert 1 / 1.5 < datcom / raymer < 1.5

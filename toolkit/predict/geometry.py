@@ -106,6 +106,8 @@ SCHEMA: list[tuple[str, str, str, object]] = [
     ("fuselage", "planform_area", "area", None),
     ("fuselage", "wetted_area", "area", None),
     ("fuselage", "volume", "volume", None),
+    ("fuselage", "depth_at_quarter_length", "length", float("nan")),
+    ("fuselage", "depth_at_three_quarter_length", "length", float("nan")),
     ("fuselage", "nose_x", "length", None),
     ("fuselage", "width_stations", "lengths", None),
     ("fuselage", "widths", "lengths", None),
@@ -151,6 +153,12 @@ class Surface:
         ya = np.abs(np.asarray(y, dtype=float))
         frac = np.clip((ya - self.break_y) / max(s - self.break_y, 1e-12), 0.0, 1.0)
         return self.root_chord + (self.tip_chord - self.root_chord) * frac
+
+    def with_section_slope(self, cl_alpha_section: float) -> Surface:
+        """The same planform with another section lift slope (e.g. Prandtl-Glauert scaled)."""
+        from dataclasses import replace
+
+        return replace(self, cl_alpha_section=cl_alpha_section)
 
     def sweep_at(self, chord_frac: float) -> float:
         """Sweep of the constant-chord-fraction line ``chord_frac`` of the tapered panel (rad)."""
@@ -224,6 +232,8 @@ class Geometry:
     fus_planform_area: float
     fus_wetted_area: float
     fus_volume: float
+    fus_depth_q1: float  # depth at 1/4 of the body length (nan → Raymer's fuselage Cnβ instead of DATCOM 5.2.3.1)
+    fus_depth_q3: float  # depth at 3/4 of the body length
     fus_nose_x: float
     fus_stations: np.ndarray  # x aft of the nose
     fus_widths: np.ndarray
@@ -429,6 +439,13 @@ def load_geometry(path_or_name: str | Path) -> Geometry:
     if math.isfinite(arf):
         _check(0.5 <= arf <= 3.0, path, text, "vertical_tail", "effective_aspect_ratio_factor",
                f"implausible value {arf} (expected 0.5 to 3)")
+    for base in ("depth_at_quarter_length", "depth_at_three_quarter_length"):
+        dq = f(f"fuselage.{base}")
+        _check(math.isnan(dq) or 0.0 < dq <= 1.0001 * f("fuselage.max_depth"), path, text, "fuselage",
+               key_of("fuselage", base), f"must be positive and at most max_depth, got {dq}")
+    _check(math.isnan(f("fuselage.depth_at_quarter_length")) == math.isnan(f("fuselage.depth_at_three_quarter_length")),
+           path, text, "fuselage", key_of("fuselage", "depth_at_quarter_length"),
+           "give both depth_at_quarter_length and depth_at_three_quarter_length, or neither")
     eta = f("horizontal_tail.efficiency")
     if math.isfinite(eta):
         _check(0.0 < eta <= 1.5, path, text, "horizontal_tail", "efficiency", f"implausible value {eta}")
@@ -468,7 +485,9 @@ def load_geometry(path_or_name: str | Path) -> Geometry:
         fus_length=f("fuselage.length"), fus_max_width=f("fuselage.max_width"), fus_max_depth=f("fuselage.max_depth"),
         fus_max_cross_section=f("fuselage.max_cross_section"), fus_side_area=f("fuselage.side_area"),
         fus_planform_area=f("fuselage.planform_area"), fus_wetted_area=f("fuselage.wetted_area"),
-        fus_volume=f("fuselage.volume"), fus_nose_x=f("fuselage.nose_x"), fus_stations=st, fus_widths=wd,
+        fus_volume=f("fuselage.volume"), fus_depth_q1=f("fuselage.depth_at_quarter_length"),
+        fus_depth_q3=f("fuselage.depth_at_three_quarter_length"), fus_nose_x=f("fuselage.nose_x"), fus_stations=st,
+        fus_widths=wd,
         aileron_y_in=yin, aileron_y_out=yout, aileron_chord_frac=f("aileron.chord_frac"), aileron_max=f("aileron.max"),
         control_effectiveness=f("controls.effectiveness_factor"),
         extra_drag_area=f("drag.extra_drag_area"), laminar_fraction=f("drag.laminar_fraction"),

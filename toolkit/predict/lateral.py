@@ -156,3 +156,62 @@ def wing_cyp_dihedral(roll: Loading, dihedral: float, S: float) -> float:
     CYp_w = −sin Γ ∫ sgn(y) Δ(c cl) dy / S per p̂ (the lifting-line form of the dihedral term of Roskam Part VI
     eq. 10.52 / DATCOM 7.4.1.1, which writes it as ≈ 3 sin Γ Clp). Small Γ, attached flow."""
     return -math.sin(dihedral) * roll.integral(np.sign(roll.y) * roll.c * roll.cl) / S
+
+
+def _beta_kappa(mach: float, cl_alpha_section: float) -> tuple[float, float]:
+    """β = √(1 − M²) and κ = c_lα/(2π) of the DATCOM charts (c_lα the low-speed section slope, so that κ equals
+    (c_lα)_M / (2π/β) under Prandtl–Glauert)."""
+    return math.sqrt(1.0 - mach**2), cl_alpha_section / (2.0 * math.pi)
+
+
+def roll_damping_datcom(aspect_ratio: float, taper: float, sweep_quarter: float, mach: float,
+                        cl_alpha_section: float) -> float:
+    """Wing roll damping Clp per p̂ = pb/2V, on the wing's own area and span, by USAF DATCOM 7.1.2.1 (Roskam Part VI
+    §10.2.6): Clp = (βClp/κ) κ/β with the roll-damping parameter βClp/κ read from the digitised lifting-surface chart
+    ``data/roll_damping_parameter.csv`` at βA/κ, λ and Λβ = atan(tan Λ_c/4 / β). Lifting-surface theory: below the
+    Prandtl lifting line by 4 % (βA/κ 10) to 16 % (βA/κ 4) for an elliptic wing. Chart ranges βA/κ 1.5–10, λ 0–1,
+    Λβ −20° to 70° (end values held). No dihedral or drag terms (small for Γ ≲ 5°)."""
+    beta, kappa = _beta_kappa(mach, cl_alpha_section)
+    lam_beta = math.atan(math.tan(sweep_quarter) / beta)
+    param = charts.family2("roll_damping_parameter", min(max(taper, 0.0), 1.0), beta * aspect_ratio / kappa, lam_beta)
+    return -param * kappa / beta
+
+
+def aileron_rolling_datcom(aspect_ratio: float, taper: float, mach: float, cl_alpha_section: float, eta_in: float,
+                           eta_out: float, tau: float) -> float:
+    """Clδa per rad of the average aileron deflection (both panels, antisymmetric), by USAF DATCOM 6.2.1.1 (Roskam
+    Part VI §10.3.4, Fig. 10.46): Clδa = τ [C′lδ(η_o) − C′lδ(η_i)] κ/β, with the rolling-moment parameter βC′lδ/κ of a
+    control from the root to η read from ``data/aileron_rolling_parameter.csv`` at βA/κ and λ (lifting-surface
+    theory, 8–12 % below the lifting line at βA/κ 8). Valid for unswept wings (the Λβ = 0 curves only; |Λ_c/4| ≲ 10°),
+    βA/κ 2–8 (held outside), a straight-tapered planform of the given taper (a cranked wing is read at tip/root)."""
+    beta, kappa = _beta_kappa(mach, cl_alpha_section)
+    p = beta * aspect_ratio / kappa
+    lam = min(max(taper, 0.0), 1.0)
+
+    def parameter(eta: float) -> float:
+        return charts.family2("aileron_rolling_parameter", p, lam, min(max(eta, 0.0), 1.0))
+
+    return tau * (parameter(eta_out) - parameter(eta_in)) * kappa / beta
+
+
+def body_kn(xm_over_l: float, l2_over_side_area: float, sqrt_h1_over_h2: float, h_over_w: float) -> float:
+    """Empirical wing-body directional factor K_N (per degree) from the DATCOM 5.2.3.1 nomogram (Fig. 5.2.3.1-8;
+    Roskam Part VI §10.2.4.1), three digitised panels of straight lines ``data/body_kn_panel{1,2,3}.csv``: x_m/l_B
+    and l_B²/S_BS → y1, √(h1/h2) → y2, h/w_max → K_N. Digitised ranges: l_B²/S_BS 2.5–20, √(h1/h2) 0.8–1.6,
+    h/w_max 0.5–2 (end lines held outside)."""
+    y1 = charts.family("body_kn_panel1", l2_over_side_area, xm_over_l)
+    y2 = charts.family("body_kn_panel2", sqrt_h1_over_h2, y1)
+    return charts.family("body_kn_panel3", h_over_w, y2)
+
+
+def body_reynolds_factor(reynolds_length: float) -> float:
+    """K_Rl of DATCOM 5.2.3.1 (Roskam Part VI Fig. 10.29) versus the body-length Reynolds number, from
+    ``data/body_reynolds_factor_krl.csv`` (straight in log10 Re between 1e6 and 1e9, held outside)."""
+    return charts.curve("body_reynolds_factor_krl", math.log10(max(reynolds_length, 1.0)))
+
+
+def cn_beta_body_datcom(kn: float, krl: float, side_area: float, length: float, S: float, b: float) -> float:
+    """Wing-body (fuselage) Cnβ per rad: −57.3 K_N K_Rl (S_BS/S)(l_B/b) (USAF DATCOM 5.2.3.1 eq. 5.2.3.1-a; Roskam
+    Part VI eq. 10.42), K_N per degree from :func:`body_kn`, K_Rl from :func:`body_reynolds_factor`. The moment
+    reference is the c.g. (x_m). Valid for conventional bodies at small α; the wing's own Cnβ is separate."""
+    return -math.degrees(1.0) * kn * krl * side_area / S * length / b

@@ -235,12 +235,18 @@ def predict(geometry: Geometry | str, speed_mps: float, altitude_m: float, *, we
 
     # --- lateral-directional
     alpha_w = alpha_b + g.wing_incidence  # root-chord angle of attack
-    base = ll.solve(w, lambda y: alpha_w - g.wing_alpha0 + g.wing_twist * np.abs(y) / (w.span / 2.0))
+    # lifting-line solutions at the flight Mach number: Prandtl-Glauert section slope c_lα/β (the compressible
+    # lifting line of a straight wing, the same scaling as the Helmbold slope above; Anderson 5th ed. §11.4)
+    beta_pg = math.sqrt(1.0 - mach**2)
+    w_c = w.with_section_slope(w.cl_alpha_section / beta_pg)
+    base = ll.solve(w_c, lambda y: alpha_w - g.wing_alpha0 + g.wing_twist * np.abs(y) / (w.span / 2.0))
     to_ref = w.area * w.span / (g.S * g.b)
-    Clp_w = ll.solve(w, lambda y: y / (w.span / 2.0)).rolling_moment() * to_ref * w.span / g.b
-    roll_load = ll.solve(w, lambda y: y / (w.span / 2.0))
+    roll_load = ll.solve(w_c, lambda y: y / (w.span / 2.0))
+    Clp_w_ll = roll_load.rolling_moment() * to_ref * w.span / g.b  # Prandtl lifting line, kept as a detail
+    # DATCOM 7.1.2.1 roll-damping chart (lifting-surface theory), on S and b
+    Clp_w = lat.roll_damping_datcom(A, w.taper, sweep_c4, mach, w.cl_alpha_section) * to_ref * w.span / g.b
     Cnp_w = lat.wing_yawing_moment(base, roll_load, base.y / (w.span / 2.0), g.S, g.b) * w.span / g.b
-    dihedral_load = ll.solve(w, lambda y: g.wing_dihedral * np.sign(y))
+    dihedral_load = ll.solve(w_c, lambda y: g.wing_dihedral * np.sign(y))
     Clb_dihedral = dihedral_load.rolling_moment() * to_ref
     zw_down = -(g.wing_z)  # wing root c/4 below the body centre line (negative for a high wing)
     Clb_zw = lat.cl_beta_wing_position(A, zw_down, d_body, g.b)
@@ -266,7 +272,8 @@ def predict(geometry: Geometry | str, speed_mps: float, altitude_m: float, *, we
     s0 = lat.body_s0(g.fus_stations, g.fus_widths, g.fus_max_cross_section)
     CYb = lat.cy_beta_body(ki, s0, g.S) + lat.cy_beta_wing_dihedral(g.wing_dihedral) + CYb_v
     # horizontal tail roll damping (its own lifting line, referred to S, b)
-    Clp_h = eta * ll.solve(ht, lambda y: y / (ht.span / 2.0)).rolling_moment() * ht.area * ht.span**2 / (g.S * g.b**2)
+    ht_c = ht.with_section_slope(ht.cl_alpha_section / beta_pg)
+    Clp_h = eta * ll.solve(ht_c, lambda y: y / (ht.span / 2.0)).rolling_moment() * ht.area * ht.span**2 / (g.S * g.b**2)
     # aileron
     tau_a = lon.control_effectiveness(g.aileron_chord_frac, w.thickness_ratio, w.cl_alpha_section,
                                       g.control_effectiveness)
@@ -275,23 +282,37 @@ def predict(geometry: Geometry | str, speed_mps: float, altitude_m: float, *, we
         on = (np.abs(y) >= g.aileron_y_in) & (np.abs(y) <= g.aileron_y_out)
         return np.where(on, -tau_a * np.sign(y), 0.0)
 
-    ail = ll.solve(w, aileron)
+    ail = ll.solve(w_c, aileron)
+    Clda_ll = ail.rolling_moment() * to_ref  # lifting line (its loading gives the adverse yaw Cnda)
+    Clda = lat.aileron_rolling_datcom(A, w.taper, mach, w.cl_alpha_section, g.aileron_y_in / (w.span / 2.0),
+                                      g.aileron_y_out / (w.span / 2.0), tau_a) * to_ref
     y_ail = np.linspace(g.aileron_y_in, g.aileron_y_out, 201)
     Clda_strip = lat.clda_strip(CLa_w, tau_a, w.chord(y_ail), y_ail, g.S, g.b)
     tau_r = lon.control_effectiveness(g.rudder_chord_frac, vt.thickness_ratio, vt.cl_alpha_section,
                                       g.control_effectiveness)
     CYdr = CLa_v * vt.area / g.S * tau_r * g.rudder_span_frac
     rud = lat.rudder_terms(CYdr, l_v, z_v, g.b, alpha_b)
+    # fuselage Cnβ: DATCOM 5.2.3.1 (K_N, K_Rl) when the file gives the depths at 1/4 and 3/4 of the body length,
+    # else Raymer's single formula (kept as a detail either way)
+    Cnb_raymer = lat.cn_beta_body(g.fus_volume, g.fus_max_depth, g.fus_max_width, g.S, g.b)
+    body: dict[str, float] = {"Cnbeta_body_raymer": Cnb_raymer}
+    if math.isfinite(g.fus_depth_q1):
+        body["K_N"] = lat.body_kn((g.x_cg - g.fus_nose_x) / g.fus_length, g.fus_length**2 / g.fus_side_area,
+                                  math.sqrt(g.fus_depth_q1 / g.fus_depth_q3), g.fus_max_depth / g.fus_max_width)
+        body["K_Rl"] = lat.body_reynolds_factor(air.rho * V * g.fus_length / air.mu)
+        Cnb_body = lat.cn_beta_body_datcom(body["K_N"], body["K_Rl"], g.fus_side_area, g.fus_length, g.S, g.b)
+    else:
+        Cnb_body = Cnb_raymer
+    body["Cnbeta_body"] = Cnb_body
     nd.update({
         "CYbeta": CYb,
         "Clbeta": Clb_dihedral + Clb_zw + vtt["Clbeta"],
-        "Cnbeta": lat.cn_beta_body(g.fus_volume, g.fus_max_depth, g.fus_max_width, g.S, g.b)
-        + lat.cn_beta_wing(CL_trim, A) + vtt["Cnbeta"],
+        "Cnbeta": Cnb_body + lat.cn_beta_wing(CL_trim, A) + vtt["Cnbeta"],
         "CYp": vtt["CYp"] + lat.wing_cyp_dihedral(roll_load, g.wing_dihedral, g.S) * w.span / g.b,
         "Clp": Clp_w + Clp_h + vtt["Clp"], "Cnp": Cnp_w + vtt["Cnp"],
         "CYr": vtt["CYr"], "Clr": lat.wing_clr_strip(base, g.S, g.b) + vtt["Clr"],
         "Cnr": lat.wing_cnr_strip(base, drag["cd0_wing_section"], g.S, g.b) + vtt["Cnr"],
-        "CYda": 0.0, "Clda": ail.rolling_moment() * to_ref,
+        "CYda": 0.0, "Clda": Clda,
         "Cnda": lat.wing_yawing_moment(base, ail, np.zeros_like(base.y), g.S, g.b),
         **rud,
     })
@@ -322,7 +343,7 @@ def predict(geometry: Geometry | str, speed_mps: float, altitude_m: float, *, we
                "tau_elevator": tau_e, "tau_aileron": tau_a, "tau_rudder": tau_r, "alpha0_wing_rad": alpha0_w,
                "Clbeta_dihedral": Clb_dihedral, "Clbeta_wing_position": Clb_zw, "Clbeta_vtail": vtt["Clbeta"],
                "Cnbeta_vtail": vtt["Cnbeta"], "CYbeta_vtail": CYb_v, "Clp_wing": Clp_w, "Cnp_wing": Cnp_w,
-               "Clda_strip": Clda_strip,
+               "Clp_wing_lifting_line": Clp_w_ll, "Clda_strip": Clda_strip, "Clda_lifting_line": Clda_ll, **body,
                **{k: v for k, v in drag.items() if k.startswith("CD0_")}}
     return Prediction(aircraft=g.name, condition=condition, nondimensional=nd_body, nondimensional_stability=nd,
                       dimensional=dim, dimensional_stability=dim_stab, modes=dynamics.modes(A_lon, A_lat),
