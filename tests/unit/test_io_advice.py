@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from toolkit.io import check_logging, export_record, logging_advice, logging_parameters, read_log
+from toolkit.io import check_logging, export_record, format_listing, logging_advice, logging_parameters, read_log
 from toolkit.io.advice import LOG_BITS, log_bitmask, loop_rate_for, lowpass_delay_s, setup_params
 from toolkit.io.demo import synthetic_record
 from toolkit.spec import load_study_spec
@@ -69,6 +69,9 @@ def test_real_log_set_up_is_checked(shared_file) -> None:
     assert not any(f.startswith("RCOU") for f in found)  # 23.5 Hz is ArduPlane's 25 Hz with scheduler jitter
     assert len(found) == 4
     assert len(check_logging(log, rate_hz=40.0)) == 2  # a 40 Hz grid: only the bitmask and ATT remain
+    assert check_logging(log, rate_hz=100.0, measured=False) == found[:2]  # the parameters only
+    text = format_listing(log, [])  # --list-segments shows the parameter checks at its 50 Hz advice rate
+    assert f"set-up: {found[0]}" in text and "set-up: SCHED_LOOP_RATE" not in text
 
 
 def test_export_states_the_set_up_of_its_rates(tmp_path) -> None:

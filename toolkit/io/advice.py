@@ -127,12 +127,12 @@ def logging_advice(spec: Any) -> list[str]:
     return lines
 
 
-def check_logging(log: Any, spec: Any = None, rate_hz: float | None = None) -> list[str]:
+def check_logging(log: Any, spec: Any = None, rate_hz: float | None = None, measured: bool = True) -> list[str]:
     """What a log's own set-up lacks against :func:`logging_advice` (empty when nothing does).
 
     ``log``: a :class:`toolkit.io.LogData`; the grid rate is ``rate_hz``, else the spec's, else 100 Hz.
-    Checked: the LOG_BITMASK bits (PM and ATTITUDE_MED excepted), SCHED_LOOP_RATE and the IMU/ATT/RCOU rates
-    the log actually has.
+    Checked: the LOG_BITMASK bits (PM and ATTITUDE_MED excepted), SCHED_LOOP_RATE and, with ``measured``, the
+    IMU/ATT/RCOU rates the log actually has.
     """
     rate = float(rate_hz) if rate_hz else (_grid_rate(spec) if spec is not None else 100.0)
     out: list[str] = []
@@ -148,6 +148,8 @@ def check_logging(log: Any, spec: Any = None, rate_hz: float | None = None) -> l
     loop = params.get("SCHED_LOOP_RATE")
     if loop is not None and loop < rate - 1e-9:
         out.append(f"SCHED_LOOP_RATE = {loop:g} Hz is below the {rate:g} Hz grid; recommended {loop_rate_for(rate)}")
+    if not measured:
+        return out
     imu = log.stream("IMU[0]", "IMU")
     if imu is None:
         out.append("no IMU messages (LOG_BITMASK bit 7)")
