@@ -154,8 +154,8 @@ def report_pages(rep: StudyReport, figs: dict[str, Figure] | None = None) -> lis
                  rep.spec.description]),
         ("Summary: one verdict per model structure and method", verdicts),
         ("Identified well (within 2σ of truth, σ small)", [good or "none"]),
-        ("Identified poorly, and why", poor or ["none"]),
         *([("A priori information", tb.prior_summary(rep))] if tb.prior_summary(rep) else []),
+        ("Identified poorly, and why", poor or ["none"]),
         ("Notes", list(rep.notes) or ["none"]),
         ("Flight condition and trim", [f"{a}: {b} {c}" for a, b, c in tb.trim_rows(rep)]
          + [f"sensors: suite {rep.spec.sensor_suite}; turbulence: {tb.turbulence_text(rep)} (Dryden, MIL-F-8785C)"]),
