@@ -217,6 +217,8 @@ def test_priors_table_in_html_and_pdf(report, identified, tmp_path: Path) -> Non
     # the spec's own priors (CLq, CLadot, Cmadot) are not parameters of this fixture's fit: listed as not applied
     assert "not applied (no predicted value,\nor held fixed): CLq, CLadot, Cmadot" in html
     assert "A priori information" not in render_html(report)  # no priors: no section
+    none = render_html(replace(report, priors={("longitudinal", "oem"): []}))  # asked for, none applied
+    assert "A priori information" in none and 'class="priors"' not in none and ": CLq, CLadot, Cmadot." in none
     text = _pdf_text(write_pdf(rep, tmp_path / "report.pdf"))
     assert "A priori information" in text and "prior-dominated" in text and "posterior σ (CRB)" in text
     assert f"{tb.prior_cells(by['Mq'])[5]}" in text
