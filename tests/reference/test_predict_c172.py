@@ -7,7 +7,11 @@ Cmde). Bands from the issue: ±15 % (CLalpha, Clp, CLde), ±30 % (Cmalpha, Cmq, 
 within a factor 2 (Clbeta, Cnbeta, CYbeta, Cnr, Clr, Cndr).
 
 Derivatives outside their band are marked xfail(strict) with the reason, so the table stays honest: if a
-change brings one inside, the test turns red until the mark is removed.
+change brings one inside, the test turns red until the mark is removed. The c172p geometry's own c.g. is the JSBSim
+model's loaded c.g. (0.2316 c-bar); this comparison evaluates it at Roskam's cruise condition and c.g. (0.264 c-bar).
+Clp and Clda are inside since the DATCOM lifting-surface charts replaced the lifting line (Clp within 3 % of AVL);
+Cnbeta since the DATCOM 5.2.3.1 fuselage term (K_N, K_Rl) replaced Raymer's: its margin (0.57 of Roskam's, the
+band ends at 0.5) depends on the reading of the K_Rl chart (docs/prediction.md).
 """
 
 from __future__ import annotations
@@ -28,18 +32,23 @@ BANDS = {"CLalpha": BAND_15, "Clp": BAND_15, "CLde": BAND_15, "Cmalpha": BAND_30
 
 OUTSIDE = {
     "CLalpha": "predicted 5.24 (+19 %): the wing alone by Helmbold (DATCOM 4.1.3.2, A 7.37, section 6.0 /rad) is "
-               "4.71, already above 4.41, before the tail's 0.53; no build-up reaches 4.41 for A 7.4. The JSBSim "
-               "c172p truth is 5.33 and c182.xml's own CL(alpha) table (a transcription of the same Roskam set) "
-               "rises 5.5 /rad between 0 and 0.14 rad",
+               "4.71, already above 4.41, before the tail's 0.53 (eta S_h/S CLalpha_h (1 - deps/dalpha)); no "
+               "build-up reaches 4.41 for A 7.4. The JSBSim c172p truth is 5.33, DATCOM 5.44 and AVL 5.24 on the "
+               "same geometry (prediction.md section 4); c182.xml's own CL(alpha) table rises 5.5 /rad",
     "Cmalpha": "predicted -1.46, static margin 0.28 (tail volume 0.74, DATCOM downwash 0.33, Multhopp fuselage "
-               "+0.19); the truth about the c.g. is -1.93. Roskam's -0.613 needs a margin of 0.14: power effects "
-               "(propwash, propeller normal force), which this method does not model, or a smaller tail",
-    "Cmq": "predicted -18.0 (+45 %): 2.2 eta V_H CLalpha_h l_h/c (Nelson), eta 1.0 from the DATCOM 4.4.1 wake "
-           "method, 40.2 ft^2 gross tail of the DATCOM deck at the JSBSim arm 15.7 ft; AVL -13.4, truth -12.5",
-    "Cmde": "predicted -1.58 (+41 %), tau 0.72 from the DATCOM 6.1.1.1 charts: Roskam's Cmde/CLde = -1.122/0.43 "
-            "puts the elevator 2.6 c-bar behind the c.g., while its own Cmq/CLq puts the tail at 3.18 c-bar "
-            "(15.6 ft, the JSBSim htailarm); the other transcription, -1.369, is consistent with that arm and "
-            "is 16 % from this prediction",
+               "+0.19); the JSBSim truth about its own c.g. is -1.92 (prediction there -1.63). Roskam's own CLq "
+               "3.9, CLadot 1.7 and Cmq -12.4 give a tail term of -1.10 (eta V_H CLalpha_h 1.95, deps/dalpha "
+               "0.44, arm 3.18 c-bar); its Cmalpha -0.613 then needs +0.43 from fuselage, nacelle and propeller, "
+               "2.3x the Multhopp body term: power effects (propeller normal force), not in this method",
+    "Cmq": "predicted -18.0 (+45 %) = 1.1 x 2 eta V_H CLalpha_h l_h/c (Nelson's +10 % for the wing-body): eta "
+           "V_H CLalpha_h is 2.55 (eta 1.0 by the DATCOM 4.4.1 wake method for the low tail, 40.2 ft^2 gross "
+           "tail, Helmbold 3.44 /rad) while Roskam's CLq 3.9 = 2 eta V_H CLalpha_h implies 1.95 and its Cmq is "
+           "exactly -2 x 1.95 x 3.18: a tail 0.77x ours (1.31 x 1.1 = 1.44). AVL on the same tail -13.4",
+    "Cmde": "predicted -1.58 (+41 %): tau 0.72 (DATCOM 6.1.1.1) x span 0.865 (AVL: K_b 0.84 x 3-D flap ratio "
+            "1.03 on this tail, the same 0.87) x the tail of Cmq. Roskam's CLde 0.43 with its tail "
+            "(eta S_h/S CLalpha_h 0.613) means tau x span 0.70; its Cmde/CLde puts the elevator 2.61 c-bar behind "
+            "the c.g. against 3.18 from its own Cmq/CLq, so the set is inconsistent: 1.31 (tail) x 1.22 (arm) x "
+            "0.89 (tau) = 1.41. The other transcription, -1.369, is consistent with the 3.18 arm (ours 1.16x)",
 }
 
 

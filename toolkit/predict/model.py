@@ -313,7 +313,9 @@ def predict(geometry: Geometry | str, speed_mps: float, altitude_m: float, *, we
         "CYr": vtt["CYr"], "Clr": lat.wing_clr_strip(base, g.S, g.b) + vtt["Clr"],
         "Cnr": lat.wing_cnr_strip(base, drag["cd0_wing_section"], g.S, g.b) + vtt["Cnr"],
         "CYda": 0.0, "Clda": Clda,
-        "Cnda": lat.wing_yawing_moment(base, ail, np.zeros_like(base.y), g.S, g.b),
+        # adverse yaw of the lifting-line aileron loading (both of its terms are linear in that loading), scaled to
+        # the chart's rolling moment so that Cnda and Clda describe the same loading
+        "Cnda": lat.wing_yawing_moment(base, ail, np.zeros_like(base.y), g.S, g.b) * Clda / Clda_ll,
         **rud,
     })
     nd = {k: float(v) for k, v in nd.items()}
