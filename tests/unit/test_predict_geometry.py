@@ -124,3 +124,45 @@ def test_optional_method_overrides(tmp_path: Path) -> None:
     p = _copy(tmp_path, "effective_aspect_ratio_factor = 1.55", "effective_aspect_ratio_factor = 9.0")
     with pytest.raises(SpecError, match=r"\[vertical_tail\] effective_aspect_ratio_factor: implausible"):
         load_geometry(p)
+
+
+def _jsbsim_c172p_xml() -> Path:
+    # the XML file shipped with the jsbsim package, found without importing jsbsim
+    import importlib.util
+
+    spec = importlib.util.find_spec("jsbsim")
+    assert spec is not None and spec.submodule_search_locations
+    return Path(next(iter(spec.submodule_search_locations))) / "aircraft" / "c172p" / "c172p.xml"
+
+
+def test_c172p_cg_is_the_jsbsim_models_loaded_cg() -> None:
+    # the truth (--compare-truth) is about JSBSim's loaded c.g.: the geometry file must describe the same point.
+    # Loaded c.g. = empty weight at CG + point masses + fuel contents; MAC LE = AERORP x - c-bar/4; the wing
+    # (AERORP, fuel tanks) is at the AERORP height.
+    import xml.etree.ElementTree as ET
+
+    root = ET.parse(_jsbsim_c172p_xml()).getroot()
+
+    def num(el: ET.Element, tag: str) -> float:
+        found = el.find(tag)
+        assert found is not None and found.text is not None, tag
+        return float(found.text)
+
+    mb = root.find("mass_balance")
+    cg = mb.find("location[@name='CG']")
+    items = [(num(mb, "emptywt"), num(cg, "x"), num(cg, "z"))]
+    items += [(num(pm, "weight"), num(pm.find("location"), "x"), num(pm.find("location"), "z"))
+              for pm in mb.findall("pointmass")]
+    items += [(num(t, "contents"), num(t.find("location"), "x"), num(t.find("location"), "z"))
+              for t in root.findall("propulsion/tank")]
+    weight = sum(w for w, _, _ in items)
+    x_cg_in = sum(w * x for w, x, _ in items) / weight
+    z_cg_in = sum(w * z for w, _, z in items) / weight
+    aerorp = root.find("metrics/location[@name='AERORP']")
+    cbar_in = num(root.find("metrics"), "chord") * 12.0
+    g = load_geometry("c172p")
+    ROUNDING = 1e-3  # the file gives the c.g. to 4 digits of c-bar and 3 decimals of a foot
+    assert g.weight == pytest.approx(weight * units.LBF, rel=1e-9)
+    assert g.x_cg / g.cbar == pytest.approx((x_cg_in - (num(aerorp, "x") - cbar_in / 4)) / cbar_in, abs=ROUNDING)
+    wing_above_cg_ft = (num(aerorp, "z") - z_cg_in) / 12.0
+    assert (g.wing_z - g.z_cg) / units.FT == pytest.approx(wing_above_cg_ft, abs=ROUNDING)
