@@ -194,6 +194,16 @@ def aileron_rolling_datcom(aspect_ratio: float, taper: float, mach: float, cl_al
     return tau * (parameter(eta_out) - parameter(eta_in)) * kappa / beta
 
 
+def dihedral_effect_datcom(aspect_ratio: float, taper: float, mach: float, cl_alpha_section: float,
+                           dihedral: float) -> float:
+    """Clβ of wing dihedral Γ, per rad of β, on the wing's area and span: −Γ [βC′lδ/κ](η 0 → 1) κ/β. In sideslip
+    the normal velocity V β sin Γ changes the section angle by +Γβ on the windward and −Γβ on the leeward panel
+    (Etkin & Reid 3rd ed. §5.10; DATCOM 5.1.2.1), i.e. the loading of a full-span antisymmetric control of unit
+    angle, read from the lifting-surface chart of :func:`aileron_rolling_datcom` (the lifting line gives about 10 %
+    more). Same validity (unswept, βA/κ 2–8); small Γ, attached flow."""
+    return -dihedral * aileron_rolling_datcom(aspect_ratio, taper, mach, cl_alpha_section, 0.0, 1.0, 1.0)
+
+
 def body_kn(xm_over_l: float, l2_over_side_area: float, sqrt_h1_over_h2: float, h_over_w: float) -> float:
     """Empirical wing-body directional factor K_N (per degree) from the DATCOM 5.2.3.1 nomogram (Fig. 5.2.3.1-8;
     Roskam Part VI §10.2.4.1), three digitised panels of straight lines ``data/body_kn_panel{1,2,3}.csv``: x_m/l_B

@@ -247,7 +247,10 @@ def predict(geometry: Geometry | str, speed_mps: float, altitude_m: float, *, we
     Clp_w = lat.roll_damping_datcom(A, w.taper, sweep_c4, mach, w.cl_alpha_section) * to_ref * w.span / g.b
     Cnp_w = lat.wing_yawing_moment(base, roll_load, base.y / (w.span / 2.0), g.S, g.b) * w.span / g.b
     dihedral_load = ll.solve(w_c, lambda y: g.wing_dihedral * np.sign(y))
-    Clb_dihedral = dihedral_load.rolling_moment() * to_ref
+    Clb_dihedral_ll = dihedral_load.rolling_moment() * to_ref  # lifting line, kept as a detail
+    # sideslip on a wing with dihedral changes the section angle by ±Γβ over the whole span: the loading of a
+    # full-span antisymmetric control of unit angle, whose rolling moment the DATCOM 6.2.1.1 chart gives at η 0 → 1
+    Clb_dihedral = lat.dihedral_effect_datcom(A, w.taper, mach, w.cl_alpha_section, g.wing_dihedral) * to_ref
     zw_down = -(g.wing_z)  # wing root c/4 below the body centre line (negative for a high wing)
     Clb_zw = lat.cl_beta_wing_position(A, zw_down, d_body, g.b)
     # vertical tail
@@ -343,7 +346,9 @@ def predict(geometry: Geometry | str, speed_mps: float, altitude_m: float, *, we
                "Cm0_fuselage": Cm0_f,
                "x_np_frac_mac": x_np / g.cbar, "static_margin": (x_np - g.x_cg) / g.cbar, "V_H": VH,
                "tau_elevator": tau_e, "tau_aileron": tau_a, "tau_rudder": tau_r, "alpha0_wing_rad": alpha0_w,
-               "Clbeta_dihedral": Clb_dihedral, "Clbeta_wing_position": Clb_zw, "Clbeta_vtail": vtt["Clbeta"],
+               "Clbeta_dihedral": Clb_dihedral,
+               "Clbeta_dihedral_lifting_line": Clb_dihedral_ll, "Clbeta_wing_position": Clb_zw,
+               "Clbeta_vtail": vtt["Clbeta"],
                "Cnbeta_vtail": vtt["Cnbeta"], "CYbeta_vtail": CYb_v, "Clp_wing": Clp_w, "Cnp_wing": Cnp_w,
                "Clp_wing_lifting_line": Clp_w_ll, "Clda_strip": Clda_strip, "Clda_lifting_line": Clda_ll, **body,
                **{k: v for k, v in drag.items() if k.startswith("CD0_")}}
