@@ -161,3 +161,17 @@ def test_datcom_and_raymer_fuselage_cn_beta_agree_for_the_c172() -> None:
     datcom, raymer = p.details["Cnbeta_body"], p.details["Cnbeta_body_raymer"]
     assert datcom < 0 and raymer < 0
     assert 1 / 1.5 < datcom / raymer < 1.5
+
+
+def test_dihedral_effect_is_the_full_span_antisymmetric_loading() -> None:
+    from toolkit.predict import liftingline as ll
+
+    w = _trapezoid(8.0, 0.5)
+    gamma = math.radians(5.0)
+    lifting_line = ll.solve(w, lambda y: gamma * np.sign(y)).rolling_moment()
+    chart = lat.dihedral_effect_datcom(8.0, 0.5, 0.0, 2 * math.pi, gamma)
+    assert chart < 0.0 and lifting_line < 0.0  # positive dihedral: stable (negative) Clβ
+    lo, hi = LIFTING_SURFACE_DEFICIT
+    assert lo < 1.0 - chart / lifting_line < hi
+    # linear in Γ (small angles)
+    assert lat.dihedral_effect_datcom(8.0, 0.5, 0.0, 2 * math.pi, 2 * gamma) == pytest.approx(2 * chart, rel=1e-12)
