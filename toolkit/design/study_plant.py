@@ -10,6 +10,11 @@ error).
 CRB: the Fisher information of the model structure along the noise-free response (JSBSim without turbulence,
 the ideal sensor suite, the study's own pre-processing), with R the per-output variance of the study suite's
 sensor error on one fixed draw (seed 0) on the same record.
+
+Speed options (docs/inputs.md "Monte Carlo speed"): ``integration_hz`` flies JSBSim at a lower rate than the
+study's 4800 Hz (``toolkit.design.study_flight``), ``estimator = "linearised"`` estimates the structure linearised
+about the trim with the linear filter error (analytic sensitivities; ``toolkit.design.linearised``) instead of the
+study's nonlinear filter error (the default). A run records which estimator produced it.
 """
 
 from __future__ import annotations
@@ -31,6 +36,11 @@ CRB_STEP = 1e-6  # relative forward-difference step of the OE sensitivities (boo
 SURFACE_CHANNEL = {"elevator": "de", "aileron": "da", "rudder": "dr"}
 TURBULENCE_LEVELS = ("none", "light", "moderate", "severe")
 MODEL_MODE = {"elevator": "short_period", "aileron": "roll", "rudder": "dutch_roll"}
+ESTIMATORS = ("nonlinear", "linearised")
+HELD_SOURCES = ("prediction", "truth")
+# Parameters that enter the linearised lon_nonlinear structure non-affinely (they multiply other parameters through
+# α̇): held at the prediction (the structure's a priori value) or the truth in the linearised estimator.
+LINEARISED_HELD = {"lon_nonlinear": ("CLadot", "Cmadot")}
 
 
 @functools.lru_cache(maxsize=4)
@@ -66,6 +76,10 @@ class StudyPlant:
     rate_hz: float | None = None
     turbulence: str | None = None  # override of the study's turbulence level (none, light, moderate, severe)
     linear: bool = False
+    integration_hz: float | None = None  # JSBSim rate of the Monte Carlo flights (None: the study's)
+    integrators: tuple[tuple[str, str], ...] = ()  # JSBSim integrators ((kind, method), ...)
+    estimator: str = "nonlinear"  # "nonlinear": the study's filter error; "linearised": linear FE about trim
+    held: str = "prediction"  # linearised: where the non-affine parameters are held (prediction | truth)
 
     @classmethod
     def from_mapping(cls, spec: Mapping[str, Any], dt: float) -> StudyPlant:
@@ -84,18 +98,47 @@ class StudyPlant:
         turb = s.pop("turbulence", None)
         if turb is not None and turb not in TURBULENCE_LEVELS:
             raise InputError(f"plant.turbulence '{turb}' is not one of {', '.join(TURBULENCE_LEVELS)}")
+        integ = s.pop("integration_hz", None)
+        if integ is not None and not (isinstance(integ, int | float) and integ > 0):
+            raise InputError(f"plant.integration_hz must be a positive number, got {integ!r}")
+        integrators = s.pop("integrators", {})
+        if not isinstance(integrators, Mapping):
+            raise InputError("plant.integrators must be a table {kind = method} (docs/inputs.md)")
+        estimator = str(s.pop("estimator", "nonlinear"))
+        if estimator not in ESTIMATORS:
+            raise InputError(f"plant.estimator '{estimator}' is not one of {', '.join(ESTIMATORS)}")
+        held = str(s.pop("held", "prediction"))
+        if held not in HELD_SOURCES:
+            raise InputError(f"plant.held '{held}' is not one of {', '.join(HELD_SOURCES)}")
         if s:
             raise InputError(f"plant: unknown key(s) {', '.join(sorted(s))} for type 'study' "
-                             f"(spec, model, rate_hz, turbulence)")
-        plant = cls(str(p), model, float(dt), None if rate is None else float(rate), turb)
+                             f"(spec, model, rate_hz, turbulence, integration_hz, integrators, estimator, held)")
+        plant = cls(str(p), model, float(dt), None if rate is None else float(rate), turb,
+                    integration_hz=None if integ is None else float(integ),
+                    integrators=tuple(sorted((str(k), str(v)) for k, v in integrators.items())),
+                    estimator=estimator, held=held)
         want = 1.0 / plant._ctx()[0].sensor_rate_hz
         if abs(want - dt) > 1e-12:
             raise InputError(f"compare.dt_s = {dt:g} s must equal the study's sensor interval {want:g} s "
                              f"(1/{1 / want:g} Hz)")
+        from toolkit.simulate.run import _integrator_codes
+
+        _integrator_codes(dict(plant.integrators))  # names checked here, not in the first run
+        plant.settings.rate(plant._ctx()[0], plant._trim())
         return plant
+
+    @property
+    def settings(self) -> Any:
+        from toolkit.design.study_flight import FlightSettings
+
+        return FlightSettings(self.integration_hz, self.integrators)
 
     def _ctx(self) -> tuple[Any, Any, Any, Any]:
         return _study(self.spec_path, self.model, self.rate_hz, self.turbulence)
+
+    def _trim(self) -> Any:
+        spec, _, _, ctx = self._ctx()
+        return ctx.trims[spec.maneuvers[0].condition]
 
     @property
     def input_names(self) -> tuple[str, ...]:
@@ -106,16 +149,21 @@ class StudyPlant:
         return ("alpha", "q", "theta", "V", "az", "beta", "p", "r", "phi", "ay")
 
     def _structure(self, measured: Sequence[str]) -> Any:
-        from toolkit.study_structures import STRUCTURES
+        return _structure(self.spec_path, self.model, self.rate_hz, self.turbulence, tuple(measured))
 
-        spec, mspec, _, ctx = self._ctx()
-        return STRUCTURES[mspec.structure](ctx.trims[spec.maneuvers[0].condition], spec, tuple(measured))
+    def _linearised(self) -> Any:
+        return _linearised(self.spec_path, self.model, self.rate_hz, self.turbulence, self._measured_names(),
+                           self.held)
 
     def parameter_names(self) -> tuple[str, ...]:
-        """The structure's free parameters that the simulator truth knows (those it holds fixed are not estimated)."""
+        """The structure's free parameters that the simulator truth knows (those it holds fixed are not estimated;
+        with the linearised estimator also those it holds or drops)."""
         structure = self._structure(self._measured_names())
         fixed = set(getattr(structure, "fixed", ()))
-        return tuple(n for n in structure.model.parameters if n in self._ctx()[3].truth and n not in fixed)
+        names = structure.model.parameters
+        if self.estimator == "linearised":
+            names = self._linearised().model.parameters
+        return tuple(n for n in names if n in self._ctx()[3].truth and n not in fixed)
 
     def truth(self) -> dict[str, float]:
         ctx = self._ctx()[3]
@@ -141,18 +189,13 @@ class StudyPlant:
         return run_spec, dataclasses.replace(ctx, designs={"mc": d}, timing={"mc": ctx.timing["mc"]})
 
     def _fly(self, u: np.ndarray, seed: Any, ideal: bool = False) -> Any:
-        from toolkit import experiment as ex
+        from toolkit.design.study_flight import fly
 
         run_spec, ctx = self._run_spec(u, ("oem",), ideal)
-        return ex.fly(run_spec, ctx, seed)["mc"]
-
-    @functools.cached_property
-    def _names(self) -> tuple[str, ...]:
-        n = round(1.0 / self.dt) + 1
-        return tuple(self._fly(np.zeros((n, 1)), 0).measured.names)
+        return fly(run_spec, ctx, seed, self.settings)
 
     def _measured_names(self) -> tuple[str, ...]:
-        return self._names
+        return _measured_names(self.spec_path, self.model, self.rate_hz, self.turbulence)
 
     def response(self, u: np.ndarray) -> np.ndarray:
         """Noise-free output perturbations from trim (JSBSim, no turbulence), columns ``output_names``."""
@@ -188,31 +231,85 @@ class StudyPlant:
         names = self.parameter_names()
         # free parameters at the truth, the structure's fixed ones where the estimators hold them (the prediction)
         held = {n: float(ctx.prediction.get(n, structure.defaults.get(n, 0.0))) for n in structure.model.parameters}
+        if self.estimator == "linearised":
+            held.update(self._linearised().held)
         theta = {**held, **self.truth()}
         M, sigma = cramer_rao(structure.model, [ideal], theta, R, free=names, step=CRB_STEP)
         return M, dict(zip(names, sigma.tolist(), strict=True))
 
     def run(self, u: np.ndarray, seed: np.random.SeedSequence, methods: Sequence[str]) -> dict[str, Any]:
-        import warnings
-
-        from toolkit import experiment as ex
+        from toolkit.design.study_flight import fly, identify
         from toolkit.errors import ToolkitError
 
         run_spec, ctx = self._run_spec(u, methods)
-        out: dict[str, Any] = {}
         try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                res = ex.identify(run_spec, ctx, ex.fly(run_spec, ctx, seed))
+            rec = fly(run_spec, ctx, seed, self.settings)
         except ToolkitError as exc:
             return {m: {"error": f"{type(exc).__name__}: {exc}"} for m in methods}
+        structure = self._structure(rec.measured.names)
+        lin = self._linearised() if self.estimator == "linearised" else None
+        res = identify(run_spec, ctx, rec, methods, structure, None if lin is None else lin.model,
+                       None if lin is None else lin.held)
+        out: dict[str, Any] = {}
         for m in methods:
-            r = res.results.get((self.model, m))
-            if r is None:  # the experiment records a failed or skipped estimation as a note
-                why = [n for n in res.notes if n.startswith(self.model)] or ["not estimated"]
-                out[m] = {"error": "; ".join(why)}
+            r = res[m]
+            if isinstance(r, str):
+                out[m] = {"error": f"{self.model} {m}: {r}"}
                 continue
             out[m] = {"values": {n: float(v) for n, v, k in zip(r.names, r.values, r.kinds, strict=True) if k != "x0"},
                       "std": {n: float(v) for n, v, k in zip(r.names, r.std, r.kinds, strict=True) if k != "x0"},
-                      "converged": bool(r.converged), "iterations": int(r.iterations), "warnings": 0}
+                      "converged": bool(r.converged), "iterations": int(r.iterations), "warnings": 0,
+                      "estimator": r.method}
         return out
+
+
+@functools.lru_cache(maxsize=8)
+def _measured_names(spec_path: str, model: str, rate_hz: float | None, turbulence: str | None) -> tuple[str, ...]:
+    """The channels the study's suite delivers (a 1 s flight with zero input, once per process)."""
+    from toolkit import experiment as ex
+
+    spec, _, base, ctx = _study(spec_path, model, rate_hz, turbulence)
+    n = round(spec.sensor_rate_hz) + 1
+    d = InputDesign("mc", "compare", 1.0 / spec.sensor_rate_hz, {SURFACE_CHANNEL[base.surface]: np.zeros(n)})
+    one = dataclasses.replace(ctx, designs={"mc": d}, timing={"mc": ctx.timing["mc"]})
+    return tuple(ex.fly(spec, one, 0)["mc"].measured.names)
+
+
+@functools.lru_cache(maxsize=8)
+def _structure(spec_path: str, model: str, rate_hz: float | None, turbulence: str | None,
+               measured: tuple[str, ...]) -> Any:
+    from toolkit.study_structures import STRUCTURES
+
+    spec, mspec, _, ctx = _study(spec_path, model, rate_hz, turbulence)
+    return STRUCTURES[mspec.structure](ctx.trims[spec.maneuvers[0].condition], spec, measured)
+
+
+@functools.lru_cache(maxsize=8)
+def _linearised(spec_path: str, model: str, rate_hz: float | None, turbulence: str | None,
+                measured: tuple[str, ...], held_source: str) -> Any:
+    """The structure linearised about the trim, its non-affine parameters held (``LINEARISED_HELD``)."""
+    from toolkit.design.linearised import linearise
+
+    spec, mspec, _, ctx = _study(spec_path, model, rate_hz, turbulence)
+    trim = ctx.trims[spec.maneuvers[0].condition]
+    structure = _structure(spec_path, model, rate_hz, turbulence, measured)
+    m = structure.model
+    if mspec.structure not in LINEARISED_HELD:
+        raise InputError(f"plant.estimator 'linearised' does not know structure '{mspec.structure}'")
+    source = ctx.truth if held_source == "truth" else ctx.prediction
+    base = structure.start_values(ctx.prediction)
+    theta = {n: float(source.get(n, base[n])) for n in m.parameters}
+    if not all(s in trim.state for s in m.states if s not in ("pg", "rg")):
+        raise InputError(f"plant.estimator 'linearised': the trim has no reference for state(s) of {m.name}")
+    x_ref = [float(trim.state.get(s, 0.0)) for s in m.states]
+    u_ref = [_input_reference(trim, n) for n in m.inputs]
+    return linearise(m, x_ref, u_ref, theta, held=LINEARISED_HELD[mspec.structure])
+
+
+def _input_reference(trim: Any, name: str) -> float:
+    """The trim value of a model input as the structure sees it (absolute surface position, thrust, V, ...)."""
+    if name in trim.controls:
+        return float(trim.controls[name])
+    if name == "thrust":
+        return float(trim.thrust_N)
+    return float(trim.state.get(name, 0.0))

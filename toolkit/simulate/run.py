@@ -11,6 +11,7 @@ anti-alias filtering and sampling. Turbulence is enabled and seeded after the tr
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -63,6 +64,11 @@ SIGN_CONVENTIONS = {
 }
 DEFAULT_RECORD_HZ = 120.0  # decimated record rate (jsbsim.md section 5: 100–120 Hz)
 _TURB_TYPES = {"milspec": 3, "tustin": 4}
+# JSBSim's integrators (jsbsim.md section 5): property simulation/integrator/<kind>, method name -> JSBSim code.
+# Defaults: rate/rotational Euler, rate/translational AB2, position/rotational Euler, position/translational AB3.
+INTEGRATOR_KINDS = ("rate/rotational", "rate/translational", "position/rotational", "position/translational")
+INTEGRATOR_METHODS = {"none": 0, "euler": 1, "trapezoidal": 2, "ab2": 3, "ab3": 4, "ab4": 5, "buss1": 6, "buss2": 7,
+                      "local_linearization": 8, "ab5": 9}
 MODELS = ("milspec", "tustin", "dryden")  # JSBSim Milspec, JSBSim Tustin, numpy translational Dryden (gusts.py)
 # MIL-F-8785C section 3.7.2.1 low-altitude wind at 20 ft for light / moderate / severe turbulence, paired with
 # the probability-of-exceedance curves JSBSim uses above 2000 ft (light 1e-2 → 3, moderate 1e-3 → 4, severe 1e-5 → 6).
@@ -140,11 +146,14 @@ def simulate(
     seed: int = 0,
     rate_hz: float | None = None,
     record_hz: float | None = None,
+    integrators: Mapping[str, str] | None = None,
 ) -> TimeHistory:
     """Fly ``duration_s`` from the trim point with input increments and optional turbulence; true record in SI.
 
     ``rate_hz`` defaults to the trim's rate (trainer 480 Hz); ``record_hz`` to the largest rate/n ≤ 120 Hz
-    (``DEFAULT_RECORD_HZ``) and must divide the rate.
+    (``DEFAULT_RECORD_HZ``) and must divide the rate. ``integrators`` overrides JSBSim's integration methods
+    after the trim, ``{kind: method}`` with kinds ``INTEGRATOR_KINDS`` and methods ``INTEGRATOR_METHODS``
+    (e.g. ``{"rate/rotational": "ab2"}``); None keeps JSBSim's defaults.
     The same (trim, inputs, turbulence, seed) gives a bit-identical record.
     """
     rate = float(rate_hz if rate_hz is not None else trim.rate_hz)
@@ -157,8 +166,11 @@ def simulate(
     dec_i = round(dec)
     if not isinstance(seed, (int, np.integer)) or seed < 0:
         raise InputError(f"seed must be a non-negative integer, got {seed!r}")
+    codes = _integrator_codes(integrators)
     fdm, props, ac = trimmed_fdm(trim.aircraft, trim.speed_mps, trim.altitude_m, trim.gamma_rad,
                                  rate_hz=rate, parameters=trim.parameters)
+    for kind, code in codes.items():
+        fdm[f"simulation/integrator/{kind}"] = code
     surfaces = surface_map_cached(fdm, ac)
     n_steps = round(duration_s * rate)
     dt = 1.0 / rate
@@ -251,7 +263,20 @@ def simulate(
     if not np.all(np.isfinite(buf)):
         bad = int(np.flatnonzero(~np.all(np.isfinite(buf), axis=1))[0])
         raise InputError(f"simulation of {trim.aircraft} diverged (non-finite state) at t = {bad / rec:.3f} s")
-    return _to_record(trim, buf, surfaces, rec, rate, seed, turb_meta, inputs, ac.name)
+    out = _to_record(trim, buf, surfaces, rec, rate, seed, turb_meta, inputs, ac.name)
+    return out.with_meta(integrators=dict(integrators)) if codes else out
+
+
+def _integrator_codes(integrators: Mapping[str, str] | None) -> dict[str, int]:
+    """JSBSim codes of the requested integrators; an unknown kind or method is an InputError naming it."""
+    out: dict[str, int] = {}
+    for kind, method in (integrators or {}).items():
+        if kind not in INTEGRATOR_KINDS:
+            raise InputError(f"integrator kind '{kind}' is not one of {', '.join(INTEGRATOR_KINDS)}")
+        if method not in INTEGRATOR_METHODS:
+            raise InputError(f"integrator '{method}' for {kind} is not one of {', '.join(INTEGRATOR_METHODS)}")
+        out[kind] = INTEGRATOR_METHODS[method]
+    return out
 
 
 def _to_record(trim: TrimPoint, buf: np.ndarray, surfaces: dict, rec: float, rate: float, seed: int,

@@ -1,0 +1,139 @@
+"""One Monte Carlo flight of a study plant: the study's ``experiment.fly`` for its single maneuver, with the
+integration settings of the plant, and the estimation of the one model (no report objects, no validation).
+
+``fly`` draws exactly the seeds of ``toolkit.experiment.fly`` (one child of the run's SeedSequence for the one
+maneuver, spawned into the JSBSim turbulence seed and the sensor Generator), so with the study's own integration
+rate (``integration_hz=None``) a record is bit-identical to the study's. A lower rate and other JSBSim integrators
+(``FlightSettings``) trade simulator integration error for speed: docs/inputs.md, "Monte Carlo speed".
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import warnings
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from toolkit.errors import InputError
+
+
+@dataclass(frozen=True)
+class FlightSettings:
+    """How JSBSim flies a Monte Carlo run. ``integration_hz`` None: the study's rate
+    (``study_stages.integration_rate``, 4800 Hz for the trainer); else a multiple of the sensor rate.
+    ``integrators``: JSBSim integration methods ``((kind, method), ...)`` (``toolkit.simulate.run``)."""
+
+    integration_hz: float | None = None
+    integrators: tuple[tuple[str, str], ...] = ()
+
+    def rate(self, spec: Any, trim: Any) -> float:
+        from toolkit import study_stages as stages
+
+        if self.integration_hz is None:
+            return stages.integration_rate(trim.rate_hz, spec.sensor_rate_hz)
+        ratio = self.integration_hz / spec.sensor_rate_hz
+        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+            raise InputError(f"plant.integration_hz {self.integration_hz:g} must be a multiple of the sensor rate "
+                             f"{spec.sensor_rate_hz:g} Hz (the input steps lie on the sensor grid)")
+        return float(self.integration_hz)
+
+
+# Lower bound of a free process-noise entry in the linear filter error, relative to its start value: its analytic
+# sensitivity ∂(FFᵀ)/∂F = 2F vanishes on F = 0, which makes the information matrix singular once a Gauss-Newton
+# step puts F on a zero bound (the nonlinear filter error's finite differences do not have this).
+F_FLOOR = 1e-3
+
+
+def _noise_floor(noise: Mapping[str, Any]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for state, entry in noise.items():
+        e = dict(entry) if isinstance(entry, Mapping) else {"start": float(entry)}
+        if e.get("free", True) and e.get("start", 0.0) > 0:
+            e["lower"] = max(float(e.get("lower", 0.0)), F_FLOOR * float(e["start"]))
+        out[state] = e
+    return out
+
+
+@functools.lru_cache(maxsize=8)
+def _delays(suite: str) -> tuple[tuple[str, float], ...]:
+    from toolkit import study_stages as stages
+
+    return tuple(stages.channel_delays(suite).items())
+
+
+def fly(spec: Any, ctx: Any, seed: int | np.random.SeedSequence, settings: FlightSettings) -> Any:
+    """Simulate and measure the spec's single maneuver for one seed: an ``experiment.FlightRecord``."""
+    from toolkit import experiment as ex
+    from toolkit import study_stages as stages
+    from toolkit.simulate.run import simulate
+
+    if len(spec.maneuvers) != 1:
+        raise InputError(f"a Monte Carlo flight has one maneuver, the spec has {len(spec.maneuvers)}")
+    m = spec.maneuvers[0]
+    ss = ex.maneuver_seeds(seed, 1)[0]
+    turb_seed, sensor_ss = ss.spawn(2)
+    jsb_seed = int(turb_seed.generate_state(1, np.uint32)[0] & 0x7FFFFFFF)
+    rng = np.random.default_rng(sensor_ss)
+    trim = ctx.trims[m.condition]
+    inputs = stages.full_input(ctx.designs[m.name], m)
+    rate = settings.rate(spec, trim)
+    true = simulate(trim, inputs, inputs.duration, turbulence=stages.turbulence_of(spec), seed=jsb_seed, rate_hz=rate,
+                    record_hz=stages.record_rate(rate, spec.sensor_rate_hz),
+                    integrators=dict(settings.integrators) or None)
+    measured = stages.measure(spec, true, rng)
+    aligned = stages.align(measured, dict(_delays(spec.sensor_suite)))
+    return ex.FlightRecord(m.name, true, measured, {"turbulence": jsb_seed}, aligned)
+
+
+def identify(spec: Any, ctx: Any, record: Any, methods: Sequence[str], structure: Any,
+             fem_model: Any = None, held: Mapping[str, float] | None = None) -> dict[str, Any]:
+    """Equation-error start values, then each method on the one model: {method: EstimationResult | error text}.
+
+    ``fem_model``: a linear model (``toolkit.design.linearised``) estimated by the linear filter error instead of
+    the structure's nonlinear filter error (output error then uses it too); ``held`` its parameters held fixed.
+    """
+    from toolkit import experiment as ex
+    from toolkit.errors import ToolkitError
+    from toolkit.estimation import FEMOptions, OEMOptions, build_problem, filter_error_linear, output_error
+
+    model_spec = spec.models[0]
+    trim = ctx.trims[spec.maneuver(model_spec.maneuvers[0]).condition]
+    notes: list[str] = []
+    out: dict[str, Any] = {}
+    try:
+        est = [ex._segment(structure, record, trim)]
+    except ToolkitError as exc:
+        return {m: f"{type(exc).__name__}: {exc}" for m in methods}
+    starts = ex.start_values(structure, est, ctx, spec, notes)
+    for method in methods:
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                if fem_model is None:
+                    res, _ = ex._estimate(structure, est, starts, method, spec, notes, ctx.prediction)
+                else:
+                    table = structure.parameter_table(starts, ctx.prediction)
+                    table = {n: table[n] for n in fem_model.parameters}
+                    for n, v in (held or {}).items():
+                        if n in table:
+                            table[n] = {"start": float(v), "free": False}
+                    noise = _noise_floor(structure.process_noise) if method == "fem" else None
+                    problem = build_problem(fem_model, est, table, process_noise=noise)
+                    e = spec.estimation
+                    if method == "fem":
+                        res = filter_error_linear(problem, FEMOptions(max_iterations=e.max_iterations,
+                                                                      tolerance=e.tolerance))
+                    else:
+                        res = output_error(problem, OEMOptions(max_iterations=max(e.max_iterations, 30),
+                                                               tolerance=e.tolerance))
+        except (ToolkitError, ArithmeticError, np.linalg.LinAlgError) as exc:
+            out[method] = f"estimation failed ({type(exc).__name__}: {exc})"
+            continue
+        if not math.isfinite(res.cost):  # as experiment.identify: kept, marked not converged
+            res = replace(res, converged=False, stop_reason=f"cost is not finite ({res.stop_reason})")
+        out[method] = res
+    return out
