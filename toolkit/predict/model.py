@@ -235,8 +235,8 @@ def predict(geometry: Geometry | str, speed_mps: float, altitude_m: float, *, we
 
     # --- lateral-directional
     alpha_w = alpha_b + g.wing_incidence  # root-chord angle of attack
-    # lifting-line solutions at the flight Mach number: Prandtl-Glauert section slope c_lα/β (the compressible
-    # lifting line of a straight wing, the same scaling as the Helmbold slope above; Anderson 5th ed. §11.4)
+    # lifting-line solutions at the flight Mach number: Prandtl-Glauert section slope c_lα/β (Anderson 5th ed.
+    # §11.4); for a straight wing this reproduces the compressible scaling of the Helmbold slope above
     beta_pg = math.sqrt(1.0 - mach**2)
     w_c = w.with_section_slope(w.cl_alpha_section / beta_pg)
     base = ll.solve(w_c, lambda y: alpha_w - g.wing_alpha0 + g.wing_twist * np.abs(y) / (w.span / 2.0))
