@@ -214,3 +214,11 @@ def test_through_log_keeps_the_record_grid_and_channels(record) -> None:
     # the grid ends at the last 10 Hz sample (up to 4 record samples early); θ (0.45 rad/s, 0.04 rad) is smooth
     # enough that linear interpolation between 10 Hz samples stays far inside 0.01 rad
     assert tl.n == pytest.approx(record.n, abs=5) and np.abs(tl["theta"] - record["theta"][: tl.n]).max() < 0.01
+
+
+def test_each_channel_states_the_rate_it_was_logged_at(exported) -> None:
+    # default export rates (toolkit/io/dfwrite.py RATES_HZ): IMU 50, ATT/XKF/RCOU/AETR/CTUN 25, ARSP/BARO 10 Hz;
+    # a channel takes its slowest source (V = ARSP × CTUN.E2T: 10 Hz; β from XKF1/XKF2 and ATT: 25 Hz)
+    rates = ingest(exported[0], "trainer").meta["channel_rates_hz"]
+    want = {"p": 50.0, "az": 50.0, "phi": 25.0, "beta": 25.0, "da": 25.0, "V": 10.0, "qbar": 10.0, "h": 10.0}
+    assert {k: rates[k] for k in want} == pytest.approx(want, rel=1e-3)

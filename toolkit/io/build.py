@@ -22,6 +22,7 @@ or with ``input_source="aetr"`` AETR demands through ArduPilot's forward map and
 from __future__ import annotations
 
 import math
+import re
 import warnings
 from typing import Any
 
@@ -158,6 +159,7 @@ def to_timehistory(log: LogData, servos: ServoSet | None = None, rate_hz: float 
                                 "at least 2 samples per grid step is first averaged over one step, centred); "
                                 "zero-order hold for RCOU, RCIN and AETR"},
         "sources": src, "rates_hz": {k: round(s.rate_hz, 3) for k, s in log.streams.items() if s.n > 1},
+        "channel_rates_hz": channel_rates(log, src),
         "lost": [sp.describe() for sp in log.lost], "log_notes": list(log.notes),
     }
     if servos is not None:
@@ -169,6 +171,20 @@ def to_timehistory(log: LogData, servos: ServoSet | None = None, rate_hz: float 
     if window is not None:
         meta["window_s"] = [float(window[0]), float(window[1])]
     return TimeHistory(t, ch, units, meta)
+
+
+def channel_rates(log: LogData, sources: dict[str, str]) -> dict[str, float]:
+    """Per channel, the logged rate [Hz] of the slowest message behind it (e.g. V from ARSP at 10 Hz on a
+    100 Hz grid): between those instants the grid value is interpolated or held, not measured."""
+    names = sorted((n for n, s in log.streams.items() if s.n > 1), key=len, reverse=True)
+    out: dict[str, float] = {}
+    for ch, text in sources.items():
+        found = [n for n in names if any(re.search(rf"(?<![\w\[]){re.escape(k)}(?![\w\[])", text)
+                                         for k in (n, n.removesuffix("[0]")))]  # "BARO.Alt" is BARO[0]
+        rates = [log.streams[n].rate_hz for n in found]
+        if rates:
+            out[ch] = round(min(rates), 3)
+    return out
 
 
 def _altitude(log: LogData, baro: Stream | None, t: np.ndarray, where: str) -> tuple[np.ndarray, str] | None:

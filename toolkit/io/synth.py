@@ -7,9 +7,10 @@ aircraft's servo calibration, and ArduPilot's normalised surface demands (AETR).
 
 Assumptions, written into docs/logs.md: the wind is the steady ``meta["wind_ned_mps"]`` (default calm) plus the
 horizontal part of the record's gusts (``ug vg wg``, body axes) when present, and the EKF estimates it exactly
-(XKF2 VWN/VWE); the inertial velocity is air-relative + that wind (the vertical gust is left out, because
-XKF2 logs no vertical wind, so α and β reconstruct exactly); the home/EKF origin is at ``meta["origin"]``
-(lat, lon deg) and at the first altitude rounded to 1 cm.
+(XKF2 VWN/VWE); EAS2TAS is smooth (the record's q̄/½V² as a quadratic in h, ``air_density``) and EAS = V/EAS2TAS,
+so V round-trips exactly and q̄ comes back as ½ρV²; the inertial velocity is air-relative + that wind (the
+vertical gust is left out, because XKF2 logs no vertical wind, so α and β reconstruct exactly); the home/EKF
+origin is at ``meta["origin"]`` (lat, lon deg) and at the first altitude rounded to 1 cm.
 """
 
 from __future__ import annotations
@@ -60,9 +61,8 @@ def flight_from_record(th: TimeHistory, servos: ServoSet | None) -> Flight:
     phi, theta, psi = th["phi"], th["theta"], th["psi"]
     V, h = th["V"], th["h"]
     rho_isa = airdata.density(airdata.isa_pressure(h), airdata.isa_temperature(h))
-    qbar = th["qbar"] if "qbar" in th else 0.5 * rho_isa * V * V
-    eas = np.sqrt(2.0 * np.maximum(qbar, 0.0) / airdata.RHO0)
-    e2t = np.where(eas > 0.1, V / np.maximum(eas, 1e-9), np.sqrt(airdata.RHO0 / rho_isa))
+    e2t = np.sqrt(airdata.RHO0 / air_density(th, rho_isa))  # smooth, like ArduPilot's EAS2TAS
+    eas = V / e2t  # so that ARSP.Airspeed × CTUN.E2T is the record's V at every logged instant
     alpha = th["alpha"] if "alpha" in th else np.zeros_like(V)
     beta = th["beta"] if "beta" in th else np.zeros_like(V)
     u, v, w = airdata.body_velocity(V, alpha, beta)
@@ -123,6 +123,29 @@ def flight_from_record(th: TimeHistory, servos: ServoSet | None) -> Flight:
             and 1 <= int(n[5:]) <= 14}  # e.g. the test card's trigger switch
     return Flight(np.round(t * 1e6).astype(np.int64), vals, pwm, norm, params, (lat0, lon0, alt0), wind, sysid,
                   rcin)
+
+
+def air_density(th: TimeHistory, rho_isa: np.ndarray) -> np.ndarray:
+    """The air density behind the exported EAS2TAS [kg/m³]: the record's own 2·q̄/V² as a quadratic in h.
+
+    ArduPilot derives EAS2TAS from static pressure and temperature: a smooth function of altitude. A record
+    with separately measured V and q̄ (an air-data boom) has independent noise on the two, which one pitot
+    cannot reproduce; the fit keeps the density the record implies and drops the noise, so V round-trips
+    exactly and q̄ comes back as ½ρV². For a simulator's own record (q̄ = ½ρ(h)V²) the quadratic in h is
+    exact to ~1e-10 over a maneuver's altitude range. Without q̄ (or with V < 1 m/s) the ISA density.
+    """
+    if "qbar" not in th:
+        return rho_isa
+    V, h = th["V"], th["h"]
+    ok = np.abs(V) > 1.0
+    if np.count_nonzero(ok) < 3:
+        return rho_isa
+    rho = 2.0 * th["qbar"][ok] / (V[ok] * V[ok])
+    span = float(np.ptp(h))
+    x = (h - float(np.mean(h))) / max(span, 1.0)
+    coef = np.polyfit(x[ok], rho, 2 if span > 1e-3 else 0)
+    fit = np.polyval(coef, x)
+    return fit if np.all(np.isfinite(fit)) and np.all(fit > 0) else rho_isa
 
 
 def _integrate(t: np.ndarray, v: np.ndarray) -> np.ndarray:
