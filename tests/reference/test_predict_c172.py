@@ -9,7 +9,8 @@ within a factor 2 (Clbeta, Cnbeta, CYbeta, Cnr, Clr, Cndr).
 Derivatives outside their band are marked xfail(strict) with the reason, so the table stays honest: if a
 change brings one inside, the test turns red until the mark is removed. The c172p geometry's own c.g. is the JSBSim
 model's loaded c.g. (0.2316 c-bar); this comparison evaluates it at Roskam's cruise condition and c.g. (0.264 c-bar).
-Clp and Clda are inside since the DATCOM lifting-surface charts replaced the lifting line (Clp within 3 % of AVL);
+Clp and Clda are inside since the DATCOM lifting-surface charts replaced the lifting line (on this wing AVL gives
+Clp -0.483 and, at our tau, Clda 0.282: chart 2 % and 7 % from it, the lifting line 13 % and 12 %);
 Cnbeta since the DATCOM 5.2.3.1 fuselage term (K_N, K_Rl) replaced Raymer's: its margin (0.57 of Roskam's, the
 band ends at 0.5) depends on the reading of the K_Rl chart (docs/prediction.md).
 """
