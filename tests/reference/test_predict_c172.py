@@ -40,16 +40,18 @@ OUTSIDE = {
                "+0.19); the JSBSim truth about its own c.g. is -1.92 (prediction there -1.63). Roskam's own CLq "
                "3.9, CLadot 1.7 and Cmq -12.4 give a tail term of -1.10 (eta V_H CLalpha_h 1.95, deps/dalpha "
                "0.44, arm 3.18 c-bar); its Cmalpha -0.613 then needs +0.43 from fuselage, nacelle and propeller, "
-               "2.3x the Multhopp body term: power effects (propeller normal force), not in this method",
+               "2.3x the Multhopp body term: power effects (propeller normal force), not in this method. AVL on this "
+               "wing and tail (no body): -1.60, ours without the body term -1.65",
     "Cmq": "predicted -18.0 (+45 %) = 1.1 x 2 eta V_H CLalpha_h l_h/c (Nelson's +10 % for the wing-body): eta "
            "V_H CLalpha_h is 2.55 (eta 1.0 by the DATCOM 4.4.1 wake method for the low tail, 40.2 ft^2 gross "
            "tail, Helmbold 3.44 /rad) while Roskam's CLq 3.9 = 2 eta V_H CLalpha_h implies 1.95 and its Cmq is "
-           "exactly -2 x 1.95 x 3.18: a tail 0.77x ours (1.31 x 1.1 = 1.44). AVL on the same tail -13.4",
+           "exactly -2 x 1.95 x 3.18: a tail 0.77x ours (1.31 x 1.1 = 1.44). AVL on this wing and tail: -17.4",
     "Cmde": "predicted -1.58 (+41 %): tau 0.72 (DATCOM 6.1.1.1) x span 0.865 (AVL: K_b 0.84 x 3-D flap ratio "
             "1.03 on this tail, the same 0.87) x the tail of Cmq. Roskam's CLde 0.43 with its tail "
             "(eta S_h/S CLalpha_h 0.613) means tau x span 0.70; its Cmde/CLde puts the elevator 2.61 c-bar behind "
             "the c.g. against 3.18 from its own Cmq/CLq, so the set is inconsistent: 1.31 (tail) x 1.22 (arm) x "
-            "0.89 (tau) = 1.41. The other transcription, -1.369, is consistent with the 3.18 arm (ours 1.16x)",
+            "0.89 (tau) = 1.41. The other transcription, -1.369, is consistent with the 3.18 arm (ours 1.16x). AVL "
+            "on this wing and tail, at our tau: CLde 0.49, Cmde -1.56",
 }
 
 
