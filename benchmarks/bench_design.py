@@ -2,10 +2,21 @@
 
 Measures runs per minute of 30 s maneuvers estimated with filter error, on 1 and 2 local worker processes, and
 prints the projected time of 100 runs (target ≤ 2 min on 2 cores) and the speed-up from 1 to 2 workers.
-Plants: the numpy short-period plant (``toolkit.design.plants.LinearShortPeriod``) with process noise
-(``SYSID_BENCH_RUNS`` runs per measurement, default 48: enough to amortise the workers' start-up), and the
-JSBSim trainer through its study spec (``toolkit.design.study_plant``: JSBSim, the study's sensors, equation-error
-start, nonlinear filter error; ``SYSID_BENCH_TRAINER_RUNS``, default 4; 0 skips it).
+Plants:
+
+- the numpy short-period plant (``toolkit.design.plants.LinearShortPeriod``) with process noise
+  (``SYSID_BENCH_RUNS`` runs per measurement, default 48: enough to amortise the workers' start-up);
+- the JSBSim trainer through its study spec (``toolkit.design.study_plant``), moderate turbulence, fti sensors,
+  JSBSim at ``FAST_FLIGHT`` (docs/inputs.md "Monte Carlo speed": integration bias ≤ 0.4 % measured), equation-error
+  start, then
+  (a) the study's nonlinear filter error (the default estimator; ``SYSID_BENCH_TRAINER_RUNS``, default 2: one run
+      costs 10-20 s), and
+  (b) the linearised structure with the linear filter error (``estimator = "linearised"``;
+      ``SYSID_BENCH_LINEAR_RUNS``, default 24).
+  0 runs skips a case. A one-run stage breakdown (flight, sensors, start values, filter error) comes first.
+
+Workers are started fresh for every measurement (their start-up: imports, trim, truth, prediction, designs ≈ 3 s,
+is part of the figure, as it is for a user's study).
 """
 
 from __future__ import annotations
@@ -18,6 +29,7 @@ from toolkit.design.compare import compare, config_from_mapping
 from toolkit.paths import project_root
 
 TARGET_S_PER_100 = 120.0  # issue 4: 100 runs of a 30 s maneuver with FE in ≤ 2 min on 2 cores
+FAST_FLIGHT = {"integration_hz": 1000.0, "integrators": {"rate/rotational": "ab2"}}
 
 STUDY = {
     "plant": {"type": "linear_short_period", "turbulence_std_deg": [0.3, 0.6]},
@@ -25,13 +37,14 @@ STUDY = {
     "record_s": 30.0, "dt_s": 0.02, "reference_peak_deg": 3.0, "methods": ["fem"], "seed": 99,
 }
 
-
+_TRAINER_PLANT = {"type": "study", "spec": str(project_root() / "maneuvers" / "trainer.toml"),
+                  "model": "longitudinal", "turbulence": "moderate", **FAST_FLIGHT}
 TRAINER = {
-    "plant": {"type": "study", "spec": str(project_root() / "maneuvers" / "trainer.toml"), "model": "longitudinal",
-              "turbulence": "moderate"},
+    "plant": _TRAINER_PLANT,
     "designs": [{"name": "3211", "kind": "3211"}],
     "record_s": 30.0, "dt_s": 0.01, "reference_peak_deg": 3.0, "methods": ["fem"], "seed": 99,
 }
+TRAINER_LINEAR = {**TRAINER, "plant": {**_TRAINER_PLANT, "estimator": "linearised"}}
 
 
 def _measure(runs: int, workers: int, study: dict = STUDY) -> float:
@@ -42,8 +55,43 @@ def _measure(runs: int, workers: int, study: dict = STUDY) -> float:
         elapsed = time.perf_counter() - t0
     first = next(iter(res["designs"][0]["parameters"].values()))["fem"]
     print(f"   ({workers} worker(s): FE gave an estimate in {first['runs_used']} of {runs} runs, "
-          f"converged in {first['runs_converged']})")
+          f"converged in {first['runs_converged']}; estimator {res['monte_carlo'].get('estimators', {})})")
     return elapsed
+
+
+def _report(label: str, runs: int, t1: float, t2: float) -> None:
+    for w, t in ((1, t1), (2, t2)):
+        print(f"   {label}: {runs} runs on {w} worker(s) in {t:.1f} s = {60 * runs / t:.1f} runs/min; "
+              f"100 runs ≈ {100 * t / runs:.0f} s")
+    proj = 100 * t2 / runs
+    print(f"   {label}: speed-up 1 -> 2 workers {t1 / t2:.2f}x (2 cores, load {os.getloadavg()[0]:.1f}); "
+          f"target 100 runs ≤ {TARGET_S_PER_100:.0f} s -> {'met' if proj <= TARGET_S_PER_100 else 'NOT met'} "
+          f"({proj:.0f} s)")
+
+
+def _stages(study: dict, label: str) -> None:
+    """CPU seconds of one trainer run by stage (in this process, after a warm-up run)."""
+    from toolkit.design.compare import _design_key, _padded_input, _raw_design
+    from toolkit.design.runner import run_seed
+    from toolkit.design.study_flight import fly, identify
+    from toolkit.design.study_plant import StudyPlant
+
+    cfg = config_from_mapping({**study, "runs": 1})
+    plant = StudyPlant.from_mapping(cfg.plant, cfg.dt)
+    u = _padded_input(_raw_design(_design_key(cfg, 0)), plant, round(cfg.record_s / cfg.dt) + 1) * 1.0
+    plant.run(u, run_seed(cfg.seed, 0), ("fem",))  # warm-up (caches, imports)
+    run_spec, ctx = plant._run_spec(u, ("fem",))
+    c0 = time.process_time()
+    rec = fly(run_spec, ctx, run_seed(cfg.seed, 1), plant.settings)
+    c1 = time.process_time()
+    structure = plant._structure(rec.measured.names)
+    lin = plant._linearised(rec.measured.names) if plant.estimator == "linearised" else None
+    res = identify(run_spec, ctx, rec, ("fem",), structure, None if lin is None else lin.model,
+                   None if lin is None else lin.held)["fem"]
+    c2 = time.process_time()
+    it = getattr(res, "iterations", 0)
+    print(f"   {label}, one run (CPU): JSBSim + sensors + alignment {c1 - c0:.2f} s, start values + filter error "
+          f"{c2 - c1:.2f} s ({it} iterations, {(c2 - c1) / max(it, 1):.2f} s each)")
 
 
 def main() -> None:
@@ -51,24 +99,18 @@ def main() -> None:
     _measure(2, 0)  # warm the design cache and imports
     t1 = _measure(runs, 1)
     t2 = _measure(runs, 2)
-    for w, t in ((1, t1), (2, t2)):
-        print(f"   short-period plant, 30 s at 50 Hz, FE: {runs} runs on {w} worker(s) in {t:.1f} s "
-              f"= {60 * runs / t:.1f} runs/min; 100 runs ≈ {100 * t / runs:.0f} s")
-    print(f"   speed-up 1 -> 2 workers: {t1 / t2:.2f}x (2 cores, load {os.getloadavg()[0]:.1f})")
-    proj = 100 * t2 / runs
-    verdict = "met" if proj <= TARGET_S_PER_100 else "NOT met"
-    print(f"   target: 100 runs in ≤ {TARGET_S_PER_100:.0f} s on 2 cores -> {verdict} ({proj:.0f} s)")
-    truns = int(os.environ.get("SYSID_BENCH_TRAINER_RUNS", "4"))
-    if truns <= 0:
-        return
-    _measure(1, 0, TRAINER)  # trim, truth, prediction and the design in this process
-    t1 = _measure(truns, 1, TRAINER)
-    t2 = _measure(truns, 2, TRAINER)
-    for w, t in ((1, t1), (2, t2)):
-        print(f"   JSBSim trainer, 30 s at 100 Hz, moderate turbulence, nonlinear FE: {truns} runs on {w} worker(s) "
-              f"in {t:.1f} s = {60 * truns / t:.1f} runs/min; 100 runs ≈ {100 * t / truns:.0f} s")
-    print(f"   trainer speed-up 1 -> 2 workers: {t1 / t2:.2f}x; target 100 runs ≤ {TARGET_S_PER_100:.0f} s -> "
-          f"{'met' if 100 * t2 / truns <= TARGET_S_PER_100 else 'NOT met'}")
+    _report("short-period plant, 30 s at 50 Hz, FE", runs, t1, t2)
+    cases = (("JSBSim trainer 30 s, moderate turbulence, nonlinear FE (default)", TRAINER,
+              int(os.environ.get("SYSID_BENCH_TRAINER_RUNS", "2"))),
+             ("JSBSim trainer 30 s, moderate turbulence, linearised model + linear FE", TRAINER_LINEAR,
+              int(os.environ.get("SYSID_BENCH_LINEAR_RUNS", "24"))))
+    for label, study, n in cases:
+        if n <= 0:
+            continue
+        _stages(study, label)
+        t1 = _measure(n, 1, study)
+        t2 = _measure(n, 2, study)
+        _report(label, n, t1, t2)
 
 
 if __name__ == "__main__":

@@ -287,6 +287,12 @@ def monte_carlo_task(params: Mapping[str, Any], seed: np.random.SeedSequence) ->
 
 
 # ---------------------------------------------------------------------- statistics and ranking
+def _estimators(results: Sequence[Mapping], methods: Sequence[str]) -> dict[str, list[str]]:
+    """Which estimator produced each method's numbers (e.g. fem -> ["fem-linear"] with a linearised plant)."""
+    return {m: sorted({str(r[m].get("estimator", m)) for r in results if m in r and "error" not in r[m]})
+            for m in methods}
+
+
 def _stats(values: Sequence[float], truth: float) -> dict[str, float | None]:
     if not values:
         return {"mean": None, "bias": None, "std": None, "rmse": None}
@@ -342,7 +348,8 @@ def compare(cfg: CompareConfig, run_dir: str | Path | None = None, *, scheduler:
         for i, p in enumerate(prepared):
             mc[p.design.name] = [r["result"] for r in summary.results[i * cfg.runs:(i + 1) * cfg.runs]]
         run_info = {"run_dir": str(run_dir), "computed": len(summary.computed), "skipped": len(summary.skipped),
-                    "elapsed_s": summary.elapsed_s, "workers": summary.workers}
+                    "elapsed_s": summary.elapsed_s, "workers": summary.workers,
+                    "estimators": _estimators([r["result"] for r in summary.results], cfg.methods)}
         write_manifest(Path(run_dir) / f"manifest_{cfg.normalization}.json", build_manifest(
             seeds={"master": cfg.seed, "per_run": "SeedSequence(master, spawn_key=(k,)), k = run index"},
             spec_sha256=spec_hash(cfg.run_json()),

@@ -151,9 +151,9 @@ class StudyPlant:
     def _structure(self, measured: Sequence[str]) -> Any:
         return _structure(self.spec_path, self.model, self.rate_hz, self.turbulence, tuple(measured))
 
-    def _linearised(self) -> Any:
-        return _linearised(self.spec_path, self.model, self.rate_hz, self.turbulence, self._measured_names(),
-                           self.held)
+    def _linearised(self, measured: Sequence[str] | None = None) -> Any:
+        names = self._measured_names() if measured is None else tuple(measured)
+        return _linearised(self.spec_path, self.model, self.rate_hz, self.turbulence, names, self.held)
 
     def parameter_names(self) -> tuple[str, ...]:
         """The structure's free parameters that the simulator truth knows (those it holds fixed are not estimated;
@@ -247,7 +247,7 @@ class StudyPlant:
         except ToolkitError as exc:
             return {m: {"error": f"{type(exc).__name__}: {exc}"} for m in methods}
         structure = self._structure(rec.measured.names)
-        lin = self._linearised() if self.estimator == "linearised" else None
+        lin = self._linearised(rec.measured.names) if self.estimator == "linearised" else None
         res = identify(run_spec, ctx, rec, methods, structure, None if lin is None else lin.model,
                        None if lin is None else lin.held)
         out: dict[str, Any] = {}

@@ -1,0 +1,123 @@
+"""Monte Carlo flights of the study plant (toolkit.design.study_flight) and its speed options: the same records as
+the study at its own rate, JSBSim integrator choice, option checking, the linearised estimator; the vectorised
+anti-alias filter against its reference recursion."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from toolkit.errors import InputError
+from toolkit.sensors import lowpass, lowpass_reference
+
+ROOT = Path(__file__).resolve().parents[2]
+SPEC = str(ROOT / "maneuvers" / "trainer.toml")
+# lfilter (transposed direct form II) vs the direct-form-I loop: the same filter, rounding differs only
+LOWPASS_RTOL = 1e-13
+# Rotational rates by AB2 instead of Euler at 500 Hz: the α error against a 9600 Hz reference halves (measured
+# 0.48); 0.7 leaves room without accepting "no effect".
+AB2_ERROR_RATIO = 0.7
+
+
+def test_lowpass_equals_its_reference_recursion() -> None:
+    rng = np.random.default_rng(4)
+    x = 17.9 + np.cumsum(rng.normal(size=5000)) * 0.01
+    ref = lowpass_reference(x, 30.0, 500.0)
+    np.testing.assert_allclose(lowpass(x, 30.0, 500.0), ref, rtol=LOWPASS_RTOL, atol=0.0)
+    assert lowpass(np.array([]), 30.0, 500.0).size == 0
+
+
+def _plant(**extra: object):
+    from toolkit.design.study_plant import StudyPlant
+
+    return StudyPlant.from_mapping({"type": "study", "spec": SPEC, "model": "longitudinal", **extra}, 0.01)
+
+
+def _doublet(n: int = 601) -> np.ndarray:
+    u = np.zeros((n, 1))
+    u[100:125, 0], u[125:150, 0] = math.radians(3.0), -math.radians(3.0)
+    return u
+
+
+@pytest.mark.jsbsim
+def test_fly_at_the_study_rate_is_the_studys_own_record() -> None:
+    pytest.importorskip("jsbsim")
+    from toolkit import experiment as ex
+    from toolkit.design.runner import run_seed
+    from toolkit.design.study_flight import FlightSettings, fly
+
+    plant = _plant(turbulence="light")
+    run_spec, ctx = plant._run_spec(_doublet(), ("fem",))
+    a = fly(run_spec, ctx, run_seed(7, 2), FlightSettings())
+    b = ex.fly(run_spec, ctx, run_seed(7, 2))["mc"]
+    assert a.seeds == b.seeds
+    for part in ("true", "measured", "aligned"):
+        A, B = getattr(a, part), getattr(b, part)
+        assert A.names == B.names and np.array_equal(A.time, B.time)
+        assert all(np.array_equal(A[n], B[n]) for n in A.names), part
+    assert a.true.meta["rate_hz"] == 4800.0
+
+
+@pytest.mark.jsbsim
+def test_jsbsim_integrator_option() -> None:
+    pytest.importorskip("jsbsim")
+    from toolkit.simulate import simulate, trim
+    from toolkit.timehistory import TimeHistory
+
+    tp = trim("trainer", 17.9, 100.0, parameters={"fcs/servo/enabled": 1.0})
+    t = np.arange(401) * 0.01
+    u = np.zeros(401)
+    u[50:80], u[80:110] = 0.05, -0.05
+    inp = TimeHistory(t, {"de": u}, {"de": "rad"}, {})
+    ref = simulate(tp, inp, 4.0, rate_hz=9600.0, record_hz=100.0)
+    euler = simulate(tp, inp, 4.0, rate_hz=500.0, record_hz=100.0)
+    ab2 = simulate(tp, inp, 4.0, rate_hz=500.0, record_hz=100.0, integrators={"rate/rotational": "ab2"})
+    err = [float(np.sqrt(np.mean((r["alpha"] - ref["alpha"]) ** 2))) for r in (euler, ab2)]
+    assert err[1] < AB2_ERROR_RATIO * err[0], err
+    assert ab2.meta["integrators"] == {"rate/rotational": "ab2"} and "integrators" not in euler.meta
+    with pytest.raises(InputError, match="integrator kind 'rate/angular'"):
+        simulate(tp, inp, 1.0, rate_hz=500.0, integrators={"rate/angular": "ab2"})
+    with pytest.raises(InputError, match="integrator 'rk4' for rate/rotational"):
+        simulate(tp, inp, 1.0, rate_hz=500.0, integrators={"rate/rotational": "rk4"})
+
+
+@pytest.mark.jsbsim
+def test_plant_options_are_checked() -> None:
+    pytest.importorskip("jsbsim")
+    with pytest.raises(InputError, match="estimator 'fast'"):
+        _plant(estimator="fast")
+    with pytest.raises(InputError, match="held 'guess'"):
+        _plant(held="guess")
+    with pytest.raises(InputError, match="integration_hz 450 must be a multiple of the sensor rate 100"):
+        _plant(integration_hz=450)
+    with pytest.raises(InputError, match="integrator 'rk4'"):
+        _plant(integrators={"rate/rotational": "rk4"})
+    with pytest.raises(InputError, match="unknown key"):
+        _plant(integration_rate=500)
+
+
+@pytest.mark.jsbsim
+def test_linearised_estimator_runs_and_says_so() -> None:
+    """The fast option: JSBSim at 500 Hz (AB2), the structure linearised about the trim, linear filter error; the
+    run reports the estimator, the held α̇ derivatives are not estimated."""
+    pytest.importorskip("jsbsim")
+    from toolkit.design.runner import run_seed
+
+    plant = _plant(turbulence="light", estimator="linearised", integration_hz=500,
+                   integrators={"rate/rotational": "ab2"})
+    names = plant.parameter_names()
+    assert {"CLalpha", "Cmalpha", "Cmq", "Cmde"} <= set(names)
+    assert not {"CLadot", "Cmadot", "CDalpha2"} & set(names)
+    out = plant.run(_doublet(1001), run_seed(3, 0), ("fem", "oem"))
+    assert out["fem"]["estimator"] == "fem-linear" and out["oem"]["estimator"] == "oem"
+    for m in ("fem", "oem"):
+        assert set(names) <= set(out[m]["values"]) and all(np.isfinite(v) for v in out[m]["values"].values())
+    # the flight ran at the requested rate (no trace of the study's 4800 Hz)
+    run_spec, ctx = plant._run_spec(_doublet(1001), ("fem",))
+    from toolkit.design.study_flight import fly
+
+    rec = fly(run_spec, ctx, run_seed(3, 0), plant.settings)
+    assert rec.true.meta["rate_hz"] == 500.0 and rec.true.meta["integrators"] == {"rate/rotational": "ab2"}
