@@ -4,6 +4,7 @@ anti-alias filter against its reference recursion."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -97,6 +98,10 @@ def test_plant_options_are_checked() -> None:
         _plant(integrators={"rate/rotational": "rk4"})
     with pytest.raises(InputError, match="unknown key"):
         _plant(integration_rate=500)
+    with pytest.raises(InputError, match="oem_start 'prediction'"):
+        _plant(oem_start="prediction")
+    with pytest.raises(InputError, match="oem_iterations must be a positive integer"):
+        _plant(oem_iterations=0)
 
 
 @pytest.mark.jsbsim
@@ -113,6 +118,10 @@ def test_linearised_estimator_runs_and_says_so() -> None:
     assert not {"CLadot", "Cmadot", "CDalpha2"} & set(names)
     out = plant.run(_doublet(1001), run_seed(3, 0), ("fem", "oem"))
     assert out["fem"]["estimator"] == "fem-linear" and out["oem"]["estimator"] == "oem"
+    # output error from the truth × 0.9 with at most 3 iterations: the contrast run stays short
+    quick = dataclasses.replace(plant, oem_start="truth", oem_iterations=3).run(_doublet(1001), run_seed(3, 0),
+                                                                                ("oem",))
+    assert quick["oem"]["iterations"] <= 3
     for m in ("fem", "oem"):
         assert set(names) <= set(out[m]["values"]) and all(np.isfinite(v) for v in out[m]["values"].values())
     # the flight ran at the requested rate (no trace of the study's 4800 Hz)

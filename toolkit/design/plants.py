@@ -76,7 +76,7 @@ def estimate(method: str, problem: Problem) -> dict[str, Any]:
     return {"values": {n: float(v) for n, v, k in zip(res.names, res.values, res.kinds, strict=True) if k != "x0"},
             "std": {n: float(v) for n, v, k in zip(res.names, res.std, res.kinds, strict=True) if k != "x0"},
             "converged": bool(res.converged), "iterations": int(res.iterations),
-            "warnings": len([w for w in caught if issubclass(w.category, ToolkitWarning)])}
+            "warnings": len([w for w in caught if issubclass(w.category, ToolkitWarning)]), "estimator": res.method}
 
 BOOK_SHORT_PERIOD = {"Zalpha": -0.867, "Malpha": -3.49, "Mq": -2.04, "Zde": -0.11, "Mde": -5.09}
 

@@ -89,17 +89,39 @@ def fly(spec: Any, ctx: Any, seed: int | np.random.SeedSequence, settings: Fligh
     return ex.FlightRecord(m.name, true, measured, {"turbulence": jsb_seed}, aligned)
 
 
-def identify(spec: Any, ctx: Any, record: Any, methods: Sequence[str], structure: Any,
-             fem_model: Any = None, held: Mapping[str, float] | None = None) -> dict[str, Any]:
+@dataclass(frozen=True)
+class EstimationSettings:
+    """How a Monte Carlo run estimates. FE always starts from the study's equation-error values. Output error, the
+    contrast, may start from the truth × ``oem_start_factor`` (``oem_start = "truth"``) with at most
+    ``oem_iterations`` iterations (None: the study's max(max_iterations, 30)): its bias in turbulence is what the
+    comparison shows, not its convergence from a poor start."""
+
+    oem_start: str = "eem"  # "eem" | "truth"
+    oem_start_factor: float = 0.9
+    oem_iterations: int | None = None
+
+
+def identify(spec: Any, ctx: Any, record: Any, methods: Sequence[str], structure: Any, model: Any = None,
+             settings: EstimationSettings | None = None, truth: Mapping[str, float] | None = None) -> dict[str, Any]:
     """Equation-error start values, then each method on the one model: {method: EstimationResult | error text}.
 
-    ``fem_model``: a linear model (``toolkit.design.linearised``) estimated by the linear filter error instead of
-    the structure's nonlinear filter error (output error then uses it too); ``held`` its parameters held fixed.
+    ``model``: the model to estimate (default ``structure.model``, the study's; a linear one from
+    ``toolkit.design.linearised`` is estimated by the linear filter error). With the defaults this is
+    ``experiment.identify`` for the one model, without its validation report.
     """
     from toolkit import experiment as ex
     from toolkit.errors import ToolkitError
-    from toolkit.estimation import FEMOptions, OEMOptions, build_problem, filter_error_linear, output_error
+    from toolkit.estimation import (
+        FEMOptions,
+        OEMOptions,
+        build_problem,
+        filter_error,
+        filter_error_linear,
+        output_error,
+    )
 
+    opt = settings or EstimationSettings()
+    m = structure.model if model is None else model
     model_spec = spec.models[0]
     trim = ctx.trims[spec.maneuver(model_spec.maneuvers[0]).condition]
     notes: list[str] = []
@@ -107,29 +129,29 @@ def identify(spec: Any, ctx: Any, record: Any, methods: Sequence[str], structure
     try:
         est = [ex._segment(structure, record, trim)]
     except ToolkitError as exc:
-        return {m: f"{type(exc).__name__}: {exc}" for m in methods}
+        return {k: f"{type(exc).__name__}: {exc}" for k in methods}
     starts = ex.start_values(structure, est, ctx, spec, notes)
+    e = spec.estimation
     for method in methods:
+        s = dict(starts)
+        if method == "oem" and opt.oem_start == "truth":
+            if truth is None:
+                raise InputError("oem_start = 'truth' needs the truth")
+            s.update({n: opt.oem_start_factor * float(v) for n, v in truth.items() if n in s})
+        table = structure.parameter_table(s, ctx.prediction)
+        table = {n: table[n] for n in m.parameters}
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                if fem_model is None:
-                    res, _ = ex._estimate(structure, est, starts, method, spec, notes, ctx.prediction)
+                if method == "fem":
+                    noise = structure.process_noise if m.linear is None else _noise_floor(structure.process_noise)
+                    problem = build_problem(m, est, table, process_noise=noise)
+                    fe = filter_error if m.linear is None else filter_error_linear
+                    res = fe(problem, FEMOptions(max_iterations=e.max_iterations, tolerance=e.tolerance))
                 else:
-                    table = structure.parameter_table(starts, ctx.prediction)
-                    table = {n: table[n] for n in fem_model.parameters}
-                    for n, v in (held or {}).items():
-                        if n in table:
-                            table[n] = {"start": float(v), "free": False}
-                    noise = _noise_floor(structure.process_noise) if method == "fem" else None
-                    problem = build_problem(fem_model, est, table, process_noise=noise)
-                    e = spec.estimation
-                    if method == "fem":
-                        res = filter_error_linear(problem, FEMOptions(max_iterations=e.max_iterations,
-                                                                      tolerance=e.tolerance))
-                    else:
-                        res = output_error(problem, OEMOptions(max_iterations=max(e.max_iterations, 30),
-                                                               tolerance=e.tolerance))
+                    problem = build_problem(m, est, table)
+                    its = opt.oem_iterations if opt.oem_iterations is not None else max(e.max_iterations, 30)
+                    res = output_error(problem, OEMOptions(max_iterations=its, tolerance=e.tolerance))
         except (ToolkitError, ArithmeticError, np.linalg.LinAlgError) as exc:
             out[method] = f"estimation failed ({type(exc).__name__}: {exc})"
             continue

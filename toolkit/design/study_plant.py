@@ -37,6 +37,7 @@ SURFACE_CHANNEL = {"elevator": "de", "aileron": "da", "rudder": "dr"}
 TURBULENCE_LEVELS = ("none", "light", "moderate", "severe")
 MODEL_MODE = {"elevator": "short_period", "aileron": "roll", "rudder": "dutch_roll"}
 ESTIMATORS = ("nonlinear", "linearised")
+OEM_STARTS = ("eem", "truth")
 HELD_SOURCES = ("prediction", "truth")
 # Parameters that enter the linearised lon_nonlinear structure non-affinely (they multiply other parameters through
 # α̇): held at the prediction (the structure's a priori value) or the truth in the linearised estimator.
@@ -80,6 +81,9 @@ class StudyPlant:
     integrators: tuple[tuple[str, str], ...] = ()  # JSBSim integrators ((kind, method), ...)
     estimator: str = "nonlinear"  # "nonlinear": the study's filter error; "linearised": linear FE about trim
     held: str = "prediction"  # linearised: where the non-affine parameters are held (prediction | truth)
+    oem_start: str = "eem"  # output error from the study's equation-error start, or from "truth" × oem_start_factor
+    oem_start_factor: float = 0.9
+    oem_iterations: int | None = None  # None: the study's max(max_iterations, 30)
 
     @classmethod
     def from_mapping(cls, spec: Mapping[str, Any], dt: float) -> StudyPlant:
@@ -110,13 +114,24 @@ class StudyPlant:
         held = str(s.pop("held", "prediction"))
         if held not in HELD_SOURCES:
             raise InputError(f"plant.held '{held}' is not one of {', '.join(HELD_SOURCES)}")
+        oem_start = str(s.pop("oem_start", "eem"))
+        if oem_start not in OEM_STARTS:
+            raise InputError(f"plant.oem_start '{oem_start}' is not one of {', '.join(OEM_STARTS)}")
+        factor = s.pop("oem_start_factor", 0.9)
+        its = s.pop("oem_iterations", None)
+        if not isinstance(factor, int | float) or not factor > 0:
+            raise InputError(f"plant.oem_start_factor must be a positive number, got {factor!r}")
+        if its is not None and (not isinstance(its, int) or its < 1):
+            raise InputError(f"plant.oem_iterations must be a positive integer, got {its!r}")
         if s:
             raise InputError(f"plant: unknown key(s) {', '.join(sorted(s))} for type 'study' "
-                             f"(spec, model, rate_hz, turbulence, integration_hz, integrators, estimator, held)")
+                             f"(spec, model, rate_hz, turbulence, integration_hz, integrators, estimator, held, "
+                             f"oem_start, oem_start_factor, oem_iterations)")
         plant = cls(str(p), model, float(dt), None if rate is None else float(rate), turb,
                     integration_hz=None if integ is None else float(integ),
                     integrators=tuple(sorted((str(k), str(v)) for k, v in integrators.items())),
-                    estimator=estimator, held=held)
+                    estimator=estimator, held=held, oem_start=oem_start, oem_start_factor=float(factor),
+                    oem_iterations=its)
         want = 1.0 / plant._ctx()[0].sensor_rate_hz
         if abs(want - dt) > 1e-12:
             raise InputError(f"compare.dt_s = {dt:g} s must equal the study's sensor interval {want:g} s "
@@ -132,6 +147,12 @@ class StudyPlant:
         from toolkit.design.study_flight import FlightSettings
 
         return FlightSettings(self.integration_hz, self.integrators)
+
+    @property
+    def estimation(self) -> Any:
+        from toolkit.design.study_flight import EstimationSettings
+
+        return EstimationSettings(self.oem_start, self.oem_start_factor, self.oem_iterations)
 
     def _ctx(self) -> tuple[Any, Any, Any, Any]:
         return _study(self.spec_path, self.model, self.rate_hz, self.turbulence)
@@ -248,8 +269,8 @@ class StudyPlant:
             return {m: {"error": f"{type(exc).__name__}: {exc}"} for m in methods}
         structure = self._structure(rec.measured.names)
         lin = self._linearised(rec.measured.names) if self.estimator == "linearised" else None
-        res = identify(run_spec, ctx, rec, methods, structure, None if lin is None else lin.model,
-                       None if lin is None else lin.held)
+        res = identify(run_spec, ctx, rec, methods, structure, None if lin is None else lin.model, self.estimation,
+                       self.truth())
         out: dict[str, Any] = {}
         for m in methods:
             r = res[m]
