@@ -50,6 +50,12 @@ PLAUSIBLE_FACTOR = 5.0
 # Taken from the simulator when the suite does not measure them: thrust is a known input of the rehearsal (the
 # aerodynamic truth excludes propulsion; jsbsim.md section 6). Nothing else ever comes from the true record.
 KNOWN_INPUTS = ("thrust",)
+# Start value of every free process-noise entry F_<state> (state units/√s): small, so that the filter error starts
+# next to the output-error solution and raises F as far as the data ask. From 0.05 the first Gauss-Newton steps of
+# the trainer's filter error went 50 % astray (lateral, no turbulence: Lp −54 % in one step, then "no improvement
+# after 10 step halvings"; longitudinal in turbulence: stalled after 4 iterations with Cmq −20 %); from 0.005 both
+# converge (lateral in 4–6 iterations to the output-error values within 0.5 %, longitudinal in 9).
+F_START = 0.005
 
 
 def derivative(th: TimeHistory, name: str) -> np.ndarray:
@@ -205,8 +211,8 @@ def lon_nonlinear(trim: Any, spec: StudySpec, measured: tuple[str, ...] = ()) ->
         alpha = _quiet_mean(rec, "alpha") if "alpha" in rec.measured else trim.state["alpha"]
         return np.array([_quiet_mean(rec, "V"), alpha, _quiet_mean(rec, "theta"), 0.0])
 
-    noise = {"V": {"start": 0.05, "lower": 0.0}, "alpha": {"start": 0.005, "lower": 0.0},
-             "theta": {"start": 0.0, "free": False}, "q": {"start": 0.05, "lower": 0.0}}
+    noise = {"V": {"start": F_START, "lower": 0.0}, "alpha": {"start": F_START, "lower": 0.0},
+             "theta": {"start": 0.0, "free": False}, "q": {"start": F_START, "lower": 0.0}}
     return Structure(model, _pick, x0, noise, GENERIC_START, fixed=LON_FIXED, priors=LON_PRIORS)
 
 
@@ -302,7 +308,7 @@ def lat_linear(trim: Any, spec: StudySpec, measured: tuple[str, ...] = ()) -> St
     defaults = {"Lp": -10.0, "Lr": 2.0, "Lda": 30.0, "Ldr": 1.0, "Lv": -1.0 / V0, "Np": -0.5, "Nr": -2.0,
                 "Nda": -1.0, "Ndr": -10.0, "Nv": 1.0 / V0, "Yp": 0.0, "Yr": 0.0, "Yda": 0.0, "Ydr": 2.0,
                 "Yv": -0.5}
-    noise = {"p": {"start": 0.05, "lower": 0.0}, "r": {"start": 0.05, "lower": 0.0}}
+    noise = {"p": {"start": F_START, "lower": 0.0}, "r": {"start": F_START, "lower": 0.0}}
     if gusts:
         noise.update({"pg": {"start": 0.05, "lower": 0.0}, "rg": {"start": 0.05, "lower": 0.0}})
     return Structure(model, channel, x0, noise, defaults, fixed=fixed)

@@ -131,7 +131,9 @@ class FilterError:
             kc0.append(diag0)
         S = [np.moveaxis((yp - y[None]) / d[:, None, None], 0, -1) for yp, y in zip(Yp, ev.Y, strict=True)]
         ne = stats.normal_equations(S, ev.E, RI, self.prior, values[self.p.free_index])
-        delta = stats.solve_step(ne.M, ne.G, self.p.free_names)
+        idx = self.p.free_index  # bounded-variable step: an F on its bound 0 is held, not clipped
+        delta, _ = stats.bounded_step(ne.M, ne.G, self.p.free_names, values[idx], self.p.lower[idx],
+                                      self.p.upper[idx])
         if self.opt.constrain_kc:
             delta = constrain_kc(delta, ne.M, np.concatenate(kc0), np.concatenate(gradKC, axis=0))
         return delta, ne.M

@@ -189,7 +189,9 @@ class LinearFilterError(FilterError):
             grads.append(g)
             kc0.append(np.einsum("ij,ji->i", ev.K[k], ev.C[k]))
         ne = stats.normal_equations(S, ev.E, RI, self.prior, values[self.p.free_index])
-        delta = stats.solve_step(ne.M, ne.G, self.p.free_names)
+        idx = self.p.free_index
+        delta, _ = stats.bounded_step(ne.M, ne.G, self.p.free_names, values[idx], self.p.lower[idx],
+                                      self.p.upper[idx])
         if self.opt.constrain_kc:
             delta = constrain_kc(delta, ne.M, np.concatenate(kc0), np.concatenate(grads, axis=0))
         return delta, ne.M

@@ -169,6 +169,53 @@ def solve_step(M: np.ndarray, G: np.ndarray, names: Sequence[str]) -> np.ndarray
     return np.linalg.solve(L.T, y)
 
 
+def bounded_step(M: np.ndarray, G: np.ndarray, names: Sequence[str], x: np.ndarray, lower: np.ndarray,
+                 upper: np.ndarray, max_passes: int = 100) -> tuple[np.ndarray, np.ndarray]:
+    """Bounded-variable Gauss-Newton step (Jategaonkar 2015, Chap. 4 "bounded-variable Gauss-Newton", after the
+    active-set BVLS of Stark & Parker 1995) for the quadratic model q(Δ) = GᵀΔ + ½ΔᵀMΔ with x + Δ inside the
+    bounds. Parameters on a bound start held there (Δ = 0, not in the solved system, so a bound parameter without
+    information cannot make M singular); the free ones are solved (M_ff Δ_f = −G_f − M_fh Δ_h); a free one whose
+    step would cross a bound is moved onto it and held; a held one is released when ∂q/∂θ_j at the step points into
+    the feasible side. Returns (Δθ, held mask).
+
+    Clipping the full step instead (np.clip after Δθ = −M⁻¹G) is not a descent direction in general: with a
+    process-noise entry F on its lower bound 0 the Newton step of F is large and negative, and the clipped step
+    raised the cost at every length (the filter error stalled with "no improvement after 10 step halvings").
+    """
+    n = G.size
+    if not np.any((x <= lower) | (x >= upper)) and np.all(np.isinf(lower)) and np.all(np.isinf(upper)):
+        return solve_step(M, G, names), np.zeros(n, bool)
+    held = (x <= lower) | (x >= upper)
+    fixed = np.zeros(n)  # increments of the held parameters (onto their bound)
+    fixed[held] = np.where(x[held] <= lower[held], lower[held], upper[held]) - x[held]
+    d = fixed.copy()
+    for _ in range(max_passes):
+        f = ~held
+        d = fixed.copy()
+        if f.any():
+            rhs = G[f] + M[np.ix_(f, held)] @ fixed[held]
+            d[f] = solve_step(M[np.ix_(f, f)], rhs, [nm for nm, k in zip(names, f, strict=True) if k])
+        t = x + d
+        cross = f & ((t < lower) | (t > upper))
+        if cross.any():  # the free parameter that crosses first goes onto its bound and is held
+            with np.errstate(divide="ignore", invalid="ignore"):
+                frac = np.where(t < lower, (lower - x) / d, np.where(t > upper, (upper - x) / d, np.inf))
+            j = int(np.argmin(np.where(cross, frac, np.inf)))
+            held[j] = True
+            fixed[j] = (lower[j] if t[j] < lower[j] else upper[j]) - x[j]
+            continue
+        grad = G + M @ d  # ∂q/∂Δ at the step
+        on_lo = held & (np.isclose(x + fixed, lower))
+        on_hi = held & (np.isclose(x + fixed, upper))
+        release = (on_lo & (grad < 0)) | (on_hi & (grad > 0))
+        if not release.any():
+            return d, held
+        j = int(np.argmax(np.where(release, np.abs(grad), -np.inf)))
+        held[j] = False
+        fixed[j] = 0.0
+    return np.clip(x + d, lower, upper) - x, held
+
+
 def covariance(M: np.ndarray) -> np.ndarray:
     """Cramér-Rao lower bound of the parameter covariance, M⁻¹ (book Eq. 4.87)."""
     return np.linalg.inv(M)
