@@ -9,20 +9,21 @@ the suite's known delays, as toolkit.experiment.fly does) and estimated again on
 lateral-directional model (lat_linear, aileron and rudder doublets; derivatives, output biases and the process
 noise F_p, F_r are all free).
 
-Log set-up: IMU and ATT once per main loop at SCHED_LOOP_RATE = 100 (LOG_BITMASK IMU + ATTITUDE_FULLRATE) is
-what an ArduPlane writes. The inputs are also logged at 100 Hz here, which stock ArduPlane does not do (RCOU,
-RCIN, AETR are written at 25 Hz whatever the loop rate; at 25 Hz the input steps move by up to 40 ms and the
-estimates by tens of σ, docs/logs.md), so the test isolates the log path's resolution, not its input rate.
-Surfaces come from AETR (ArduPilot ≥ 4.1 logs the demands as floats): what differs from the direct record is
-then only the sensor-channel quantization (0.01° attitude, XKF2 wind 0.01 m/s inside β, float32).
+Log set-up: every message at 100 Hz. IMU, ATT and XKF1/XKF2 once per main loop at SCHED_LOOP_RATE = 100
+(LOG_BITMASK IMU + ATTITUDE_FULLRATE) is what an ArduPlane writes; the inputs (RCOU/AETR, 25 Hz in ArduPlane
+whatever the loop rate), ARSP (10 Hz), BARO, CTUN are logged at 100 Hz here too, so the test isolates the log
+path's resolution, not the logging rates (those are measured in docs/logs.md: tens of σ for 25 Hz inputs,
+0.7σ lateral for 10 Hz airspeed). Surfaces come from AETR (ArduPilot ≥ 4.1 logs the demands as floats): what
+differs from the direct record is then only the sensor-channel quantization (0.01° attitude, XKF2 wind
+0.01 m/s inside β, float32).
 
-Measured largest |Δθ|/σ (σ: Cramér-Rao bound of the direct run), both runs converged on seeds 1-3:
-longitudinal 0.027, 0.021, 0.051; lateral 0.048 (Yv), 0.036 (F_r), 0.024 (Yda); lateral on the study's own
-master seed 0.055, and without turbulence 0.089 (Nr).
+Measured largest |Δθ|/σ (σ: Cramér-Rao bound of the direct run), seeds 1, 2, 3: longitudinal 0.047, 0.022,
+0.37 (seed 3: both runs stop by step halving after 4 iterations, before convergence, at points 0.37σ apart —
+the optimiser's stopping point, not the log path); lateral 0.071, 0.048, 0.016, both runs converged.
 
 With surfaces from RCOU (whole µs, 0.04°/µs) the input quantization acts as extra process noise: largest
-|Δθ|/σ 0.16 (seed 1) and 0.26 (seed 2) longitudinal, 0.64 (F_p, seed 1) and 0.31 (Lp, seed 2) lateral. That is
-reported, not asserted here (docs/logs.md, "Logging rates, PWM inputs and the estimator").
+|Δθ|/σ 1.07 (CLde) longitudinal and 0.54 (F_p) lateral on seed 1. That is reported, not asserted here
+(docs/logs.md, "Logging rates, PWM inputs and the estimator").
 """
 
 from __future__ import annotations
@@ -84,8 +85,8 @@ def test_fem_estimates_from_the_log_agree_with_the_direct_record(model: str, flo
     free = np.flatnonzero(direct.free)
     assert via_log.names == direct.names and free.size >= MIN_FREE[model]
     assert np.array_equal(via_log.free, direct.free) and np.all(np.isfinite(direct.std[free]))
-    # The stopping rule is not asserted (the longitudinal run ends in step halving at the optimum, which the
-    # estimator reports as not converged); compared is where the same estimator ends on the two records.
+    # The stopping rule is not asserted (on some seeds the longitudinal runs end by step halving or at the
+    # iteration limit, reported as not converged); compared is where the same estimator ends on the two records.
     z = {direct.names[i]: float((via_log.values[i] - direct.values[i]) / direct.std[i]) for i in free}
     bad = {k: round(v, 3) for k, v in z.items() if not abs(v) <= AGREE_SIGMA}
     stops = f"direct: {direct.stop_reason} ({direct.iterations}), log: {via_log.stop_reason} ({via_log.iterations})"
