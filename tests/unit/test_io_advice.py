@@ -53,6 +53,8 @@ def test_trainer_advice_follows_the_study(project_root) -> None:
     assert "SID_AXIS" not in text  # no frequency sweep in the trainer study
     lat_only = dataclasses.replace(spec, models=tuple(m for m in spec.models if m.structure.startswith("lat")))
     assert len(logging_advice(lat_only)) == len(lines) - 1  # the longitudinal (pitot, α) line goes
+    card = logging_advice(spec, compact=True)
+    assert len(card) == 2 and f"LOG_BITMASK {log_bitmask()}" in card[0] and "SCHED_LOOP_RATE 100" in card[0]
     sweep = dataclasses.replace(spec, maneuvers=(dataclasses.replace(spec.maneuvers[0], design="sweep"),))
     assert "SID_AXIS" in "\n".join(logging_advice(sweep))
 

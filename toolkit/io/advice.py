@@ -78,11 +78,20 @@ def logging_parameters(spec: Any) -> dict[str, int]:
             "LOG_FILE_RATEMAX": 0, "INS_LOG_BAT_MASK": 0}
 
 
-def logging_advice(spec: Any) -> list[str]:
-    """Briefing lines: the ArduPlane logging set-up the identification needs, for the study ``spec``."""
+def logging_advice(spec: Any, compact: bool = False) -> list[str]:
+    """Briefing lines: the ArduPlane logging set-up the identification needs, for the study ``spec``.
+
+    ``compact``: two lines for a test card (parameters; the input-logging caveat); else the full list.
+    """
     rate = _grid_rate(spec)
     par = logging_parameters(spec)
     loop = par["SCHED_LOOP_RATE"]
+    if compact:
+        return [f"LOG_BITMASK {par['LOG_BITMASK']} (IMU, ATTITUDE_FULLRATE/FAST/MED, RC, CTUN, GPS, PM), "
+                f"SCHED_LOOP_RATE {loop} (IMU/ATT ≥ {rate:g} Hz), LOG_FILE_RATEMAX 0, INS_LOG_BAT_MASK 0; "
+                "airspeed sensor on and calibrated; note INS_GYRO_FILTER/INS_ACCEL_FILTER.",
+                f"RCOU/AETR are logged at {SERVO_LOG_RATE_HZ:.0f} Hz only (steps placed within "
+                f"{1e3 / SERVO_LOG_RATE_HZ:.0f} ms): mark each input; AETR for pilot inputs, RCOU for scripts."]
     structures = [str(getattr(m, "structure", "")) for m in getattr(spec, "models", ())]
     mans = list(getattr(spec, "maneuvers", ()))
     surfaces = sorted({str(getattr(m, "surface", "")) for m in mans} - {""})
