@@ -146,6 +146,7 @@ def estimate_tables(cards: tuple[Scorecard, ...], result: experiment.ExperimentR
                                for n, v, s in zip(res.names, res.values, res.std, strict=True)
                                if not n.startswith("x0_")},
             "derivatives": scorecard_table(card),
+            "priors": res.prior_table(),  # constrained parameters: prior, σ, posterior σ, ratio, shift
         }
     return out
 
