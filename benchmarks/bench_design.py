@@ -21,14 +21,17 @@ is part of the figure, as it is for a user's study).
 
 from __future__ import annotations
 
+import json
 import os
 import tempfile
 import time
+from pathlib import Path
 
 from toolkit.design.compare import compare, config_from_mapping
 from toolkit.paths import project_root
 
 TARGET_S_PER_100 = 120.0  # issue 4: 100 runs of a 30 s maneuver with FE in ≤ 2 min on 2 cores
+WORKER_START_S = 3.0  # a worker's imports, trim, truth, prediction and designs (measured 2.5-3 s)
 FAST_FLIGHT = {"integration_hz": 1000.0, "integrators": {"rate/rotational": "ab2"}}
 
 STUDY = {
@@ -49,13 +52,17 @@ TRAINER_LINEAR = {**TRAINER, "plant": {**_TRAINER_PLANT, "estimator": "linearise
 
 def _measure(runs: int, workers: int, study: dict = STUDY) -> float:
     cfg = config_from_mapping({**study, "runs": runs, "workers": workers})
+    load0 = os.getloadavg()[0]
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         res = compare(cfg, tmp, progress=False)
         elapsed = time.perf_counter() - t0
+        per_run = [json.loads(f.read_text())["elapsed_s"] for f in (Path(tmp) / "runs").glob("*.json")]
     first = next(iter(res["designs"][0]["parameters"].values()))["fem"]
+    mean = sum(per_run) / max(len(per_run), 1)
     print(f"   ({workers} worker(s): FE gave an estimate in {first['runs_used']} of {runs} runs, "
-          f"converged in {first['runs_converged']}; estimator {res['monte_carlo'].get('estimators', {})})")
+          f"converged in {first['runs_converged']}; estimator {res['monte_carlo'].get('estimators', {})}; "
+          f"{mean:.2f} s per run inside a worker; load {load0:.1f} -> {os.getloadavg()[0]:.1f})")
     return elapsed
 
 
@@ -90,15 +97,17 @@ def _stages(study: dict, label: str) -> None:
     c2 = time.process_time()
     it = getattr(res, "iterations", 0)
     print(f"   {label}, one run (CPU): JSBSim + sensors + alignment {c1 - c0:.2f} s, start values + filter error "
-          f"{c2 - c1:.2f} s ({it} iterations, {(c2 - c1) / max(it, 1):.2f} s each)")
+          f"{c2 - c1:.2f} s ({it} iterations, {(c2 - c1) / max(it, 1):.2f} s each); CPU-bound projection on 2 idle "
+          f"cores: 100 runs ≈ {50 * (c2 - c0) + WORKER_START_S:.0f} s")
 
 
 def main() -> None:
     runs = int(os.environ.get("SYSID_BENCH_RUNS", "48"))
-    _measure(2, 0)  # warm the design cache and imports
-    t1 = _measure(runs, 1)
-    t2 = _measure(runs, 2)
-    _report("short-period plant, 30 s at 50 Hz, FE", runs, t1, t2)
+    if runs > 0:
+        _measure(2, 0)  # warm the design cache and imports
+        t1 = _measure(runs, 1)
+        t2 = _measure(runs, 2)
+        _report("short-period plant, 30 s at 50 Hz, FE", runs, t1, t2)
     cases = (("JSBSim trainer 30 s, moderate turbulence, nonlinear FE (default)", TRAINER,
               int(os.environ.get("SYSID_BENCH_TRAINER_RUNS", "2"))),
              ("JSBSim trainer 30 s, moderate turbulence, linearised model + linear FE", TRAINER_LINEAR,
