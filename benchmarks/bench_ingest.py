@@ -91,5 +91,70 @@ def main() -> None:
         _tlog(tmp)
 
 
+# Log set-ups of the FEM round trip (docs/logs.md, "Logging rates, PWM inputs and the estimator"); not part of
+# `make bench` (minutes): `python -m benchmarks.bench_ingest --fem SEED SETUP [SOURCE]`.
+_MESSAGES = ("IMU", "ATT", "RCOU", "RCIN", "AETR", "CTUN", "XKF1", "XKF2", "ARSP", "BARO", "AOA", "GPS")
+FEM_SETUPS: dict[str, dict[str, float] | None] = {
+    "all100": dict.fromkeys(_MESSAGES, 100.0),  # what tests/recovery/test_io_fem_roundtrip.py asserts
+    "loop100": {"IMU": 100.0, "ATT": 100.0, "XKF1": 100.0, "XKF2": 100.0, "RCOU": 100.0, "AETR": 100.0},
+    "loop100arsp": {"IMU": 100.0, "ATT": 100.0, "XKF1": 100.0, "XKF2": 100.0, "RCOU": 100.0, "AETR": 100.0,
+                    "ARSP": 100.0},
+    "in25": {**dict.fromkeys(_MESSAGES, 100.0), "RCOU": 25.0, "RCIN": 25.0, "AETR": 25.0, "CTUN": 25.0},
+    "default": None,  # toolkit.io.dfwrite.RATES_HZ: ArduPlane's default logging
+}
+
+
+def fem_agreement(seed: int, setup: str, source: str = "aetr") -> dict[str, dict]:
+    """Trainer study (maneuvers/trainer.toml) flown with ``seed``; filter error on the direct records and on the
+    records exported with the ``setup`` rates and ingested (surfaces from ``source``) on the 100 Hz grid. Where
+    a slow message ends the ingested grid early, the direct record is cut to the same span. Per model: largest
+    |Δθ|/σ, the parameters above 0.2σ and both stop reasons."""
+    import dataclasses
+
+    import numpy as np
+
+    from toolkit import study_stages as stages
+    from toolkit.experiment import fly, identify, prepare
+    from toolkit.io import export_record, ingest
+    from toolkit.spec import load_study_spec
+
+    spec = load_study_spec(Path(__file__).resolve().parents[1] / "maneuvers" / "trainer.toml")
+    spec = dataclasses.replace(spec, models=tuple(dataclasses.replace(m, methods=("fem",)) for m in spec.models))
+    ctx = prepare(spec)
+    records = fly(spec, ctx, seed)
+    delays = stages.channel_delays(spec.sensor_suite)
+    logged = {}
+    with tempfile.TemporaryDirectory() as d:
+        for name in sorted({n for m in spec.models for n in m.maneuvers}):
+            rec = records[name]
+            path = export_record(rec.measured, "dataflash", Path(d) / f"{name}.bin", rates=FEM_SETUPS[setup])
+            m = ingest(path, "trainer", input_source=source, rate_hz=1.0 / rec.measured.dt)
+            m = m.select(rec.measured.names).with_meta(**rec.measured.meta)
+            logged[name] = dataclasses.replace(rec, measured=m, aligned=stages.align(m, delays))
+            if m.n < rec.measured.n:
+                a, b = float(m.time[0]) - 1e-9, float(m.time[-1]) + 1e-9
+                records[name] = dataclasses.replace(rec, measured=rec.measured.window(a, b),
+                                                    aligned=rec.aligned.window(a, b))
+    with np.errstate(all="ignore"):
+        direct = identify(spec, ctx, records).results
+        via = identify(spec, ctx, {**records, **logged}).results
+    out = {}
+    for (model, _), a in direct.items():
+        b = via[(model, "fem")]
+        free = np.flatnonzero(a.free)
+        z = {a.names[i]: float((b.values[i] - a.values[i]) / a.std[i]) for i in free}
+        worst = max(z, key=lambda k: abs(z[k]))
+        out[model] = {"max": (worst, round(z[worst], 3)), "above_0.2": {k: round(v, 2) for k, v in z.items()
+                                                                         if abs(v) > 0.2},
+                      "stop": (a.stop_reason, a.iterations, b.stop_reason, b.iterations)}
+    return out
+
+
 if __name__ == "__main__":
-    main()
+    import sys
+
+    if len(sys.argv) > 1 and sys.argv[1] == "--fem":
+        for model, row in fem_agreement(int(sys.argv[2]), sys.argv[3], *sys.argv[4:5]).items():
+            print(model, row)
+    else:
+        main()
