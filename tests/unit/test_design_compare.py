@@ -79,6 +79,8 @@ def test_monte_carlo_path_is_deterministic_across_workers(tmp_path) -> None:
     assert p["bias"] == pytest.approx(p["mean"] - p["truth"])
     assert p["rmse"] ** 2 == pytest.approx(p["bias"] ** 2 + p["std"] ** 2 * (2 - 1) / 2)
     assert serial["ranking"] and serial["monte_carlo"]["computed"] == 4
+    # the output says which estimator produced the numbers (the linear FE for the linear plant)
+    assert serial["monte_carlo"]["estimators"] == {"fem": ["fem-linear"], "oem": ["oem"]}
     more = compare(cfg.with_(runs=3, workers=1), tmp_path / "serial", progress=False)  # extend the study
     assert more["monte_carlo"]["skipped"] == 4 and more["monte_carlo"]["computed"] == 2
 
