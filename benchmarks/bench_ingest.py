@@ -104,11 +104,13 @@ FEM_SETUPS: dict[str, dict[str, float] | None] = {
 }
 
 
-def fem_agreement(seed: int, setup: str, source: str = "aetr") -> dict[str, dict]:
+def fem_agreement(seed: int, setup: str, source: str = "aetr", tolerance: float | None = None,
+                  max_iterations: int | None = None) -> dict[str, dict]:
     """Trainer study (maneuvers/trainer.toml) flown with ``seed``; filter error on the direct records and on the
     records exported with the ``setup`` rates and ingested (surfaces from ``source``) on the 100 Hz grid. Where
     a slow message ends the ingested grid early, the direct record is cut to the same span. Per model: largest
-    |Δθ|/σ, the parameters above 0.2σ and both stop reasons."""
+    |Δθ|/σ, the parameters above 0.2σ and both stop reasons. ``tolerance``/``max_iterations`` override the
+    spec's [estimation] stopping rule (to tell the optimiser's stopping point from the log path)."""
     import dataclasses
 
     import numpy as np
@@ -120,6 +122,9 @@ def fem_agreement(seed: int, setup: str, source: str = "aetr") -> dict[str, dict
 
     spec = load_study_spec(Path(__file__).resolve().parents[1] / "maneuvers" / "trainer.toml")
     spec = dataclasses.replace(spec, models=tuple(dataclasses.replace(m, methods=("fem",)) for m in spec.models))
+    est = spec.estimation
+    spec = dataclasses.replace(spec, estimation=dataclasses.replace(
+        est, tolerance=tolerance or est.tolerance, max_iterations=max_iterations or est.max_iterations))
     ctx = prepare(spec)
     records = fly(spec, ctx, seed)
     delays = stages.channel_delays(spec.sensor_suite)
@@ -150,11 +155,50 @@ def fem_agreement(seed: int, setup: str, source: str = "aetr") -> dict[str, dict
     return out
 
 
+def fem_sensitivity(seed: int, amp_deg: float = 0.005, model: str = "longitudinal") -> dict[str, float]:
+    """|Δθ|/σ of the filter error when the direct records' φ θ α β get uniform ±``amp_deg`` noise (seeded; no log
+    involved): how far the estimator moves under a perturbation the size of the log's attitude quantization."""
+    import dataclasses
+
+    import numpy as np
+
+    from toolkit import study_stages as stages
+    from toolkit.experiment import fly, identify, prepare
+    from toolkit.spec import load_study_spec
+    from toolkit.units import DEG
+
+    spec = load_study_spec(Path(__file__).resolve().parents[1] / "maneuvers" / "trainer.toml")
+    spec = dataclasses.replace(spec, models=tuple(dataclasses.replace(m, methods=("fem",))
+                                                  for m in spec.models if m.name == model))
+    ctx = prepare(spec)
+    records = fly(spec, ctx, seed)
+    delays = stages.channel_delays(spec.sensor_suite)
+    rng = np.random.default_rng(99)
+    pert = {}
+    for name, rec in records.items():
+        m = rec.measured
+        new = {c: m[c] + rng.uniform(-amp_deg, amp_deg, m.n) * DEG for c in ("phi", "theta", "alpha", "beta")
+               if c in m}
+        m = m.with_channels(new, {c: m.units[c] for c in new})
+        pert[name] = dataclasses.replace(rec, measured=m, aligned=stages.align(m, delays))
+    with np.errstate(all="ignore"):
+        a = identify(spec, ctx, records).results[(model, "fem")]
+        b = identify(spec, ctx, pert).results[(model, "fem")]
+    free = np.flatnonzero(a.free)
+    z = {a.names[i]: round(float((b.values[i] - a.values[i]) / a.std[i]), 3) for i in free}
+    return dict(sorted(z.items(), key=lambda kv: -abs(kv[1])))
+
+
 if __name__ == "__main__":
     import sys
 
-    if len(sys.argv) > 1 and sys.argv[1] == "--fem":
-        for model, row in fem_agreement(int(sys.argv[2]), sys.argv[3], *sys.argv[4:5]).items():
+    if len(sys.argv) > 1 and sys.argv[1] == "--sensitivity":  # --sensitivity SEED [AMP_DEG [MODEL]]
+        print(fem_sensitivity(int(sys.argv[2]), *(float(a) for a in sys.argv[3:4]), *sys.argv[4:5]))
+        raise SystemExit(0)
+
+    if len(sys.argv) > 1 and sys.argv[1] == "--fem":  # --fem SEED SETUP [SOURCE [TOLERANCE MAX_ITERATIONS]]
+        extra = (float(sys.argv[5]), int(sys.argv[6])) if len(sys.argv) > 6 else ()
+        for model, row in fem_agreement(int(sys.argv[2]), sys.argv[3], *sys.argv[4:5], *extra).items():
             print(model, row)
     else:
         main()
