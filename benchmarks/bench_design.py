@@ -11,7 +11,9 @@ Plants:
   start, then
   (a) the study's nonlinear filter error (the default estimator; ``SYSID_BENCH_TRAINER_RUNS``, default 2: one run
       costs 10-20 s), and
-  (b) the linearised structure with the linear filter error (``estimator = "linearised"``;
+  (b) the same nonlinear filter error with compiled filter passes (``kernel = "numba"``, needs numba;
+      ``SYSID_BENCH_NUMBA_RUNS``, default 40), and
+  (c) the linearised structure with the linear filter error (``estimator = "linearised"``;
       ``SYSID_BENCH_LINEAR_RUNS``, default 24).
   0 runs skips a case. A one-run stage breakdown (flight, sensors, start values, filter error) comes first.
 
@@ -48,6 +50,7 @@ TRAINER = {
     "record_s": 30.0, "dt_s": 0.01, "reference_peak_deg": 3.0, "methods": ["fem"], "seed": 99,
 }
 TRAINER_LINEAR = {**TRAINER, "plant": {**_TRAINER_PLANT, "estimator": "linearised"}}
+TRAINER_NUMBA = {**TRAINER, "plant": {**_TRAINER_PLANT, "kernel": "numba"}}
 
 
 def _measure(runs: int, workers: int, study: dict = STUDY) -> float:
@@ -110,10 +113,17 @@ def main() -> None:
         _report("short-period plant, 30 s at 50 Hz, FE", runs, t1, t2)
     cases = (("JSBSim trainer 30 s, moderate turbulence, nonlinear FE (default)", TRAINER,
               int(os.environ.get("SYSID_BENCH_TRAINER_RUNS", "2"))),
+             ("JSBSim trainer 30 s, moderate turbulence, nonlinear FE with compiled passes (kernel numba)",
+              TRAINER_NUMBA, int(os.environ.get("SYSID_BENCH_NUMBA_RUNS", "40"))),
              ("JSBSim trainer 30 s, moderate turbulence, linearised model + linear FE", TRAINER_LINEAR,
               int(os.environ.get("SYSID_BENCH_LINEAR_RUNS", "24"))))
+    from toolkit.design.kernels import available
+
     for label, study, n in cases:
         if n <= 0:
+            continue
+        if study is TRAINER_NUMBA and not available():
+            print(f"   {label}: skipped (numba is not installed)")
             continue
         _stages(study, label)
         t1 = _measure(n, 1, study)

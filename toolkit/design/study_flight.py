@@ -99,6 +99,7 @@ class EstimationSettings:
     oem_start: str = "eem"  # "eem" | "truth"
     oem_start_factor: float = 0.9
     oem_iterations: int | None = None
+    kernel: str = "numpy"  # "numba": the nonlinear FE's filter passes compiled (toolkit.design.kernels)
 
 
 def identify(spec: Any, ctx: Any, record: Any, methods: Sequence[str], structure: Any, model: Any = None,
@@ -147,6 +148,8 @@ def identify(spec: Any, ctx: Any, record: Any, methods: Sequence[str], structure
                     noise = structure.process_noise if m.linear is None else _noise_floor(structure.process_noise)
                     problem = build_problem(m, est, table, process_noise=noise)
                     fe = filter_error if m.linear is None else filter_error_linear
+                    if m.linear is None and opt.kernel == "numba":
+                        from toolkit.design.kernels import filter_error_compiled as fe
                     res = fe(problem, FEMOptions(max_iterations=e.max_iterations, tolerance=e.tolerance))
                 else:
                     problem = build_problem(m, est, table)

@@ -38,6 +38,7 @@ TURBULENCE_LEVELS = ("none", "light", "moderate", "severe")
 MODEL_MODE = {"elevator": "short_period", "aileron": "roll", "rudder": "dutch_roll"}
 ESTIMATORS = ("nonlinear", "linearised")
 OEM_STARTS = ("eem", "truth")
+KERNELS = ("numpy", "numba")
 HELD_SOURCES = ("prediction", "truth")
 # Parameters that enter the linearised lon_nonlinear structure non-affinely (they multiply other parameters through
 # α̇): held at the prediction (the structure's a priori value) or the truth in the linearised estimator.
@@ -84,6 +85,7 @@ class StudyPlant:
     oem_start: str = "eem"  # output error from the study's equation-error start, or from "truth" × oem_start_factor
     oem_start_factor: float = 0.9
     oem_iterations: int | None = None  # None: the study's max(max_iterations, 30)
+    kernel: str = "numpy"  # "numba": compiled filter passes for the nonlinear FE (toolkit.design.kernels)
 
     @classmethod
     def from_mapping(cls, spec: Mapping[str, Any], dt: float) -> StudyPlant:
@@ -123,15 +125,18 @@ class StudyPlant:
             raise InputError(f"plant.oem_start_factor must be a positive number, got {factor!r}")
         if its is not None and (not isinstance(its, int) or its < 1):
             raise InputError(f"plant.oem_iterations must be a positive integer, got {its!r}")
+        kernel = str(s.pop("kernel", "numpy"))
+        if kernel not in KERNELS:
+            raise InputError(f"plant.kernel '{kernel}' is not one of {', '.join(KERNELS)}")
         if s:
             raise InputError(f"plant: unknown key(s) {', '.join(sorted(s))} for type 'study' "
                              f"(spec, model, rate_hz, turbulence, integration_hz, integrators, estimator, held, "
-                             f"oem_start, oem_start_factor, oem_iterations)")
+                             f"oem_start, oem_start_factor, oem_iterations, kernel)")
         plant = cls(str(p), model, float(dt), None if rate is None else float(rate), turb,
                     integration_hz=None if integ is None else float(integ),
                     integrators=tuple(sorted((str(k), str(v)) for k, v in integrators.items())),
                     estimator=estimator, held=held, oem_start=oem_start, oem_start_factor=float(factor),
-                    oem_iterations=its)
+                    oem_iterations=its, kernel=kernel)
         want = 1.0 / plant._ctx()[0].sensor_rate_hz
         if abs(want - dt) > 1e-12:
             raise InputError(f"compare.dt_s = {dt:g} s must equal the study's sensor interval {want:g} s "
@@ -139,6 +144,12 @@ class StudyPlant:
         from toolkit.simulate.run import _integrator_codes
 
         _integrator_codes(dict(plant.integrators))  # names checked here, not in the first run
+        if kernel == "numba":
+            from toolkit.design.kernels import available, check_lon_model
+
+            if not available():
+                raise InputError("plant.kernel 'numba' needs the numba package (pip install numba)")
+            check_lon_model(plant._structure(plant._measured_names()).model)
         plant.settings.rate(plant._ctx()[0], plant._trim())
         return plant
 
@@ -152,7 +163,7 @@ class StudyPlant:
     def estimation(self) -> Any:
         from toolkit.design.study_flight import EstimationSettings
 
-        return EstimationSettings(self.oem_start, self.oem_start_factor, self.oem_iterations)
+        return EstimationSettings(self.oem_start, self.oem_start_factor, self.oem_iterations, self.kernel)
 
     def _ctx(self) -> tuple[Any, Any, Any, Any]:
         return _study(self.spec_path, self.model, self.rate_hz, self.turbulence)
@@ -280,7 +291,8 @@ class StudyPlant:
             out[m] = {"values": {n: float(v) for n, v, k in zip(r.names, r.values, r.kinds, strict=True) if k != "x0"},
                       "std": {n: float(v) for n, v, k in zip(r.names, r.std, r.kinds, strict=True) if k != "x0"},
                       "converged": bool(r.converged), "iterations": int(r.iterations), "warnings": 0,
-                      "estimator": r.method}
+                      "estimator": r.method + (" (numba passes)" if m == "fem" and self.kernel == "numba"
+                                               and self.estimator == "nonlinear" else "")}
         return out
 
 

@@ -1,0 +1,88 @@
+"""The compiled lon_nonlinear filter pass (toolkit.design.kernels) against the numpy pass of the estimator, and the
+nonlinear filter error with it (plant option kernel = "numba")."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from toolkit.errors import InputError
+
+# Same arithmetic in another order (the gain product, libm vs numpy sin/cos): rounding-level differences only.
+PASS_RTOL = 1e-11
+
+
+def _structure(measured: tuple[str, ...]):
+    from toolkit.study_structures import lon_nonlinear
+
+    # lift ≈ weight and thrust ≈ drag with GENERIC_START at 17.9 m/s (Cm0 set for zero pitching moment below)
+    trim = SimpleNamespace(mass_kg=5.3, inertia_kgm2={"Iyy": 0.25}, state={"alpha": 0.054},
+                           geometry={"S_m2": 0.5, "cbar_m": 0.27}, rho_kgm3=1.21)
+    return lon_nonlinear(trim, SimpleNamespace(aircraft="trainer"), measured)
+
+
+@pytest.mark.parametrize("measured", [("V", "alpha", "theta", "q", "ax", "az"),
+                                      ("V", "theta", "q", "qdot", "ax", "az")])
+def test_compiled_pass_equals_the_numpy_filter_pass(measured: tuple[str, ...]) -> None:
+    pytest.importorskip("numba")
+    from toolkit.design.kernels import lon_filter_pass
+    from toolkit.estimation.simulate import filter_pass
+    from toolkit.study_structures import GENERIC_START
+
+    model = _structure(measured).model
+    rng = np.random.default_rng(5)
+    n = 400
+    t = 0.01 * np.arange(n)
+    u = np.column_stack([-0.02 + 0.05 * np.sin(3 * t), 4.6 + 0.1 * np.cos(t)])
+    x0 = np.array([17.9, 0.054, 0.054, 0.0])
+    z = np.column_stack([np.full(n, v) for v in (17.9, 0.054, 0.054, 0.0, 0.0, 0.6)]) + 0.01 * rng.normal(
+        size=(n, 6))
+    start = {**GENERIC_START, "Cm0": 0.8 * 0.054 - 0.02}  # Cmα α + Cmδe δe + Cm0 = 0 at the trim
+    th0 = np.array([start[p] for p in model.parameters])
+    theta = th0[None] * (1 + 0.05 * rng.normal(size=(5, th0.size)))
+    gain = 0.002 * rng.normal(size=(5, 4, model.ny))  # a full gain, small enough for a stable filter
+    ref = filter_pass(model, t, u, z[:, :model.ny], x0, theta, gain)
+    out = lon_filter_pass(model, u, z[:, :model.ny], x0, theta, gain, 0.01)
+    assert np.all(np.isfinite(ref)) and np.ptp(ref[..., 0]) > 0.1  # a moving, finite response
+    np.testing.assert_allclose(out, ref, rtol=PASS_RTOL, atol=1e-12)
+    one = lon_filter_pass(model, u, z[:, :model.ny], x0, theta[:1], gain[:1], 0.01)  # the single-row pass too
+    np.testing.assert_allclose(one, filter_pass(model, t, u, z[:, :model.ny], x0, theta[:1], gain[:1]),
+                               rtol=PASS_RTOL, atol=1e-12)
+
+
+def test_a_model_the_kernel_does_not_describe_is_refused() -> None:
+    from dataclasses import replace
+
+    from toolkit.design.kernels import check_lon_model
+
+    model = _structure(("V", "alpha", "theta", "q", "ax", "az")).model
+    with pytest.raises(InputError, match="lon_nonlinear structure only"):
+        check_lon_model(replace(model, parameters=model.parameters[:-1]))
+
+
+@pytest.mark.jsbsim
+def test_nonlinear_fe_with_compiled_passes_gives_the_numpy_estimates() -> None:
+    """One trainer run (light turbulence, 1000 Hz AB2 flight, 10 s doublet record): same iterations, estimates
+    equal to rounding amplified by the iteration."""
+    pytest.importorskip("numba")
+    pytest.importorskip("jsbsim")
+    import dataclasses
+    import math
+    from pathlib import Path
+
+    from toolkit.design.runner import run_seed
+    from toolkit.design.study_plant import StudyPlant
+
+    spec = str(Path(__file__).resolve().parents[2] / "maneuvers" / "trainer.toml")
+    plant = StudyPlant.from_mapping({"type": "study", "spec": spec, "model": "longitudinal", "integration_hz": 1000,
+                                     "integrators": {"rate/rotational": "ab2"}, "kernel": "numba"}, 0.01)
+    u = np.zeros((1001, 1))
+    u[100:125, 0], u[125:150, 0] = math.radians(3.0), -math.radians(3.0)
+    fast = plant.run(u, run_seed(11, 0), ("fem",))["fem"]
+    slow = dataclasses.replace(plant, kernel="numpy").run(u, run_seed(11, 0), ("fem",))["fem"]
+    assert fast["estimator"] == "fem (numba passes)" and slow["estimator"] == "fem"
+    assert fast["iterations"] == slow["iterations"]
+    for name, v in slow["values"].items():
+        assert fast["values"][name] == pytest.approx(v, rel=1e-5, abs=1e-9), name
