@@ -17,9 +17,10 @@ path's resolution, not the logging rates (those are measured in docs/logs.md: te
 differs from the direct record is then only the sensor-channel quantization (0.01° attitude, XKF2 wind
 0.01 m/s inside β, float32).
 
-Measured largest |Δθ|/σ (σ: Cramér-Rao bound of the direct run), seeds 1, 2, 3: longitudinal 0.047, 0.022,
-0.37 (seed 3: both runs stop by step halving after 4 iterations, before convergence, at points 0.37σ apart —
-the optimiser's stopping point, not the log path); lateral 0.071, 0.048, 0.016, both runs converged.
+Measured largest |Δθ|/σ (σ: Cramér-Rao bound of the direct run), seeds 1, 2, 3: longitudinal 0.038, 0.024,
+1.47; lateral 0.071, 0.056, 0.016. Seed 3 longitudinal is the estimator's conditioning on that flight, not the
+log path: ±0.005° uniform noise on the direct record's angles, no log involved, moves it by 1.85σ (seed 1:
+0.02σ; `python -m benchmarks.bench_ingest --sensitivity 3`), hence the test's seed 1.
 
 With surfaces from RCOU (whole µs, 0.04°/µs) the input quantization acts as extra process noise: largest
 |Δθ|/σ 1.07 (CLde) longitudinal and 0.54 (F_p) lateral on seed 1. That is reported, not asserted here
