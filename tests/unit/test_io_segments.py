@@ -80,6 +80,9 @@ def test_systemid_sweep_is_written_read_and_listed(tmp_path) -> None:
     np.testing.assert_allclose(th["sid_targ"], np.interp(th.time, t, targ), atol=2.0**-24)  # float32
     assert np.all(th["sid_freq"][th.time < 19.99] == 0.0)
     assert th.meta["systemid"][0]["Ax"] == 2 and th.meta["systemid"][0]["FSp"] == pytest.approx(f.max(), rel=1e-6)
+    # ATT at 10 Hz is ATTITUDE_MED only, under which AP_SystemID writes SIDD every 4th loop
+    slow = read_log(export_record(rec, "dataflash", tmp_path / "sid_med.bin", rates={"ATT": 10.0}))
+    assert slow.counts["SIDD"] == pytest.approx(on.sum() / 4, abs=1)
 
 
 def test_trigger_switch_defines_the_segments(tmp_path) -> None:

@@ -49,9 +49,9 @@ def lowpass_delay_s(cutoff_hz: float) -> float:
     return math.sqrt(2.0) / (2.0 * math.pi * cutoff_hz)
 
 
-def setup_params(rates: Mapping[str, float]) -> dict[str, int]:
-    """LOG_BITMASK and SCHED_LOOP_RATE under which ArduPlane would write the messages at ``rates`` [Hz] (IMU and
-    ATT at least): what an exported log states in its PARM records."""
+def setup_bits(rates: Mapping[str, float]) -> tuple[str, ...]:
+    """LOG_BITMASK bits under which ArduPlane would write the messages at ``rates`` [Hz] (IMU and ATT at least):
+    ATT at the IMU (loop) rate needs ATTITUDE_FULLRATE, at 25 Hz ATTITUDE_FAST, else ATTITUDE_MED (10 Hz)."""
     imu, att = float(rates["IMU"]), float(rates["ATT"])
     bits = ["GPS", "CTUN", "IMU", "RC"]
     if att >= imu * 0.999:
@@ -60,7 +60,12 @@ def setup_params(rates: Mapping[str, float]) -> dict[str, int]:
         bits += ["ATTITUDE_FAST", "ATTITUDE_MED"]
     else:
         bits += ["ATTITUDE_MED"]
-    return {"LOG_BITMASK": log_bitmask(tuple(bits)), "SCHED_LOOP_RATE": loop_rate_for(imu)}
+    return tuple(bits)
+
+
+def setup_params(rates: Mapping[str, float]) -> dict[str, int]:
+    """LOG_BITMASK and SCHED_LOOP_RATE for ``rates`` (:func:`setup_bits`): what an exported log states in PARM."""
+    return {"LOG_BITMASK": log_bitmask(setup_bits(rates)), "SCHED_LOOP_RATE": loop_rate_for(float(rates["IMU"]))}
 
 
 def _grid_rate(spec: Any) -> float:

@@ -24,7 +24,7 @@ import numpy as np
 
 from toolkit.atomic import atomic_path
 from toolkit.errors import InputError
-from toolkit.io.advice import setup_params
+from toolkit.io.advice import setup_bits, setup_params
 from toolkit.io.dataflash import _FORMAT
 from toolkit.io.servos import ServoSet
 from toolkit.io.synth import Flight, decimate, flight_from_record
@@ -194,8 +194,9 @@ def _blocks(fl: Flight, rates: Mapping[str, float]) -> list[tuple[np.ndarray, np
         zero = 0.0 * v["EAS"]
         stream("AETR", {"Ail": 4500.0 * n.get("da", zero), "Elev": 4500.0 * n.get("de", zero),
                         "Rudd": 4500.0 * n.get("dr", zero), "Thr": 100.0 * n.get("throttle", zero), "SS": 1.0})
-    if fl.sysid is not None:
-        blocks += _sysid(fl, imu_rate)
+    if fl.sysid is not None:  # AP_SystemID: every loop with ATTITUDE_FAST + MED, every 4th with MED only
+        fast = "ATTITUDE_FAST" in setup_bits(rates)
+        blocks += _sysid(fl, imu_rate if fast else imu_rate / 4.0)
     return blocks
 
 
