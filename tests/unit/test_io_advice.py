@@ -74,6 +74,7 @@ def test_real_log_set_up_is_checked(shared_file) -> None:
     assert check_logging(log, rate_hz=100.0, measured=False) == found[:2]  # the parameters only
     text = format_listing(log, [])  # --list-segments shows the parameter checks at its 50 Hz advice rate
     assert f"set-up: {found[0]}" in text and "set-up: SCHED_LOOP_RATE" not in text
+    assert log.summary()["logging_setup"] == [found[0]]  # and the --json listing carries them
 
 
 def test_export_states_the_set_up_of_its_rates(tmp_path) -> None:

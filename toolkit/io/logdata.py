@@ -13,7 +13,10 @@ from pathlib import Path
 import numpy as np
 
 from toolkit.errors import LogError
+from toolkit.io.advice import check_logging
 from toolkit.units import to_si
+
+SETUP_CHECK_RATE_HZ = 50.0  # summary's set-up check: the sensor rate ../shared/notes/mavlink.md section 6 asks for
 
 # ArduPilot unit labels (AP_Logger LogStructure.h UNIT table) → names toolkit.units knows.
 _LABEL_ALIASES: dict[str, str] = {
@@ -136,7 +139,8 @@ class LogData:
         return "unknown"
 
     def summary(self) -> dict:
-        """Message counts, rates, duration and schema: what ``ingest --list-segments`` prints first."""
+        """Message counts, rates, duration and schema: what ``ingest --list-segments`` prints first; with
+        ``logging_setup``, what the log's LOG_BITMASK/SCHED_LOOP_RATE lack (``toolkit.io.advice.check_logging``)."""
         t0, t1 = self.time_span
         return {
             "file": str(self.path),
@@ -149,4 +153,5 @@ class LogData:
             "schema": dict(self.schema),
             "lost": [sp.describe() for sp in self.lost],
             "notes": list(self.notes),
+            "logging_setup": check_logging(self, rate_hz=SETUP_CHECK_RATE_HZ, measured=False),
         }

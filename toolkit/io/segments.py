@@ -17,7 +17,6 @@ import numpy as np
 from scipy.ndimage import median_filter
 
 from toolkit.errors import LogError
-from toolkit.io.advice import check_logging
 from toolkit.io.logdata import LogData
 
 TRIM_WINDOW_S = 5.0  # long against a doublet/3-2-1-1 (≤ 4 s of input), short against trim changes
@@ -183,7 +182,7 @@ def format_listing(log: LogData, segments: list[Segment]) -> str:
         lines.append(f"  lost: {sp}")
     for a in _advice(log):
         lines.append(f"  advice: {a}")
-    for a in check_logging(log, rate_hz=SENSOR_RATE_ADVICE_HZ, measured=False):
+    for a in s["logging_setup"]:
         lines.append(f"  set-up: {a}")
     if not segments:
         lines.append("  no excitation segments found (no input more than "
