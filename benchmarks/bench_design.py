@@ -96,7 +96,8 @@ def _stages(study: dict, label: str) -> None:
     c1 = time.process_time()
     structure = plant._structure(rec.measured.names)
     lin = plant._linearised(rec.measured.names) if plant.estimator == "linearised" else None
-    res = identify(run_spec, ctx, rec, ("fem",), structure, None if lin is None else lin.model)["fem"]
+    res = identify(run_spec, ctx, rec, ("fem",), structure, None if lin is None else lin.model, plant.estimation,
+                   plant.truth())["fem"]
     c2 = time.process_time()
     it = getattr(res, "iterations", 0)
     print(f"   {label}, one run (CPU): JSBSim + sensors + alignment {c1 - c0:.2f} s, start values + filter error "
