@@ -41,11 +41,20 @@ def test_surrogate_fe_unbiased_oe_crb_optimistic(tmp_path: Path) -> None:
         assert fe["rmse"] < oe["rmse"], name
 
 
+# Monte Carlo flights at 1000 Hz with AB2 rotational rates: integration bias ≤ 0.3 % on the primaries, < 1/8 of the
+# 0.3σ budget in moderate turbulence (docs/inputs.md "Monte Carlo speed"); compiled filter passes when numba is there
+# (the same estimator, 15-25x faster per run).
+FAST_PLANT = {"integration_hz": 1000.0, "integrators": {"rate/rotational": "ab2"}}
+
+
 def test_trainer_moderate_turbulence_acceptance_4(tmp_path: Path) -> None:
     """JSBSim trainer (study plant), 3-2-1-1, moderate turbulence, 100 runs: acceptance 4 as written."""
     pytest.importorskip("jsbsim")
+    from toolkit.design.kernels import available
+
     cfg = load_config(ROOT / "tests" / "cli" / "data" / "compare_trainer.toml")
-    cfg = cfg.with_(runs=RUNS, designs=(cfg.designs[1],), plant={**cfg.plant, "turbulence": "moderate"})
+    plant = {**cfg.plant, "turbulence": "moderate", **FAST_PLANT, **({"kernel": "numba"} if available() else {})}
+    cfg = cfg.with_(runs=RUNS, designs=(cfg.designs[1],), plant=plant)
     res = compare(cfg, tmp_path, progress=False)
     d = res["designs"][0]
     for name in cfg.primary:
