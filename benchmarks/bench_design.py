@@ -65,7 +65,8 @@ def _measure(runs: int, workers: int, study: dict = STUDY) -> float:
     mean = sum(per_run) / max(len(per_run), 1)
     print(f"   ({workers} worker(s): FE gave an estimate in {first['runs_used']} of {runs} runs, "
           f"converged in {first['runs_converged']}; estimator {res['monte_carlo'].get('estimators', {})}; "
-          f"{mean:.2f} s per run inside a worker; load {load0:.1f} -> {os.getloadavg()[0]:.1f})")
+          f"{mean:.2f} s per run inside a worker, {sum(per_run) / elapsed:.2f} runs in flight on average; "
+          f"load {load0:.1f} -> {os.getloadavg()[0]:.1f})")
     return elapsed
 
 
