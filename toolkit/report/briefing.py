@@ -133,8 +133,11 @@ def card_figure(rep: StudyReport, m: ManeuverRecord, number: int) -> Figure:
            f"VLOS ≤ {br.vlos_range_m:.0f} m; stay inside the geofence box; battery ≥ {br.battery_min_pct:.0f} % "
            "at the start of each run.")
     w.head("3  Set-up and logging (ArduPilot)")
-    w.line(f"LOG_BITMASK: ATTITUDE_FAST, IMU, RC, CTUN (servo outputs RCOU at 25 Hz only); logging ≥ "
-           f"{br.log_rate_hz:.0f} Hz, IMU ≥ 100 Hz; airspeed sensor on and calibrated; event marker on the trigger.")
+    from toolkit.io.advice import logging_advice  # the ArduPlane logging facts live with the log reader
+
+    for text in logging_advice(spec, compact=True):
+        w.line(text)
+    w.line("Event marker on the trigger.")
     w.line(f"Trigger: {br.trigger}. First run at {br.first_run_amplitude_pct:.0f} % amplitude "
            f"(±{deg(m.spec.amplitude_rad) * br.first_run_amplitude_pct / 100:.1f}°).")
     w.head("4  Input sequence")
