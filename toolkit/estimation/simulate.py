@@ -4,14 +4,57 @@ Both integrate the state equations with 4th-order Runge-Kutta over one sample in
 rule of the textbook code (Jategaonkar, Flight Vehicle System Identification, 2nd ed., AIAA 2015, Sec. 3.3):
 u(k) at the first stage, ½(u(k) + u(k+1)) at the two middle stages, u(k+1) at the last. Every call works
 on a leading batch axis B of parameter vectors, so all perturbed-parameter runs of one Gauss-Newton step
-share a single time loop.
+share a single time loop. Where the model can be traced, both run as generated scalar code instead
+(``toolkit.estimation.kernel``; same arithmetic, checked against the numpy loop at first use).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from toolkit.estimation import kernel as _kernel
 from toolkit.estimation.model import Model, freeze
+
+VERIFY_RTOL = 1e-9  # kernel vs numpy loop on the first samples: both are IEEE double, only libm ulps differ
+
+
+def _compiled(model: Model, time: np.ndarray, u: np.ndarray, z: np.ndarray | None, x0: np.ndarray,
+              theta: np.ndarray, gain: np.ndarray | None) -> np.ndarray | None:
+    """Outputs from the compiled kernel, or None (numpy path): kernels off, model not traceable, kernel not
+    in agreement with the numpy loop at first use, or a float exception in this pass."""
+    if not _kernel.enabled() or model.linear is not None:
+        return None
+    k = _kernel.kernel_for(model)
+    if k is None:
+        return None
+    if k.verified is None:
+        k.verified = _verify(k, model, time, u, z, x0, theta, gain)
+    if not k.verified:
+        return None
+    return k.filter_outputs(time, u, z, x0, theta, gain)
+
+
+def _verify(k: _kernel.Kernel, model: Model, time: np.ndarray, u: np.ndarray, z: np.ndarray | None,
+            x0: np.ndarray, theta: np.ndarray, gain: np.ndarray | None) -> bool:
+    """The kernel reproduces the numpy filter loop on the first samples (with a gain when there is data)."""
+    n = min(time.size, 4)
+    th = np.asarray(theta[:1], float)
+    x = np.broadcast_to(x0, (theta.shape[0], model.nx))[:1]
+    checks = [None]
+    if z is not None:
+        K = gain[:1] if gain is not None and np.any(gain[:1]) else np.full((1, model.nx, model.ny), 1e-3)
+        checks.append(K)
+    with np.errstate(all="ignore"):
+        for K in checks:
+            zz = z[:n] if z is not None else np.zeros((n, model.ny))
+            ref = _filter_one(model, time[:n], u[:n], zz, x[0], th[0],
+                              np.zeros((model.nx, model.ny)) if K is None else K[0],
+                              float((time[n - 1] - time[0]) / (n - 1)))
+            got = k.filter_outputs(time[:n], u[:n], zz, x, th, K)
+            if got is None or got.shape != (1, n, model.ny) or not np.allclose(
+                    got[0], ref, rtol=VERIFY_RTOL, atol=VERIFY_RTOL * (np.max(np.abs(ref)) + 1e-300)):
+                return False
+    return True
 
 
 def rk4_step(model: Model, t: float, x: np.ndarray, dt: float, u1: np.ndarray, u12: np.ndarray,
@@ -51,6 +94,9 @@ def simulate_states(model: Model, time: np.ndarray, u: np.ndarray, x0: np.ndarra
 def simulate_outputs(model: Model, time: np.ndarray, u: np.ndarray, x0: np.ndarray,
                      theta: np.ndarray) -> np.ndarray:
     """Open-loop model outputs (B, N, ny): states by RK4, then g over the whole record in one call."""
+    out = _compiled(model, time, u, None, x0, np.atleast_2d(theta), None)
+    if out is not None:
+        return out
     X = simulate_states(model, time, u, x0, theta)
     return model.g(time[None, :], X, u[None, :, :], theta[:, None, :])
 
@@ -61,6 +107,9 @@ def filter_pass(model: Model, time: np.ndarray, u: np.ndarray, z: np.ndarray, x0
 
     y_k = g(x̃_k, u_k); x̂_k = x̃_k + K (z_k − y_k); x̃_{k+1} = RK4 from x̂_k; x̃_1 = x0. ``gain`` (B, nx, ny).
     """
+    out = _compiled(model, time, u, z, x0, theta, gain)
+    if out is not None:
+        return out
     n = time.size
     dt = float((time[-1] - time[0]) / (n - 1))
     b = theta.shape[0]

@@ -1,0 +1,323 @@
+"""Compiled filter kernels: the constant-gain filter pass as generated straight-line Python.
+
+The filter pass (book Eqs. 5.45-5.47, RK4 with the textbook input rule of Sec. 3.3) spends nearly all its
+time in numpy's per-call overhead: a model function on arrays of 16 rows costs the same ~0.5 µs per
+operation as on one row, and one time step makes about 200 such calls. Here the model functions are traced
+once (``toolkit.estimation.trace``) and the whole pass — observation equations, gain correction and the four
+RK4 stages — is generated as one Python function on local float variables: parameter-only terms are computed
+once per row, input-only terms once per call for all rows, and every step is a few hundred float operations
+with no array allocation. On the HFB-320 case this is about 5x faster per row than the numpy loop on one
+row, and a 16-row batch costs less than the batched numpy loop.
+
+The arithmetic is the model's own, in the model's order (IEEE double both ways); only transcendental
+functions come from ``math`` instead of numpy, so results agree with the numpy path to rounding. A model
+that cannot be traced keeps the numpy path (``compile_kernel`` returns None). Set the environment variable
+``SYSID_KERNELS=0`` or use ``use_kernels(False)`` to force the numpy path.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+from collections.abc import Iterator, Sequence
+from typing import Any
+
+import numpy as np
+
+from toolkit.estimation.model import Model
+from toolkit.estimation.trace import INFIX, SCALAR, Graph, P, Sym, T, U, UntraceableError, X, trace
+
+_enabled = os.environ.get("SYSID_KERNELS", "1") != "0"
+_FUNCS = {"sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh", "tanh", "exp", "expm1", "log", "log10",
+          "log1p", "sqrt", "atan2", "hypot"}
+
+
+def enabled() -> bool:
+    return _enabled
+
+
+@contextlib.contextmanager
+def use_kernels(flag: bool) -> Iterator[None]:
+    """Switch the compiled kernels on or off inside the block (tests compare both paths)."""
+    global _enabled
+    before, _enabled = _enabled, bool(flag)
+    try:
+        yield
+    finally:
+        _enabled = before
+
+
+def _literal(v: float) -> str:
+    if math.isnan(v):
+        return "_nan"
+    if math.isinf(v):
+        return "_inf" if v > 0 else "(-_inf)"
+    r = repr(v)
+    return f"({r})" if v < 0 else r
+
+
+class _Emitter:
+    """Emits the code of one traced function (f or g) for one evaluation point (a stage)."""
+
+    def __init__(self, tag: str, graph: Graph, outputs: list[Sym]) -> None:
+        self.tag, self.graph, self.outputs = tag, graph, outputs
+        need: set[int] = set()
+        stack = [o.index for o in outputs]
+        while stack:
+            i = stack.pop()
+            if i not in need:
+                need.add(i)
+                stack.extend(a.index for a in graph.nodes[i].args)
+        self.need = sorted(need)
+        nodes = graph.nodes
+        self.kind: dict[int, str] = {}
+        for i in self.need:
+            n = nodes[i]
+            if n.op == "const":
+                self.kind[i] = "const"
+            elif n.op == "in":
+                self.kind[i] = "x" if n.dep & X else ("p" if n.dep == P else "ctx")
+            elif n.dep & X or (n.dep & P and n.dep & (T | U)):
+                self.kind[i] = "body"
+            elif n.dep == P:
+                self.kind[i] = "pre"
+            else:
+                self.kind[i] = "ctx"
+        out_idx = {o.index for o in outputs}
+        # input-only nodes that body nodes or outputs read: precomputed per time step (the "context")
+        self.frontier = [i for i in self.need if self.kind[i] == "ctx" and (
+            i in out_idx or any(self.kind.get(j) == "body" and any(a.index == i for a in nodes[j].args)
+                                for j in self.need))]
+        uses: dict[int, int] = {}
+        for j in self.need:
+            if self.kind[j] == "body":
+                for a in nodes[j].args:
+                    uses[a.index] = uses.get(a.index, 0) + (2 if nodes[j].op == "square" else 1)
+        for o in outputs:
+            uses[o.index] = uses.get(o.index, 0) + 2  # outputs are always named
+        self.uses = uses
+
+    def _expr(self, n: Sym, names: dict[int, str]) -> str:
+        a = [names[x.index] for x in n.args]
+        op = n.op
+        if op in INFIX:
+            return f"({a[0]} {op} {a[1]})"
+        if op == "**":
+            b = n.args[1]
+            if b.op == "const" and b.value == 2.0:
+                return f"({a[0]} * {a[0]})"
+            return f"_pow({a[0]}, {a[1]})"
+        if op == "neg":
+            return f"(-{a[0]})"
+        if op == "abs":
+            return f"abs({a[0]})"
+        if op == "square":
+            return f"({a[0]} * {a[0]})"
+        if op in _FUNCS:
+            return f"{op}({', '.join(a)})"
+        raise UntraceableError(f"operation {op}")  # pragma: no cover - every traced op is listed above
+
+    def base_names(self, xnames: Sequence[str] | None, ctx: str) -> dict[int, str]:
+        """Names of constants, states, parameters, pre-computed and context nodes for one stage."""
+        nodes = self.graph.nodes
+        names: dict[int, str] = {}
+        for i in self.need:
+            k, n = self.kind[i], nodes[i]
+            if k == "const":
+                names[i] = _literal(n.value)
+            elif k == "x" and xnames is not None:
+                names[i] = xnames[int(n.value[1:])]
+            elif k == "p":
+                names[i] = n.value
+            elif k == "pre":
+                names[i] = f"{self.tag}p{i}"
+        for j, i in enumerate(self.frontier):
+            names[i] = f"{self.tag}{ctx}c{j}"
+        return names
+
+    def preamble(self) -> list[str]:
+        """Parameter-only nodes: once per row."""
+        nodes = self.graph.nodes
+        names = self.base_names(None, "")
+        lines = []
+        for i in self.need:
+            if self.kind[i] == "pre":
+                lines.append(f"{names[i]} = {self._expr(nodes[i], names)}")
+        return lines
+
+    def context_unpack(self, ctx: str, source: str) -> list[str]:
+        if not self.frontier:
+            return []
+        names = ", ".join(f"{self.tag}{ctx}c{j}" for j in range(len(self.frontier)))
+        return [f"{names}, = {source}"]
+
+    def body(self, xnames: Sequence[str], ctx: str, stage: str) -> tuple[list[str], list[str]]:
+        """Lines of one evaluation and the names (or literals) of its outputs."""
+        nodes = self.graph.nodes
+        names = self.base_names(xnames, ctx)
+        lines = []
+        for i in self.need:
+            if self.kind[i] != "body":
+                continue
+            e = self._expr(nodes[i], names)
+            if self.uses.get(i, 0) == 1:
+                names[i] = e  # used once: inline
+            else:
+                v = f"{self.tag}{stage}_{i}"
+                lines.append(f"{v} = {e}")
+                names[i] = v
+        return lines, [names[o.index] for o in self.outputs]  # outputs are never inlined (uses ≥ 2)
+
+    def context_function(self, name: str, nu: int) -> list[str]:
+        """``name(TS, US)``: the frontier values at every (t, u) pair, a list of tuples."""
+        nodes = self.graph.nodes
+        names: dict[int, str] = {}
+        lines = [f"def {name}(TS, US):", "    out = []", "    app = out.append",
+                 "    for t, uu in zip(TS, US):"]
+        if nu:
+            lines.append(f"        {', '.join(f'u{j}' for j in range(nu))}, = uu")
+        for i in self.need:
+            if self.kind[i] != "ctx":
+                continue
+            n = nodes[i]
+            if n.op == "in":
+                names[i] = n.value
+            else:
+                for a in n.args:
+                    if a.op == "const":
+                        names[a.index] = _literal(a.value)
+                names[i] = f"w{i}"
+                lines.append(f"        w{i} = {self._expr(n, names)}")
+        vals = ", ".join(names[i] for i in self.frontier)
+        lines.append(f"        app(({vals}{',' if len(self.frontier) == 1 else ''}))")
+        lines.append("    return out")
+        return lines
+
+
+def _indent(lines: list[str], n: int) -> list[str]:
+    return [" " * n + ln for ln in lines]
+
+
+def _source(model: Model, ef: _Emitter, eg: _Emitter, gain: bool, name: str) -> list[str]:
+    nx, ny = model.nx, model.ny
+    ps = ", ".join(f"p{j}" for j in range(len(model.parameters)))
+    S = [f"s{i}" for i in range(nx)]
+    L = [f"def {name}(THS, X0S, KS, Z, CG, C1, CM, C4, n, dt):", "    h2 = 0.5 * dt", "    h6 = dt / 6.0",
+         "    result = []", "    for TH, X0, KF in zip(THS, X0S, KS):"]
+    if ps:
+        L.append(f"        {ps}, = TH")
+    L += _indent(ef.preamble() + eg.preamble(), 8)
+    L.append(f"        {', '.join(S)}, = X0")
+    if gain:
+        L.append(f"        {', '.join(f'k{i}_{j}' for i in range(nx) for j in range(ny))}, = KF")
+    L += ["        Y = []", "        app = Y.append"]
+
+    def g_block(k: str) -> list[str]:
+        lines = eg.context_unpack("g", f"CG[{k}]")
+        body, outs = eg.body(S, "g", "g")
+        return lines + body + [f"app(({', '.join(outs)}{',' if ny == 1 else ''}))"], outs
+
+    gl, youts = g_block("k")
+    loop = list(gl)
+    if gain:
+        loop.append(f"{', '.join(f'z{j}' for j in range(ny))}, = Z[k]")
+        loop += [f"e{j} = z{j} - {youts[j]}" for j in range(ny)]
+        for i in range(nx):
+            terms = " + ".join(f"k{i}_{j} * e{j}" for j in range(ny))
+            loop.append(f"s{i} = s{i} + ({terms})")
+    stage_in = {"1": S, "2": [f"a{i}" for i in range(nx)], "3": [f"b{i}" for i in range(nx)],
+                "4": [f"c{i}" for i in range(nx)]}
+    ctx_of = {"1": "1", "2": "m", "3": "m", "4": "4"}
+    src_of = {"1": "C1[k]", "m": "CM[k]", "4": "C4[k]"}
+    d: dict[str, list[str]] = {}
+    for s in "1234":
+        c = ctx_of[s]
+        if s != "3":
+            loop += ef.context_unpack(c, src_of[c])
+        body, outs = ef.body(stage_in[s], c, s)
+        loop += body
+        d[s] = outs
+        nxt = {"1": ("a", "h2"), "2": ("b", "h2"), "3": ("c", "dt")}.get(s)
+        if nxt:
+            loop += [f"{nxt[0]}{i} = s{i} + {nxt[1]} * {d[s][i]}" for i in range(nx)]
+    loop += [f"s{i} = s{i} + h6 * ({d['1'][i]} + 2.0 * ({d['2'][i]} + {d['3'][i]}) + {d['4'][i]})" for i in range(nx)]
+    L.append("        for k in range(n - 1):")
+    L += _indent(loop, 12)
+    last, _ = g_block("n - 1")
+    L += _indent(last, 8)
+    L += ["        result.append(Y)", "    return result"]
+    return L
+
+
+class Kernel:
+    """The generated filter pass of one model (see the module docstring)."""
+
+    def __init__(self, model: Model) -> None:
+        gf, gg = Graph(), Graph()
+        args = []
+        for gr in (gf, gg):
+            args.append((gr.input("t", T), gr.inputs("x", model.nx, X), gr.inputs("u", model.nu, U),
+                         gr.inputs("p", len(model.parameters), P)))
+        fout = trace(model.f, gf, *args[0], model.nx)
+        gout = trace(model.g, gg, *args[1], model.ny)
+        self.model = model
+        ef, eg = _Emitter("f", gf, fout), _Emitter("g", gg, gout)
+        lines = _source(model, ef, eg, True, "run_gain") + _source(model, ef, eg, False, "run_open")
+        lines += ef.context_function("ctx_f", model.nu) + eg.context_function("ctx_g", model.nu)
+        used = sorted(f for f in _FUNCS if any(f"{f}(" in ln for ln in lines))
+        head = [f"{f} = _math.{f}" for f in used]
+        self.source = "\n".join(head + lines) + "\n"
+        ns: dict[str, Any] = {"_math": math, "_pow": SCALAR["**"], "_nan": math.nan, "_inf": math.inf}
+        exec(compile(self.source, f"<kernel {model.name}>", "exec"), ns)
+        self._gain, self._open, self._ctx_f, self._ctx_g = ns["run_gain"], ns["run_open"], ns["ctx_f"], ns["ctx_g"]
+        self.verified: bool | None = None  # set by the first use (toolkit.estimation.simulate)
+
+    def filter_outputs(self, time: np.ndarray, u: np.ndarray, z: np.ndarray | None, x0: np.ndarray,
+                       theta: np.ndarray, gain: np.ndarray | None) -> np.ndarray | None:
+        """Outputs (B, N, ny) of the filter pass (open loop when ``gain`` is None or zero); None when a float
+        operation fails (division by zero, math domain, overflow): the caller then runs the numpy path,
+        which returns inf/nan as before."""
+        n = time.size
+        dt = float((time[-1] - time[0]) / (n - 1))
+        h2 = 0.5 * dt
+        t = time.tolist()
+        ul = u.tolist()
+        um = (0.5 * (u[:-1] + u[1:])).tolist()
+        t1 = t[:-1]
+        try:
+            CG = self._ctx_g(t, ul)
+            C1 = self._ctx_f(t1, ul[:-1])
+            CM = self._ctx_f([tk + h2 for tk in t1], um)
+            C4 = self._ctx_f([tk + dt for tk in t1], ul[1:])
+            b = theta.shape[0]
+            X0 = np.broadcast_to(x0, (b, self.model.nx)).tolist()
+            TH = theta.tolist()
+            if gain is not None and np.any(gain):
+                assert z is not None
+                KS = gain.reshape(b, -1).tolist()
+                res = self._gain(TH, X0, KS, z.tolist(), CG, C1, CM, C4, n, dt)
+            else:
+                res = self._open(TH, X0, [()] * b, None, CG, C1, CM, C4, n, dt)
+        except (ArithmeticError, ValueError):
+            return None
+        return np.array(res, dtype=float)
+
+
+_CACHE: dict[int, tuple[Model, Kernel | None]] = {}
+
+
+def kernel_for(model: Model) -> Kernel | None:
+    """The compiled kernel of ``model`` (built once per model object), or None when it cannot be traced."""
+    hit = _CACHE.get(id(model))
+    if hit is not None and hit[0] is model:
+        return hit[1]
+    k: Kernel | None
+    try:
+        k = Kernel(model) if model.linear is None else None
+    except UntraceableError:
+        k = None
+    if len(_CACHE) > 32:
+        _CACHE.clear()
+    _CACHE[id(model)] = (model, k)
+    return k
