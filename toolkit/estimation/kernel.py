@@ -18,6 +18,7 @@ that cannot be traced keeps the numpy path (``compile_kernel`` returns None). Se
 from __future__ import annotations
 
 import contextlib
+import itertools
 import math
 import os
 from collections.abc import Iterator, Sequence
@@ -26,8 +27,11 @@ from typing import Any
 import numpy as np
 
 from toolkit.estimation.model import Model
+from toolkit.estimation.parallel import Remote, split_rows
 from toolkit.estimation.trace import INFIX, SCALAR, Graph, P, Sym, T, U, UntraceableError, X, trace
 
+_FLOAT_ERRORS = (ArithmeticError, ValueError)  # Python floats raise where numpy returns inf/nan
+_TOKENS = itertools.count(1)  # names of kernels and data sets for the worker process (never reused)
 _enabled = os.environ.get("SYSID_KERNELS", "1") != "0"
 _FUNCS = {"sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh", "tanh", "exp", "expm1", "log", "log10",
           "log1p", "sqrt", "atan2", "hypot"}
@@ -211,7 +215,7 @@ def _source(model: Model, ef: _Emitter, eg: _Emitter, gain: bool, name: str) -> 
     L.append(f"        {', '.join(S)}, = X0")
     if gain:
         L.append(f"        {', '.join(f'k{i}_{j}' for i in range(nx) for j in range(ny))}, = KF")
-    L += ["        Y = []", "        app = Y.append"]
+    L += ["        Y = []", "        app = Y.extend  # flat: one row is N·ny floats"]
 
     def g_block(k: str) -> list[str]:
         lines = eg.context_unpack("g", f"CG[{k}]")
@@ -250,6 +254,13 @@ def _source(model: Model, ef: _Emitter, eg: _Emitter, gain: bool, name: str) -> 
     return L
 
 
+def namespace(source: str) -> dict[str, Any]:
+    """Compile generated kernel source; its functions by name (also run by the worker process)."""
+    ns: dict[str, Any] = {"_math": math, "_pow": SCALAR["**"], "_nan": math.nan, "_inf": math.inf}
+    exec(compile(source, "<kernel>", "exec"), ns)
+    return ns
+
+
 class Kernel:
     """The generated filter pass of one model (see the module docstring)."""
 
@@ -268,10 +279,12 @@ class Kernel:
         used = sorted(f for f in _FUNCS if any(f"{f}(" in ln for ln in lines))
         head = [f"{f} = _math.{f}" for f in used]
         self.source = "\n".join(head + lines) + "\n"
-        ns: dict[str, Any] = {"_math": math, "_pow": SCALAR["**"], "_nan": math.nan, "_inf": math.inf}
-        exec(compile(self.source, f"<kernel {model.name}>", "exec"), ns)
+        ns = namespace(self.source)
         self._gain, self._open, self._ctx_f, self._ctx_g = ns["run_gain"], ns["run_open"], ns["ctx_f"], ns["ctx_g"]
         self.verified: bool | None = None  # set by the first use (toolkit.estimation.simulate)
+        self._ctx_cache: dict[tuple[int, int], tuple[np.ndarray, np.ndarray, int, tuple]] = {}
+        self._z_cache: dict[int, tuple[np.ndarray, int, list]] = {}
+        self.token = next(_TOKENS)
 
     def filter_outputs(self, time: np.ndarray, u: np.ndarray, z: np.ndarray | None, x0: np.ndarray,
                        theta: np.ndarray, gain: np.ndarray | None) -> np.ndarray | None:
@@ -280,28 +293,58 @@ class Kernel:
         which returns inf/nan as before."""
         n = time.size
         dt = float((time[-1] - time[0]) / (n - 1))
+        b = theta.shape[0]
+        try:
+            ctoken, (CG, C1, CM, C4) = self._contexts(time, u, dt)
+        except _FLOAT_ERRORS:
+            return None
+        X0 = np.broadcast_to(x0, (b, self.model.nx)).tolist()
+        TH = theta.tolist()
+        if gain is not None and np.any(gain):
+            assert z is not None
+            ztoken, Z = self._measured(z)
+            KS, func = gain.reshape(b, -1).tolist(), "run_gain"
+        else:
+            ztoken, Z, KS, func = 0, None, [()] * b, "run_open"
+        run = self._gain if func == "run_gain" else self._open
+        data = (Z, CG, C1, CM, C4, n, dt)
+
+        def rows(lo: int, hi: int) -> tuple[list, list, list]:
+            return TH[lo:hi], X0[lo:hi], KS[lo:hi]
+
+        remote = Remote(self.token, self.source, namespace, func, (ctoken, ztoken, n, dt), data, rows)
+        out = split_rows(lambda lo, hi: run(*rows(lo, hi), *data), b, n * self.model.ny, _FLOAT_ERRORS, remote)
+        return None if out is None else out.reshape(b, n, self.model.ny)
+
+    def _measured(self, z: np.ndarray) -> tuple[int, list]:
+        """z as nested lists, cached per maneuver (with a token naming it for the worker process)."""
+        hit = self._z_cache.get(id(z))
+        if hit is not None and hit[0] is z:
+            return hit[1], hit[2]
+        if len(self._z_cache) > 16:
+            self._z_cache.clear()
+        entry = (z, next(_TOKENS), z.tolist())
+        self._z_cache[id(z)] = entry
+        return entry[1], entry[2]
+
+    def _contexts(self, time: np.ndarray, u: np.ndarray, dt: float) -> tuple[int, tuple[list, list, list, list]]:
+        """Input-only terms at every step for g and the three RK4 input points, cached per maneuver (the
+        arrays of a maneuver are the same objects in every pass)."""
+        key = (id(time), id(u))
+        hit = self._ctx_cache.get(key)
+        if hit is not None and hit[0] is time and hit[1] is u:
+            return hit[2], hit[3]
         h2 = 0.5 * dt
         t = time.tolist()
         ul = u.tolist()
-        um = (0.5 * (u[:-1] + u[1:])).tolist()
         t1 = t[:-1]
-        try:
-            CG = self._ctx_g(t, ul)
-            C1 = self._ctx_f(t1, ul[:-1])
-            CM = self._ctx_f([tk + h2 for tk in t1], um)
-            C4 = self._ctx_f([tk + dt for tk in t1], ul[1:])
-            b = theta.shape[0]
-            X0 = np.broadcast_to(x0, (b, self.model.nx)).tolist()
-            TH = theta.tolist()
-            if gain is not None and np.any(gain):
-                assert z is not None
-                KS = gain.reshape(b, -1).tolist()
-                res = self._gain(TH, X0, KS, z.tolist(), CG, C1, CM, C4, n, dt)
-            else:
-                res = self._open(TH, X0, [()] * b, None, CG, C1, CM, C4, n, dt)
-        except (ArithmeticError, ValueError):
-            return None
-        return np.array(res, dtype=float)
+        ctx = (self._ctx_g(t, ul), self._ctx_f(t1, ul[:-1]), self._ctx_f([tk + h2 for tk in t1],
+               (0.5 * (u[:-1] + u[1:])).tolist()), self._ctx_f([tk + dt for tk in t1], ul[1:]))
+        if len(self._ctx_cache) > 16:
+            self._ctx_cache.clear()
+        token = next(_TOKENS)
+        self._ctx_cache[key] = (time, u, token, ctx)
+        return token, ctx
 
 
 _CACHE: dict[int, tuple[Model, Kernel | None]] = {}
