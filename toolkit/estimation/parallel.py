@@ -20,6 +20,7 @@ import atexit
 import os
 import pickle
 import signal
+import sys
 import threading
 from collections.abc import Callable, Hashable
 from dataclasses import dataclass
@@ -32,8 +33,12 @@ MAX_STORED = 32  # per-maneuver data sets kept by the worker (then it is told to
 
 
 def workers() -> int:
-    """1 or 2: the processes a row batch may use (``SYSID_WORKERS`` caps it)."""
+    """1 or 2: the processes a row batch may use (``SYSID_WORKERS`` caps it). 1 inside a process of a
+    multiprocessing or Dask pool: that pool already keeps the cores busy."""
     if not hasattr(os, "fork"):
+        return 1
+    mp = sys.modules.get("multiprocessing")  # a pool's worker process has always imported it
+    if mp is not None and mp.parent_process() is not None:
         return 1
     try:
         cores = len(os.sched_getaffinity(0))

@@ -29,14 +29,17 @@ def _compiled(model: Model, time: np.ndarray, u: np.ndarray, z: np.ndarray | Non
         return None
     if k.verified is None:
         k.verified = _verify(k, model, time, u, z, x0, theta, gain)
+        if k.verified is None:  # a float exception on the first samples: undecided, numpy for this pass
+            return None
     if not k.verified:
         return None
     return k.filter_outputs(time, u, z, x0, theta, gain)
 
 
 def _verify(k: _kernel.Kernel, model: Model, time: np.ndarray, u: np.ndarray, z: np.ndarray | None,
-            x0: np.ndarray, theta: np.ndarray, gain: np.ndarray | None) -> bool:
-    """The kernel reproduces the numpy filter loop on the first samples (with a gain when there is data)."""
+            x0: np.ndarray, theta: np.ndarray, gain: np.ndarray | None) -> bool | None:
+    """The kernel reproduces the numpy filter loop on the first samples (with a gain when there is data);
+    None when a float operation fails there (no verdict)."""
     n = min(time.size, 4)
     th = np.asarray(theta[:1], float)
     x = np.broadcast_to(x0, (theta.shape[0], model.nx))[:1]
@@ -47,11 +50,16 @@ def _verify(k: _kernel.Kernel, model: Model, time: np.ndarray, u: np.ndarray, z:
     with np.errstate(all="ignore"):
         for K in checks:
             zz = z[:n] if z is not None else np.zeros((n, model.ny))
-            ref = _filter_one(model, time[:n], u[:n], zz, x[0], th[0],
-                              np.zeros((model.nx, model.ny)) if K is None else K[0],
-                              float((time[n - 1] - time[0]) / (n - 1)))
+            try:
+                ref = _filter_one(model, time[:n], u[:n], zz, x[0], th[0],
+                                  np.zeros((model.nx, model.ny)) if K is None else K[0],
+                                  float((time[n - 1] - time[0]) / (n - 1)))
+            except (ArithmeticError, ValueError):  # the one-row numpy loop runs on Python floats too
+                return None
             got = k.filter_outputs(time[:n], u[:n], zz, x, th, K)
-            if got is None or got.shape != (1, n, model.ny) or not np.allclose(
+            if got is None:
+                return None
+            if got.shape != (1, n, model.ny) or not np.allclose(
                     got[0], ref, rtol=VERIFY_RTOL, atol=VERIFY_RTOL * (np.max(np.abs(ref)) + 1e-300)):
                 return False
     return True

@@ -1,0 +1,152 @@
+"""Compiled filter kernels (toolkit.estimation.kernel, trace, parallel): same numbers as the numpy loop."""
+
+from __future__ import annotations
+
+import math
+import os
+from typing import Any
+
+import numpy as np
+import pytest
+
+from toolkit.estimation import kernel, parallel
+from toolkit.estimation.model import Model, pack, unpack
+from toolkit.estimation.models.hfb320 import model as hfb320
+from toolkit.estimation.simulate import filter_pass, simulate_outputs
+from toolkit.estimation.trace import Graph, P, T, U, UntraceableError, X, trace
+
+# Kernel vs numpy loop over a few hundred RK4 steps: both are IEEE double in the same order; only sin/cos may
+# differ by an ulp between libm and numpy, amplified by the filter dynamics to well below this.
+AGREE_RTOL = 1e-11
+HFB_START = np.array([5.67516e-3, 7.72612e-3, 6.74256e-1, -3.18267e-1, 2.60317e-1, 5.37576, 4.98218e-2,
+                      1.89182e-2, -4.98586e-1, -25.8439, -9.90687e-1])  # case file start values
+
+
+def _hfb_inputs(n: int = 301, dt: float = 0.1) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """A 3-2-1-1 elevator input at constant thrust, and 'measurements' from a perturbed model with noise."""
+    t = np.arange(n) * dt
+    de = np.zeros(n)
+    for start, width, sign in ((1.0, 0.6, 1), (1.6, 0.4, -1), (2.0, 0.2, 1), (2.2, 0.2, -1)):
+        de[(t >= start) & (t < start + width)] = sign * 0.02
+    u = np.column_stack([de - 0.05, np.full(n, 12000.0)])
+    x0 = np.array([[106.0, 0.11, 0.105, 0.0]])
+    rng = np.random.default_rng(7)
+    z = simulate_outputs(hfb320(), t, u, x0, (HFB_START * 1.05)[None])[0]
+    z = z + rng.normal(scale=1e-3, size=z.shape) * np.abs(z).max(axis=0)
+    return t, u, z, x0
+
+
+def _rel(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.max(np.abs(a - b) / (np.abs(b).max(axis=(0, 1)) + 1e-300)))
+
+
+def test_hfb320_is_traced_and_agrees_with_numpy_filter_loop() -> None:
+    m = hfb320()
+    assert kernel.kernel_for(m) is not None
+    t, u, z, x0 = _hfb_inputs()
+    rng = np.random.default_rng(3)
+    theta = HFB_START * (1.0 + 0.01 * rng.standard_normal((6, HFB_START.size)))
+    gain = 1e-3 * rng.standard_normal((6, m.nx, m.ny))
+    fast = filter_pass(m, t, u, z, x0, theta, gain)
+    with kernel.use_kernels(False):
+        ref = filter_pass(m, t, u, z, x0, theta, gain)
+        ref1 = filter_pass(m, t, u, z, x0, theta[:1], gain[:1])
+    assert fast.shape == ref.shape == (6, t.size, m.ny)
+    assert _rel(fast, ref) < AGREE_RTOL
+    assert _rel(filter_pass(m, t, u, z, x0, theta[:1], gain[:1]), ref1) < AGREE_RTOL
+
+
+def test_open_loop_outputs_agree_and_converge_to_the_analytic_solution() -> None:
+    """ẋ = −a x + b u, y = (x, ẋ): the kernel's RK4 equals the numpy RK4 and the exact step response."""
+
+    def f(t: Any, x: np.ndarray, u: np.ndarray, th: np.ndarray) -> np.ndarray:
+        (xx,), (uu,), (a, b) = unpack(x), unpack(u), unpack(th)
+        return pack(-a * xx + b * uu)
+
+    def g(t: Any, x: np.ndarray, u: np.ndarray, th: np.ndarray) -> np.ndarray:
+        (xx,), (uu,), (a, b) = unpack(x), unpack(u), unpack(th)
+        return pack(xx, -a * xx + b * uu)
+
+    m = Model("first_order", ("x",), ("u",), ("x", "xdot"), ("a", "b"), f, g)
+    assert kernel.kernel_for(m) is not None
+    t = np.linspace(0.0, 5.0, 501)
+    u = np.ones((t.size, 1))
+    th = np.array([[2.0, 3.0]])
+    y = simulate_outputs(m, t, u, np.zeros((1, 1)), th)[0]
+    with kernel.use_kernels(False):
+        ref = simulate_outputs(m, t, u, np.zeros((1, 1)), th)[0]
+    np.testing.assert_allclose(y, ref, rtol=AGREE_RTOL, atol=1e-14)
+    exact = 1.5 * (1.0 - np.exp(-2.0 * t))
+    # RK4 global error ~ (a dt)^4 / 120 relative; with a dt = 0.02 that is ~1e-9
+    np.testing.assert_allclose(y[:, 0], exact, atol=1e-9)
+
+
+def test_perturbation_rows_split_over_two_processes_are_bit_identical(monkeypatch: pytest.MonkeyPatch) -> None:
+    if not hasattr(os, "fork"):
+        pytest.skip("no os.fork on this platform")
+    m = hfb320()
+    t, u, z, x0 = _hfb_inputs(201)
+    rng = np.random.default_rng(11)
+    theta = HFB_START * (1.0 + 0.01 * rng.standard_normal((9, HFB_START.size)))
+    gain = 1e-3 * rng.standard_normal((9, m.nx, m.ny))
+    monkeypatch.setenv("SYSID_WORKERS", "1")
+    serial = filter_pass(m, t, u, z, x0, theta, gain)
+    monkeypatch.setenv("SYSID_WORKERS", "2")
+    monkeypatch.setattr(parallel, "workers", lambda: 2)  # also on a 1-core runner
+    split = filter_pass(m, t, u, z, x0, theta, gain)
+    assert np.array_equal(serial, split)
+    assert parallel._worker is not None and parallel._worker.owner == os.getpid()
+
+
+def test_untraceable_models_keep_the_numpy_path() -> None:
+    def f_branch(t: Any, x: np.ndarray, u: np.ndarray, th: np.ndarray) -> np.ndarray:
+        (xx,) = unpack(x)
+        return pack(np.where(xx > 0, -th[..., 0] * xx, 0.0))  # data-dependent: not traceable
+
+    def g(t: Any, x: np.ndarray, u: np.ndarray, th: np.ndarray) -> np.ndarray:
+        return x
+
+    m = Model("branching", ("x",), ("u",), ("x",), ("a",), f_branch, g)
+    assert kernel.kernel_for(m) is None
+    t = np.linspace(0.0, 1.0, 11)
+    y = simulate_outputs(m, t, np.zeros((11, 1)), np.ones((1, 1)), np.array([[1.0]]))[0]
+    np.testing.assert_allclose(y[-1, 0], math.exp(-1.0), rtol=1e-5)  # RK4, dt = 0.1: ~1e-6 relative
+
+
+def test_float_exceptions_fall_back_to_numpy_inf() -> None:
+    """c/x at x = 0 raises ZeroDivisionError on floats; the pass then runs in numpy (inf for a batch of rows, as
+    before the kernels; a single row ran on floats there too and raises as it did)."""
+
+    def f(t: Any, x: np.ndarray, u: np.ndarray, th: np.ndarray) -> np.ndarray:
+        (xx,), (c,) = unpack(x), unpack(th)
+        return pack(c / xx)
+
+    def g(t: Any, x: np.ndarray, u: np.ndarray, th: np.ndarray) -> np.ndarray:
+        return x
+
+    m = Model("singular", ("x",), ("u",), ("x",), ("c",), f, g)
+    k = kernel.kernel_for(m)
+    assert k is not None
+    t = np.linspace(0.0, 1.0, 6)
+    assert k.filter_outputs(t, np.zeros((6, 1)), None, np.zeros((1, 1)), np.array([[1.0]]), None) is None
+    with np.errstate(all="ignore"):
+        y = simulate_outputs(m, t, np.zeros((6, 1)), np.zeros((1, 1)), np.array([[1.0], [2.0]]))
+    assert y.shape == (2, 6, 1) and not np.all(np.isfinite(y))
+
+
+def test_trace_shares_subexpressions_and_folds_constants() -> None:
+    gr = Graph()
+    t, x, u, th = gr.input("t", T), gr.inputs("x", 2, X), gr.inputs("u", 1, U), gr.inputs("p", 1, P)
+
+    def f(t: Any, x: Any, u: Any, th: Any) -> Any:
+        a, b = unpack(x)
+        return pack(np.sin(a) * 6.0 + th[0] * u[0], np.sin(a) * 1.0 + b * 0.0 + 0.0)
+
+    out = trace(f, gr, t, x, u, th, 2)
+    sins = [n for n in gr.nodes if n.op == "sin"]
+    assert len(sins) == 1 and out[1].op == "+" and out[1].args[0] is sins[0]  # sin(a)·1 = sin(a), shared
+    folded = gr.apply("*", gr.const(2.0), 3.0)
+    assert folded.op == "const" and folded.value == 6.0 and folded is gr.const(6.0)  # folded and shared
+    assert out[0].dep == X | P | U
+    with pytest.raises(UntraceableError):
+        trace(lambda t, x, u, th: pack(x[0] if x[0] > 0 else x[1]), gr, t, x, u, th, 1)
