@@ -217,15 +217,15 @@ def _source(model: Model, ef: _Emitter, eg: _Emitter, gain: bool, name: str) -> 
         L.append(f"        {', '.join(f'k{i}_{j}' for i in range(nx) for j in range(ny))}, = KF")
     L += ["        Y = []", "        app = Y.extend  # flat: one row is N·ny floats"]
 
-    def g_block(k: str) -> list[str]:
-        lines = eg.context_unpack("g", f"CG[{k}]")
+    def g_block(source: str) -> list[str]:
+        lines = eg.context_unpack("g", source)
         body, outs = eg.body(S, "g", "g")
         return lines + body + [f"app(({', '.join(outs)}{',' if ny == 1 else ''}))"], outs
 
-    gl, youts = g_block("k")
+    gl, youts = g_block("cg")
     loop = list(gl)
     if gain:
-        loop.append(f"{', '.join(f'z{j}' for j in range(ny))}, = Z[k]")
+        loop.append(f"{', '.join(f'z{j}' for j in range(ny))}, = zk")
         loop += [f"e{j} = z{j} - {youts[j]}" for j in range(ny)]
         for i in range(nx):
             terms = " + ".join(f"k{i}_{j} * e{j}" for j in range(ny))
@@ -233,7 +233,7 @@ def _source(model: Model, ef: _Emitter, eg: _Emitter, gain: bool, name: str) -> 
     stage_in = {"1": S, "2": [f"a{i}" for i in range(nx)], "3": [f"b{i}" for i in range(nx)],
                 "4": [f"c{i}" for i in range(nx)]}
     ctx_of = {"1": "1", "2": "m", "3": "m", "4": "4"}
-    src_of = {"1": "C1[k]", "m": "CM[k]", "4": "C4[k]"}
+    src_of = {"1": "c1", "m": "cm", "4": "c4"}
     d: dict[str, list[str]] = {}
     for s in "1234":
         c = ctx_of[s]
@@ -246,9 +246,9 @@ def _source(model: Model, ef: _Emitter, eg: _Emitter, gain: bool, name: str) -> 
         if nxt:
             loop += [f"{nxt[0]}{i} = s{i} + {nxt[1]} * {d[s][i]}" for i in range(nx)]
     loop += [f"s{i} = s{i} + h6 * ({d['1'][i]} + 2.0 * ({d['2'][i]} + {d['3'][i]}) + {d['4'][i]})" for i in range(nx)]
-    L.append("        for k in range(n - 1):")
-    L += _indent(loop, 12)
-    last, _ = g_block("n - 1")
+    L.append(f"        for cg, c1, cm, c4{', zk' if gain else ''} in zip(CG, C1, CM, C4{', Z' if gain else ''}):")
+    L += _indent(loop, 12)  # C1, CM, C4 have n - 1 entries: the last sample gets only the observation below
+    last, _ = g_block("CG[n - 1]")
     L += _indent(last, 8)
     L += ["        result.append(Y)", "    return result"]
     return L
@@ -274,11 +274,12 @@ class Kernel:
         gout = trace(model.g, gg, *args[1], model.ny)
         self.model = model
         ef, eg = _Emitter("f", gf, fout), _Emitter("g", gg, gout)
-        lines = _source(model, ef, eg, True, "run_gain") + _source(model, ef, eg, False, "run_open")
-        lines += ef.context_function("ctx_f", model.nu) + eg.context_function("ctx_g", model.nu)
-        used = sorted(f for f in _FUNCS if any(f"{f}(" in ln for ln in lines))
-        head = [f"{f} = _math.{f}" for f in used]
-        self.source = "\n".join(head + lines) + "\n"
+        lines = []
+        for fn in (_source(model, ef, eg, True, "run_gain"), _source(model, ef, eg, False, "run_open"),
+                   ef.context_function("ctx_f", model.nu), eg.context_function("ctx_g", model.nu)):
+            used = sorted(f for f in _FUNCS if any(f"{f}(" in ln for ln in fn))
+            lines += fn[:1] + [f"    {f} = _math.{f}" for f in used] + fn[1:]  # local names: faster than globals
+        self.source = "\n".join(lines) + "\n"
         ns = namespace(self.source)
         self._gain, self._open, self._ctx_f, self._ctx_g = ns["run_gain"], ns["run_open"], ns["ctx_f"], ns["ctx_g"]
         self.verified: bool | None = None  # set by the first use (toolkit.estimation.simulate)
