@@ -1,13 +1,17 @@
 """Wall time of the reference estimations, with the ratio to the textbook code under GNU Octave.
 
 HFB-320 filter error is timed in a fresh process (start-up and imports included), as the issue's target
-(≤ 1 s on the 2-core machine) is stated; the others are timed in-process after one warm-up import.
-Octave figures (shared README flight_test/hfb320_lon): about 74 s for filter error (12 iterations) and
-about 25 s for output error on HFB-320.
+(≤ 1 s on the 2-core machine) is stated: best of 3, with the perturbation rows split over two processes
+(the default), serially (``SYSID_WORKERS=1``) and on the numpy path without the compiled kernels
+(``SYSID_KERNELS=0``, the code before them). The others are timed in-process after one warm-up import.
+The load average is printed with each figure: other jobs on the 2 cores inflate wall time (CPU time, which
+counts the worker process too, is the steadier figure). Octave figures (shared README
+flight_test/hfb320_lon): about 74 s for filter error (12 iterations) and about 25 s for output error.
 """
 
 from __future__ import annotations
 
+import os
 import resource
 import subprocess
 import sys
@@ -28,13 +32,18 @@ def _children_cpu() -> float:
     return r.ru_utime + r.ru_stime
 
 
-def _fresh_process(case: str, method: str) -> tuple[float, float]:
-    """(wall, CPU) seconds of ``python -m toolkit estimate`` in a new interpreter."""
+def _load() -> str:
+    return "load {:.1f} {:.1f} {:.1f}".format(*os.getloadavg())
+
+
+def _fresh_process(case: str, method: str, env: dict[str, str] | None = None) -> tuple[float, float]:
+    """(wall, CPU) seconds of ``python -m toolkit estimate`` in a new interpreter (CPU includes the worker)."""
     with tempfile.TemporaryDirectory() as tmp:
         c0 = _children_cpu()
         t0 = time.perf_counter()
         subprocess.run([sys.executable, "-m", "toolkit", "estimate", str(CASES / case), "--method", method,
-                        "--json", str(Path(tmp) / "r.json")], cwd=ROOT, check=True, capture_output=True)
+                        "--json", str(Path(tmp) / "r.json")], cwd=ROOT, check=True, capture_output=True,
+                       env={**os.environ, **(env or {})})
         return time.perf_counter() - t0, _children_cpu() - c0
 
 
@@ -60,16 +69,30 @@ def _in_process(case: str, method: str) -> tuple[float, float, int]:
         return time.perf_counter() - t0, time.process_time() - c0, r.iterations
 
 
+def _best(runs: list[tuple[float, float]]) -> tuple[float, float]:
+    return min(r[0] for r in runs), min(r[1] for r in runs)
+
+
 def main() -> None:
-    runs = [_fresh_process("hfb320_lon.toml", "fem") for _ in range(3)]
-    best, cpu = min(r[0] for r in runs), min(r[1] for r in runs)
-    print(f"   HFB-320 filter error, fresh process (start-up included), best of 3: wall {best:.2f} s, CPU {cpu:.2f} s;"
-          f" Octave {OCTAVE_FEM_S:.0f} s -> {OCTAVE_FEM_S / best:.0f}x faster; target {TARGET_FEM_S:.1f} s "
-          f"{'met' if best <= TARGET_FEM_S else 'NOT met'} (wall; the machine load inflates wall time)")
-    runs = [_fresh_library("hfb320_lon.toml", "fem") for _ in range(3)]
-    best, cpu = min(r[0] for r in runs), min(r[1] for r in runs)
+    variants = [("perturbation rows on 2 processes (default)", {}, 3),
+                ("serial, SYSID_WORKERS=1", {"SYSID_WORKERS": "1"}, 3),
+                ("numpy path without kernels, SYSID_KERNELS=0", {"SYSID_KERNELS": "0"}, 1)]
+    walls = {}
+    for label, env, n in variants:
+        load = _load()
+        best, cpu = _best([_fresh_process("hfb320_lon.toml", "fem", env) for _ in range(n)])
+        walls[label] = best
+        verdict = f"target {TARGET_FEM_S:.1f} s {'met' if best <= TARGET_FEM_S else 'NOT met'}" if not env else ""
+        print(f"   HFB-320 filter error, fresh `python -m toolkit estimate` (start-up included), {label}, best of {n}: "
+              f"wall {best:.2f} s, CPU {cpu:.2f} s ({load}); Octave {OCTAVE_FEM_S:.0f} s -> "
+              f"{OCTAVE_FEM_S / best:.0f}x faster {verdict}".rstrip(), flush=True)
+    base = walls[variants[2][0]]
+    print(f"   kernels: {base / walls[variants[1][0]]:.1f}x serial, {base / walls[variants[0][0]]:.1f}x with the "
+          f"worker, over the numpy path (fresh-process wall)", flush=True)
+    load = _load()
+    best, cpu = _best([_fresh_library("hfb320_lon.toml", "fem") for _ in range(3)])
     print(f"   HFB-320 filter error, fresh process via the library (no CLI start-up), best of 3: wall {best:.2f} s, "
-          f"CPU {cpu:.2f} s; Octave {OCTAVE_FEM_S:.0f} s -> {OCTAVE_FEM_S / best:.0f}x faster")
+          f"CPU {cpu:.2f} s ({load}); Octave {OCTAVE_FEM_S:.0f} s -> {OCTAVE_FEM_S / best:.0f}x faster", flush=True)
     rows = [("hfb320_lon.toml", "fem", OCTAVE_FEM_S), ("hfb320_lon.toml", "oem", OCTAVE_OEM_S),
             ("dhc2_lat.toml", "fem", None), ("dhc2_lat.toml", "fem-linear", None), ("dhc2_lat.toml", "oem", None),
             ("unstable_ac.toml", "fem", None), ("unstable_ac.toml", "fem-linear", None),
@@ -77,7 +100,8 @@ def main() -> None:
     for case, method, octave in rows:
         dt, cpu, it = _in_process(case, method)
         ratio = f"; Octave {octave:.0f} s -> {octave / dt:.0f}x" if octave else ""
-        print(f"   {case:<18} {method:<11} wall {dt:6.2f} s, CPU {cpu:6.2f} s in-process, {it:2d} iterations{ratio}")
+        print(f"   {case:<18} {method:<11} wall {dt:6.2f} s, CPU {cpu:6.2f} s in-process (CPU of this process only), "
+              f"{it:2d} iterations{ratio}", flush=True)
 
 
 if __name__ == "__main__":
