@@ -150,3 +150,25 @@ def test_trace_shares_subexpressions_and_folds_constants() -> None:
     assert out[0].dep == X | P | U
     with pytest.raises(UntraceableError):
         trace(lambda t, x, u, th: pack(x[0] if x[0] > 0 else x[1]), gr, t, x, u, th, 1)
+
+
+HEAVY = ("scipy", "matplotlib", "jinja2", "jsbsim", "pymavlink", "dask", "distributed")
+
+
+def test_estimate_cli_imports_none_of_the_heavy_packages(shared_file: Any, project_root: Any) -> None:
+    """`python -m toolkit estimate` (filter error, Potter's method) loads no scipy, plotting, templating, JSBSim,
+    MAVLink or Dask module: they cost start-up time the 1 s target (issue 2, line 6) cannot spare."""
+    import subprocess
+    import sys
+
+    shared_file("flight_test/hfb320_lon/hfb320_1_10.asc")
+    case = project_root / "maneuvers" / "reference" / "hfb320_lon.toml"
+    proc = subprocess.run([sys.executable, "-X", "importtime", "-m", "toolkit", "estimate", str(case), "--method",
+                           "fem"], cwd=project_root, capture_output=True, text=True, timeout=300,
+                          env={**os.environ, "PYTHONPATH": str(project_root)})
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "converged after 12 iterations" in proc.stdout
+    log = [ln for ln in proc.stderr.splitlines() if ln.startswith("import time:")]
+    loaded = {ln.split("|")[-1].strip().split(".")[0] for ln in log}
+    assert "numpy" in loaded and "toolkit" in loaded  # the import log was read
+    assert not loaded & set(HEAVY), sorted(loaded & set(HEAVY))
