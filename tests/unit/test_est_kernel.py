@@ -98,6 +98,28 @@ def test_perturbation_rows_split_over_two_processes_are_bit_identical(monkeypatc
     assert parallel._worker is not None and parallel._worker.owner == os.getpid()
 
 
+def test_linear_models_get_a_kernel_from_their_named_entries() -> None:
+    """Models from linear_model (matrix products, not traceable) get their sums built from the A, B, C, D,
+    bias entries; the filter pass agrees with the numpy matrix loop."""
+    from toolkit.estimation.linear import linear_model
+
+    spec = {"A": {"p": ["Lp", "Lr"], "r": ["Np", "-Nr"]}, "B": {"p": ["Lda", 0.5], "r": [0.0, "Ndr"]},
+            "C": {"p": [1.0, 0.0], "r": [0.0, 1.0], "ay": ["Yp", "Yr"]}, "D": {"ay": [0.0, "Ydr"]},
+            "bx": {"p": "bx_p"}, "by": {"ay": ["by_ay", 0.01]}}
+    m = linear_model("lat", ("p", "r"), ("da", "dr"), ("p", "r", "ay"), spec)
+    assert kernel.kernel_for(m) is not None
+    rng = np.random.default_rng(5)
+    t = np.arange(200) * 0.05
+    u = np.column_stack([np.sin(t), np.cos(2 * t)]) * 0.05
+    z = rng.normal(scale=0.01, size=(t.size, 3))
+    theta = rng.normal(scale=0.5, size=(5, len(m.parameters))) - np.eye(5, len(m.parameters))
+    gain = 0.05 * rng.standard_normal((5, m.nx, m.ny))
+    fast = filter_pass(m, t, u, z, np.zeros((1, 2)), theta, gain)
+    with kernel.use_kernels(False):
+        ref = filter_pass(m, t, u, z, np.zeros((1, 2)), theta, gain)
+    assert _rel(fast, ref) < AGREE_RTOL
+
+
 def test_untraceable_models_keep_the_numpy_path() -> None:
     def f_branch(t: Any, x: np.ndarray, u: np.ndarray, th: np.ndarray) -> np.ndarray:
         (xx,) = unpack(x)

@@ -28,7 +28,7 @@ import numpy as np
 
 from toolkit.estimation.model import Model
 from toolkit.estimation.parallel import Remote, split_rows
-from toolkit.estimation.trace import INFIX, SCALAR, Graph, P, Sym, T, U, UntraceableError, X, trace
+from toolkit.estimation.trace import INFIX, SCALAR, Graph, P, Sym, T, U, UntraceableError, X, trace, trace_linear
 
 _FLOAT_ERRORS = (ArithmeticError, ValueError)  # Python floats raise where numpy returns inf/nan
 _TOKENS = itertools.count(1)  # names of kernels and data sets for the worker process (never reused)
@@ -270,8 +270,12 @@ class Kernel:
         for gr in (gf, gg):
             args.append((gr.input("t", T), gr.inputs("x", model.nx, X), gr.inputs("u", model.nu, U),
                          gr.inputs("p", len(model.parameters), P)))
-        fout = trace(model.f, gf, *args[0], model.nx)
-        gout = trace(model.g, gg, *args[1], model.ny)
+        if model.linear is not None:  # matrix products do not trace: build the sums from the named entries
+            fout = trace_linear(model.linear, gf, *args[0][1:], "f")
+            gout = trace_linear(model.linear, gg, *args[1][1:], "g")
+        else:
+            fout = trace(model.f, gf, *args[0], model.nx)
+            gout = trace(model.g, gg, *args[1], model.ny)
         self.model = model
         ef, eg = _Emitter("f", gf, fout), _Emitter("g", gg, gout)
         lines = []
@@ -358,7 +362,7 @@ def kernel_for(model: Model) -> Kernel | None:
         return hit[1]
     k: Kernel | None
     try:
-        k = Kernel(model) if model.linear is None else None
+        k = Kernel(model)
     except UntraceableError:
         k = None
     if len(_CACHE) > 32:

@@ -22,7 +22,7 @@ def _compiled(model: Model, time: np.ndarray, u: np.ndarray, z: np.ndarray | Non
               theta: np.ndarray, gain: np.ndarray | None) -> np.ndarray | None:
     """Outputs from the compiled kernel, or None (numpy path): kernels off, model not traceable, kernel not
     in agreement with the numpy loop at first use, or a float exception in this pass."""
-    if not _kernel.enabled() or model.linear is not None:
+    if not _kernel.enabled():
         return None
     k = _kernel.kernel_for(model)
     if k is None:
@@ -102,9 +102,10 @@ def simulate_states(model: Model, time: np.ndarray, u: np.ndarray, x0: np.ndarra
 def simulate_outputs(model: Model, time: np.ndarray, u: np.ndarray, x0: np.ndarray,
                      theta: np.ndarray) -> np.ndarray:
     """Open-loop model outputs (B, N, ny): states by RK4, then g over the whole record in one call."""
-    out = _compiled(model, time, u, None, x0, np.atleast_2d(theta), None)
-    if out is not None:
-        return out
+    if model.linear is None:  # linear models: the matrix recursion of simulate_states is faster still
+        out = _compiled(model, time, u, None, x0, np.atleast_2d(theta), None)
+        if out is not None:
+            return out
     X = simulate_states(model, time, u, x0, theta)
     return model.g(time[None, :], X, u[None, :, :], theta[:, None, :])
 

@@ -242,3 +242,37 @@ def trace(func: Callable[..., Any], graph: Graph, t: Sym, x: SymVec, u: SymVec, 
     if len(items) != n_out:
         raise UntraceableError(f"model function returned {len(items)} values, expected {n_out}")
     return [graph.lift(v) for v in items]
+
+
+def trace_linear(system: Any, graph: Graph, x: SymVec, u: SymVec, theta: SymVec, which: str) -> list[Sym]:
+    """f = A x + B u + bx (``which`` "f") or g = C x + D u + by ("g") of a ``linear.LinearSystem``, entry by
+    entry in numpy's order ((M1 x + M2 u) + b, each entry const + Σ θ_k basis_k); exact zeros are skipped."""
+    m1, m2, bias = (system.A, system.B, system.bx) if which == "f" else (system.C, system.D, system.by)
+
+    def entry(mat: Any, i: int, j: int) -> Sym | None:
+        acc: Sym | None = None
+        for k in np.flatnonzero(mat.basis[:, i, j]):
+            term = graph.apply("*", theta.items[int(k)], float(mat.basis[k, i, j]))
+            acc = term if acc is None else graph.apply("+", acc, term)
+        c = float(mat.const[i, j])
+        if acc is None:
+            return None if c == 0.0 else graph.const(c)
+        return acc if c == 0.0 else graph.apply("+", c, acc)
+
+    def product(mat: Any, i: int, vec: SymVec) -> Sym | None:
+        acc: Sym | None = None
+        for j in range(mat.const.shape[1]):
+            e = entry(mat, i, j)
+            if e is not None:
+                term = graph.apply("*", e, vec.items[j])
+                acc = term if acc is None else graph.apply("+", acc, term)
+        return acc
+
+    out = []
+    for i in range(m1.const.shape[0]):
+        parts = [p for p in (product(m1, i, x), product(m2, i, u), entry(bias, i, 0)) if p is not None]
+        acc = parts[0] if parts else graph.const(0.0)
+        for p in parts[1:]:
+            acc = graph.apply("+", acc, p)
+        out.append(acc)
+    return out
