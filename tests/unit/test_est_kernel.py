@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import os
+import warnings
 from typing import Any
 
 import numpy as np
@@ -18,6 +19,7 @@ from toolkit.estimation.trace import Graph, P, T, U, UntraceableError, X, trace
 # Kernel vs numpy loop over a few hundred RK4 steps: both are IEEE double in the same order; only sin/cos may
 # differ by an ulp between libm and numpy, amplified by the filter dynamics to well below this.
 AGREE_RTOL = 1e-11
+SAME_ESTIMATE_SIGMAS = 1e-4  # kernel vs numpy estimates: a negligible fraction of the Cramér-Rao σ
 HFB_START = np.array([5.67516e-3, 7.72612e-3, 6.74256e-1, -3.18267e-1, 2.60317e-1, 5.37576, 4.98218e-2,
                       1.89182e-2, -4.98586e-1, -25.8439, -9.90687e-1])  # case file start values
 
@@ -194,3 +196,30 @@ def test_estimate_cli_imports_none_of_the_heavy_packages(shared_file: Any, proje
     loaded = {ln.split("|")[-1].strip().split(".")[0] for ln in log}
     assert "numpy" in loaded and "toolkit" in loaded  # the import log was read
     assert not loaded & set(HEAVY), sorted(loaded & set(HEAVY))
+
+
+def test_filter_error_on_two_maneuvers_is_the_same_with_and_without_kernels() -> None:
+    """Truth recovery is the estimators' business; here: two segments of different length (per-maneuver data
+    cached and sent to the worker separately, one initial state free) give the same estimates either way."""
+    from toolkit.errors import ToolkitWarning
+    from toolkit.estimation import FEMOptions, Maneuver, build_problem, filter_error
+    from toolkit.estimation.models.hfb320 import PARAMETERS
+
+    m = hfb320()
+    t, u, z, x0 = _hfb_inputs(301)
+    segs = [Maneuver("a", t[:181], u[:181], z[:181], x0[0]), Maneuver("b", t[:120], u[181:], z[181:], z[181, :4])]
+    start = dict(zip(PARAMETERS, HFB_START, strict=True))
+    noise = {"V": 0.02, "alpha": 0.002, "theta": {"start": 0.0, "free": False}, "q": 0.002}
+    prob = build_problem(m, segs, start, process_noise=noise, x0_free=["V"])
+    opt = FEMOptions(max_iterations=4)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ToolkitWarning)  # short synthetic record: correlation warnings
+        fast = filter_error(prob, opt)
+        with kernel.use_kernels(False):
+            ref = filter_error(prob, opt)
+    # the outputs agree to ~1e-15; forward differences (step 1e-4) and the Gauss-Newton solve amplify that to
+    # ~1e-7 relative in the weakly identified F entries of this short record: still 1e-4 of their CRB σ
+    assert fast.iterations == ref.iterations
+    free = prob.free
+    assert np.all(np.abs(fast.values - ref.values)[free] <= SAME_ESTIMATE_SIGMAS * ref.std[free])
+    assert fast.cost == pytest.approx(ref.cost, rel=1e-8)
