@@ -223,3 +223,36 @@ def test_filter_error_on_two_maneuvers_is_the_same_with_and_without_kernels() ->
     free = prob.free
     assert np.all(np.abs(fast.values - ref.values)[free] <= SAME_ESTIMATE_SIGMAS * ref.std[free])
     assert fast.cost == pytest.approx(ref.cost, rel=1e-8)
+
+
+_SCALE_SRC = "def run(rows, _b, _c, scale):\n    return [[x / scale for x in r] for r in rows]\n"
+
+
+def _scale_job(rows: list[list[float]], scale: float) -> parallel.Remote:
+    return parallel.Remote("scale-test", _SCALE_SRC, kernel.namespace, "run", ("scale", scale), (scale,),
+                           lambda lo, hi: (rows[lo:hi], None, None))
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="no os.fork on this platform")
+def test_worker_protocol_errors_and_a_dead_worker(monkeypatch: pytest.MonkeyPatch) -> None:
+    import signal
+
+    monkeypatch.setattr(parallel, "workers", lambda: 2)
+    rows = [[float(i + j) for j in range(3)] for i in range(6)]
+    ns = kernel.namespace(_SCALE_SRC)
+
+    def local(scale: float) -> Any:
+        return lambda lo, hi: ns["run"](rows[lo:hi], None, None, scale)
+
+    out = parallel.split_rows(local(2.0), 6, 3, (ArithmeticError,), _scale_job(rows, 2.0))
+    np.testing.assert_array_equal(out, np.array(rows) / 2.0)
+    # a float error in either process: None (the caller's numpy fallback), and the worker still serves
+    assert parallel.split_rows(local(0.0), 6, 3, (ArithmeticError,), _scale_job(rows, 0.0)) is None
+    w = parallel._worker
+    assert w is not None
+    os.kill(w.pid, signal.SIGKILL)  # not reaped here: the pool notices the broken pipe and reaps it
+    out = parallel.split_rows(local(4.0), 6, 3, (ArithmeticError,), _scale_job(rows, 4.0))  # its rows done here
+    np.testing.assert_array_equal(out, np.array(rows) / 4.0)
+    out = parallel.split_rows(local(8.0), 6, 3, (ArithmeticError,), _scale_job(rows, 8.0))  # a new worker
+    np.testing.assert_array_equal(out, np.array(rows) / 8.0)
+    assert parallel._worker is not None and parallel._worker.pid != w.pid

@@ -32,6 +32,7 @@ from toolkit.estimation.trace import INFIX, SCALAR, Graph, P, Sym, T, U, Untrace
 
 _FLOAT_ERRORS = (ArithmeticError, ValueError)  # Python floats raise where numpy returns inf/nan
 _TOKENS = itertools.count(1)  # names of kernels and data sets for the worker process (never reused)
+_COMPILED: dict[str, tuple[int, dict[str, Any]]] = {}  # source -> (token, namespace)
 _enabled = os.environ.get("SYSID_KERNELS", "1") != "0"
 _FUNCS = {"sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh", "tanh", "exp", "expm1", "log", "log10",
           "log1p", "sqrt", "atan2", "hypot"}
@@ -284,12 +285,16 @@ class Kernel:
             used = sorted(f for f in _FUNCS if any(f"{f}(" in ln for ln in fn))
             lines += fn[:1] + [f"    {f} = _math.{f}" for f in used] + fn[1:]  # local names: faster than globals
         self.source = "\n".join(lines) + "\n"
-        ns = namespace(self.source)
+        hit = _COMPILED.get(self.source)  # the same model loaded again (a case file read twice): same code
+        if hit is None:
+            if len(_COMPILED) > 32:
+                _COMPILED.clear()
+            hit = _COMPILED[self.source] = (next(_TOKENS), namespace(self.source))
+        self.token, ns = hit
         self._gain, self._open, self._ctx_f, self._ctx_g = ns["run_gain"], ns["run_open"], ns["ctx_f"], ns["ctx_g"]
         self.verified: bool | None = None  # set by the first use (toolkit.estimation.simulate)
         self._ctx_cache: dict[tuple[int, int], tuple[np.ndarray, np.ndarray, int, tuple]] = {}
         self._z_cache: dict[int, tuple[np.ndarray, int, list]] = {}
-        self.token = next(_TOKENS)
 
     def filter_outputs(self, time: np.ndarray, u: np.ndarray, z: np.ndarray | None, x0: np.ndarray,
                        theta: np.ndarray, gain: np.ndarray | None) -> np.ndarray | None:

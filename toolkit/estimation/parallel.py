@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 
 MIN_ROWS = 4  # fewer rows: the request and reply cost more than half the rows save
-MAX_STORED = 32  # per-maneuver data sets kept by the worker (then it is told to forget them all)
+MAX_STORED = 32  # kernels, and per-maneuver data sets, kept by the worker (then it is told to forget them)
 
 
 def workers() -> int:
@@ -109,6 +109,9 @@ def _serve(rx: int, tx: int, errors: tuple[type[BaseException], ...]) -> None:
                 stored[msg[1]] = msg[2]
             elif kind == "clear":
                 stored.clear()
+            elif kind == "forget":
+                stored.clear()
+                spaces.clear()
             elif kind == "run":
                 _, skey, func, dkey, rows = msg
                 try:
@@ -142,6 +145,10 @@ class _Worker:
 
     def request(self, job: Remote, lo: int, hi: int) -> None:
         if job.source_key not in self.sources:
+            if len(self.sources) >= MAX_STORED:
+                _send(self.tx, ("forget",))
+                self.sources.clear()
+                self.stored.clear()
             _send(self.tx, ("source", job.source_key, job.source, job.make_namespace))
             self.sources.add(job.source_key)
         if job.data_key not in self.stored:
