@@ -291,6 +291,7 @@ class Kernel:
                 _COMPILED.clear()
             hit = _COMPILED[self.source] = (next(_TOKENS), namespace(self.source))
         self.token, ns = hit
+        self._ns = ns
         self._gain, self._open, self._ctx_f, self._ctx_g = ns["run_gain"], ns["run_open"], ns["ctx_f"], ns["ctx_g"]
         self.verified: bool | None = None  # set by the first use (toolkit.estimation.simulate)
         self._ctx_cache: dict[tuple[int, int], tuple[np.ndarray, np.ndarray, int, tuple]] = {}
@@ -322,7 +323,7 @@ class Kernel:
         def rows(lo: int, hi: int) -> tuple[list, list, list]:
             return TH[lo:hi], X0[lo:hi], KS[lo:hi]
 
-        remote = Remote(self.token, self.source, namespace, func, (ctoken, ztoken, n, dt), data, rows)
+        remote = Remote(self.token, self.source, namespace, func, (ctoken, ztoken, n, dt), data, rows, self._ns)
         out = split_rows(lambda lo, hi: run(*rows(lo, hi), *data), b, n * self.model.ny, _FLOAT_ERRORS, remote)
         return None if out is None else out.reshape(b, n, self.model.ny)
 

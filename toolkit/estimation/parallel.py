@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 MIN_ROWS = 4  # fewer rows: the request and reply cost more than half the rows save
+PIPE_BYTES = 1 << 20
 MAX_STORED = 32  # kernels, and per-maneuver data sets, kept by the worker (then it is told to forget them)
 
 
@@ -62,6 +63,7 @@ class Remote:
     data_key: Hashable
     data: tuple
     rows: Callable[[int, int], tuple]
+    namespace: dict[str, Any] | None = None  # the compiled source here: a worker forked now inherits it
 
 
 def _write_all(fd: int, data: bytes) -> None:
@@ -90,13 +92,15 @@ def _recv(fd: int) -> bytes:
     return _read_exact(fd, int.from_bytes(_read_exact(fd, 8), "little"))
 
 
-def _serve(rx: int, tx: int, errors: tuple[type[BaseException], ...]) -> None:
-    """The worker's loop (runs in the forked child; never returns)."""
+def _serve(rx: int, tx: int, errors: tuple[type[BaseException], ...], first: Remote) -> None:
+    """The worker's loop (runs in the forked child; never returns). The job that made it is already here
+    (copy-on-write memory of the parent): its kernel and data need not go through the pipe."""
     spaces: dict[Hashable, dict[str, Any]] = {}
-    stored: dict[Hashable, tuple] = {}
+    stored: dict[Hashable, tuple] = {first.data_key: first.data}
     code = 0
     try:
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+        spaces[first.source_key] = first.namespace or first.make_namespace(first.source)
         while True:
             try:
                 msg = pickle.loads(_recv(rx))
@@ -127,20 +131,32 @@ def _serve(rx: int, tx: int, errors: tuple[type[BaseException], ...]) -> None:
         os._exit(code)
 
 
+def _widen(fd: int) -> None:
+    """Room for a maneuver's data in the pipe, so that sending it does not wait for a busy worker (Linux)."""
+    try:
+        import fcntl
+
+        fcntl.fcntl(fd, fcntl.F_SETPIPE_SZ, PIPE_BYTES)
+    except (ImportError, AttributeError, OSError):
+        pass
+
+
 class _Worker:
-    def __init__(self, errors: tuple[type[BaseException], ...]) -> None:
+    def __init__(self, errors: tuple[type[BaseException], ...], first: Remote) -> None:
         r1, w1 = os.pipe()  # parent -> worker
         r2, w2 = os.pipe()  # worker -> parent
+        for fd in (w1, w2):
+            _widen(fd)
         pid = os.fork()
         if pid == 0:
             os.close(w1)
             os.close(r2)
-            _serve(r1, w2, errors)
+            _serve(r1, w2, errors, first)
         os.close(r1)
         os.close(w2)
         self.pid, self.tx, self.rx, self.owner = pid, w1, r2, os.getpid()
-        self.sources: set[Hashable] = set()
-        self.stored: set[Hashable] = set()
+        self.sources: set[Hashable] = {first.source_key}
+        self.stored: set[Hashable] = {first.data_key}
         self.errors = errors
 
     def request(self, job: Remote, lo: int, hi: int) -> None:
@@ -181,12 +197,12 @@ _worker: _Worker | None = None
 _lock = threading.Lock()
 
 
-def _get_worker(errors: tuple[type[BaseException], ...]) -> _Worker | None:
+def _get_worker(errors: tuple[type[BaseException], ...], first: Remote) -> _Worker | None:
     global _worker
     if _worker is not None and _worker.owner == os.getpid():
         return _worker
     try:
-        _worker = _Worker(errors)  # also after a fork of this process: the parent's worker is not ours
+        _worker = _Worker(errors, first)  # also after a fork of this process: the parent's worker is not ours
     except OSError:
         _worker = None
     return _worker
@@ -229,7 +245,7 @@ def split_rows(run: Callable[[int, int], list[list[float]]], n_rows: int, row_le
         return local(0, n_rows)
     try:
         half = (n_rows + 1) // 2
-        w = _get_worker(errors)
+        w = _get_worker(errors, remote)
         if w is None:
             return local(0, n_rows)
         try:
