@@ -6,12 +6,13 @@ operation as on one row, and one time step makes about 200 such calls. Here the 
 once (``toolkit.estimation.trace``) and the whole pass — observation equations, gain correction and the four
 RK4 stages — is generated as one Python function on local float variables: parameter-only terms are computed
 once per row, input-only terms once per call for all rows, and every step is a few hundred float operations
-with no array allocation. On the HFB-320 case this is about 5x faster per row than the numpy loop on one
-row, and a 16-row batch costs less than the batched numpy loop.
+with no array allocation. On the HFB-320 case a row costs ~2 ms instead of ~27 ms for the numpy loop on one
+row, and a 16-row batch ~32 ms of CPU instead of 150-210 ms for the batched numpy loop (docs/estimation.md,
+"Speed"). Models from ``linear_model`` are built from their named matrix entries instead of traced.
 
 The arithmetic is the model's own, in the model's order (IEEE double both ways); only transcendental
 functions come from ``math`` instead of numpy, so results agree with the numpy path to rounding. A model
-that cannot be traced keeps the numpy path (``compile_kernel`` returns None). Set the environment variable
+that cannot be traced keeps the numpy path (``kernel_for`` returns None). Set the environment variable
 ``SYSID_KERNELS=0`` or use ``use_kernels(False)`` to force the numpy path.
 """
 
@@ -97,8 +98,10 @@ class _Emitter:
         uses: dict[int, int] = {}
         for j in self.need:
             if self.kind[j] == "body":
-                for a in nodes[j].args:
-                    uses[a.index] = uses.get(a.index, 0) + (2 if nodes[j].op == "square" else 1)
+                n = nodes[j]
+                twice = n.op == "square" or (n.op == "**" and n.args[1].op == "const" and n.args[1].value == 2.0)
+                for a in n.args:  # x·x reads its argument twice: never inline that argument
+                    uses[a.index] = uses.get(a.index, 0) + (2 if twice else 1)
         for o in outputs:
             uses[o.index] = uses.get(o.index, 0) + 2  # outputs are always named
         self.uses = uses
