@@ -1,9 +1,10 @@
 """Wall time of the reference estimations, with the ratio to the textbook code under GNU Octave.
 
 HFB-320 filter error is timed in a fresh process (start-up and imports included), as the issue's target
-(≤ 1 s on the 2-core machine) is stated: best of 3, with the perturbation rows split over two processes
-(the default), serially (``SYSID_WORKERS=1``) and on the numpy path without the compiled kernels
-(``SYSID_KERNELS=0``, the code before them). The others are timed in-process after one warm-up import.
+(≤ 1 s on the 2-core machine) is stated: best of 3, by default (the perturbation rows split with a worker
+process when the load average leaves a core free), with the worker forced (``SYSID_WORKERS=2``), serially
+(``SYSID_WORKERS=1``) and on the numpy path without the compiled kernels (``SYSID_KERNELS=0``, the code
+before them). The others are timed in-process after one warm-up import.
 The load average is printed with each figure: other jobs on the 2 cores inflate wall time (CPU time, which
 counts the worker process too, is the steadier figure). Octave figures (shared README
 flight_test/hfb320_lon): about 74 s for filter error (12 iterations) and about 25 s for output error.
@@ -74,7 +75,8 @@ def _best(runs: list[tuple[float, float]]) -> tuple[float, float]:
 
 
 def main() -> None:
-    variants = [("perturbation rows on 2 processes (default)", {}, 3),
+    variants = [("default (worker process when the load leaves a core free)", {}, 3),
+                ("worker process forced, SYSID_WORKERS=2", {"SYSID_WORKERS": "2"}, 3),
                 ("serial, SYSID_WORKERS=1", {"SYSID_WORKERS": "1"}, 3),
                 ("numpy path without kernels, SYSID_KERNELS=0", {"SYSID_KERNELS": "0"}, 1)]
     walls = {}
@@ -86,9 +88,9 @@ def main() -> None:
         print(f"   HFB-320 filter error, fresh `python -m toolkit estimate` (start-up included), {label}, best of {n}: "
               f"wall {best:.2f} s, CPU {cpu:.2f} s ({load}); Octave {OCTAVE_FEM_S:.0f} s -> "
               f"{OCTAVE_FEM_S / best:.0f}x faster {verdict}".rstrip(), flush=True)
-    base = walls[variants[2][0]]
-    print(f"   kernels: {base / walls[variants[1][0]]:.1f}x serial, {base / walls[variants[0][0]]:.1f}x with the "
-          f"worker, over the numpy path (fresh-process wall)", flush=True)
+    base = walls[variants[3][0]]
+    print(f"   kernels over the numpy path (fresh-process wall): {base / walls[variants[2][0]]:.1f}x serial, "
+          f"{base / walls[variants[1][0]]:.1f}x with the worker", flush=True)
     load = _load()
     best, cpu = _best([_fresh_library("hfb320_lon.toml", "fem") for _ in range(3)])
     print(f"   HFB-320 filter error, fresh process via the library (no CLI start-up), best of 3: wall {best:.2f} s, "

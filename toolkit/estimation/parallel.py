@@ -29,17 +29,17 @@ from typing import Any
 import numpy as np
 
 MIN_ROWS = 4  # fewer rows: the request and reply cost more than half the rows save
+BUSY_LOAD = 0.5  # 1-min load average above cores - this (this process counts 1): no core is free
 PIPE_BYTES = 1 << 20
 MAX_STORED = 32  # kernels, and per-maneuver data sets, kept by the worker (then it is told to forget them)
 
 
 def workers() -> int:
-    """1 or 2: the processes a row batch may use (``SYSID_WORKERS`` caps it). 1 inside a process of a
-    multiprocessing or Dask pool: that pool already keeps the cores busy."""
+    """1 or 2: the processes a row batch may use. ``SYSID_WORKERS=1`` keeps it serial, ``=2`` uses the
+    worker whenever there are two cores; unset (automatic): 1 inside a process of a multiprocessing or Dask
+    pool (that pool already keeps the cores busy) and while the machine's load average says the other
+    core is taken (``BUSY_LOAD``): the worker would then only wait for a core, and cost its overhead."""
     if not hasattr(os, "fork"):
-        return 1
-    mp = sys.modules.get("multiprocessing")  # a pool's worker process has always imported it
-    if mp is not None and mp.parent_process() is not None:
         return 1
     try:
         cores = len(os.sched_getaffinity(0))
@@ -47,7 +47,15 @@ def workers() -> int:
         cores = os.cpu_count() or 1
     cap = os.environ.get("SYSID_WORKERS", "")
     if cap.isdigit():
-        cores = min(cores, int(cap))
+        return 2 if min(cores, int(cap)) >= 2 else 1
+    mp = sys.modules.get("multiprocessing")  # a pool's worker process has always imported it
+    if mp is not None and mp.parent_process() is not None:
+        return 1
+    try:
+        if os.getloadavg()[0] > cores - BUSY_LOAD:
+            return 1
+    except OSError:  # pragma: no cover - no load average on this platform
+        pass
     return 2 if cores >= 2 else 1
 
 
