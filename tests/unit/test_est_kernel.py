@@ -256,3 +256,24 @@ def test_worker_protocol_errors_and_a_dead_worker(monkeypatch: pytest.MonkeyPatc
     out = parallel.split_rows(local(8.0), 6, 3, (ArithmeticError,), _scale_job(rows, 8.0))  # a new worker
     np.testing.assert_array_equal(out, np.array(rows) / 8.0)
     assert parallel._worker is not None and parallel._worker.pid != w.pid
+
+
+def test_many_states_and_long_sums() -> None:
+    """30 states (generated names must not collide: stage inputs vs loop variables) and 30-term sums (deeper
+    than the parser's nesting limit allows inlined); the kernel agrees with the numpy matrix loop."""
+    from toolkit.estimation.linear import linear_model
+
+    n = 30
+    states = [f"s{i}" for i in range(n)]
+    spec = {"A": {s: [f"a{i}_{j}" if abs(i - j) < 20 else 0.0 for j in range(n)] for i, s in enumerate(states)},
+            "B": {s: [1.0] for s in states}, "C": {"y": [1.0] * n}}
+    m = linear_model("big", states, ["u"], ["y"], spec)
+    assert kernel.kernel_for(m) is not None
+    t = np.arange(40) * 0.01
+    theta = np.random.default_rng(0).normal(scale=0.05, size=(2, len(m.parameters)))
+    gain = np.full((2, n, 1), 1e-3)
+    args = (m, t, np.ones((40, 1)), np.zeros((40, 1)), np.zeros((1, n)), theta, gain)
+    fast = filter_pass(*args)
+    with kernel.use_kernels(False):
+        ref = filter_pass(*args)
+    assert _rel(fast, ref) < AGREE_RTOL

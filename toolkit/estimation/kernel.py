@@ -31,6 +31,7 @@ from toolkit.estimation.model import Model
 from toolkit.estimation.parallel import Remote, split_rows
 from toolkit.estimation.trace import INFIX, SCALAR, Graph, P, Sym, T, U, UntraceableError, X, trace, trace_linear
 
+MAX_INLINE_DEPTH = 24  # deeper single-use expressions get a variable (long sums of big linear models)
 _FLOAT_ERRORS = (ArithmeticError, ValueError)  # Python floats raise where numpy returns inf/nan
 _TOKENS = itertools.count(1)  # names of kernels and data sets for the worker process (never reused)
 _COMPILED: dict[str, tuple[int, dict[str, Any]]] = {}  # source -> (token, namespace)
@@ -164,13 +165,15 @@ class _Emitter:
         """Lines of one evaluation and the names (or literals) of its outputs."""
         nodes = self.graph.nodes
         names = self.base_names(xnames, ctx)
+        depth: dict[int, int] = {}  # nesting of inlined expressions (the parser allows 200 parentheses)
         lines = []
         for i in self.need:
             if self.kind[i] != "body":
                 continue
             e = self._expr(nodes[i], names)
-            if self.uses.get(i, 0) == 1:
-                names[i] = e  # used once: inline
+            d = 1 + max((depth.get(a.index, 0) for a in nodes[i].args), default=0)
+            if self.uses.get(i, 0) == 1 and d < MAX_INLINE_DEPTH:
+                names[i], depth[i] = e, d  # used once: inline
             else:
                 v = f"{self.tag}{stage}_{i}"
                 lines.append(f"{v} = {e}")
@@ -226,18 +229,18 @@ def _source(model: Model, ef: _Emitter, eg: _Emitter, gain: bool, name: str) -> 
         body, outs = eg.body(S, "g", "g")
         return lines + body + [f"app(({', '.join(outs)}{',' if ny == 1 else ''}))"], outs
 
-    gl, youts = g_block("cg")
+    gl, youts = g_block("cg_")
     loop = list(gl)
     if gain:
-        loop.append(f"{', '.join(f'z{j}' for j in range(ny))}, = zk")
+        loop.append(f"{', '.join(f'z{j}' for j in range(ny))}, = zk_")
         loop += [f"e{j} = z{j} - {youts[j]}" for j in range(ny)]
         for i in range(nx):
             terms = " + ".join(f"k{i}_{j} * e{j}" for j in range(ny))
             loop.append(f"s{i} = s{i} + ({terms})")
-    stage_in = {"1": S, "2": [f"a{i}" for i in range(nx)], "3": [f"b{i}" for i in range(nx)],
-                "4": [f"c{i}" for i in range(nx)]}
+    stage_in = {"1": S, "2": [f"xa{i}" for i in range(nx)], "3": [f"xb{i}" for i in range(nx)],
+                "4": [f"xc{i}" for i in range(nx)]}
     ctx_of = {"1": "1", "2": "m", "3": "m", "4": "4"}
-    src_of = {"1": "c1", "m": "cm", "4": "c4"}
+    src_of = {"1": "c1_", "m": "cm_", "4": "c4_"}  # loop variables: the trailing _ keeps them apart
     d: dict[str, list[str]] = {}
     for s in "1234":
         c = ctx_of[s]
@@ -246,11 +249,11 @@ def _source(model: Model, ef: _Emitter, eg: _Emitter, gain: bool, name: str) -> 
         body, outs = ef.body(stage_in[s], c, s)
         loop += body
         d[s] = outs
-        nxt = {"1": ("a", "h2"), "2": ("b", "h2"), "3": ("c", "dt")}.get(s)
+        nxt = {"1": ("xa", "h2"), "2": ("xb", "h2"), "3": ("xc", "dt")}.get(s)
         if nxt:
             loop += [f"{nxt[0]}{i} = s{i} + {nxt[1]} * {d[s][i]}" for i in range(nx)]
     loop += [f"s{i} = s{i} + h6 * ({d['1'][i]} + 2.0 * ({d['2'][i]} + {d['3'][i]}) + {d['4'][i]})" for i in range(nx)]
-    L.append(f"        for cg, c1, cm, c4{', zk' if gain else ''} in zip(CG, C1, CM, C4{', Z' if gain else ''}):")
+    L.append(f"        for cg_, c1_, cm_, c4_{', zk_' if gain else ''} in zip(CG, C1, CM, C4{', Z' if gain else ''}):")
     L += _indent(loop, 12)  # C1, CM, C4 have n - 1 entries: the last sample gets only the observation below
     last, _ = g_block("CG[n - 1]")
     L += _indent(last, 8)
@@ -373,6 +376,8 @@ def kernel_for(model: Model) -> Kernel | None:
     try:
         k = Kernel(model)
     except UntraceableError:
+        k = None
+    except (SyntaxError, RecursionError, MemoryError):  # pragma: no cover - a model too big to generate
         k = None
     if len(_CACHE) > 32:
         _CACHE.clear()

@@ -39,7 +39,7 @@ def workers() -> int:
     worker whenever there are two cores; unset (automatic): 1 inside a process of a multiprocessing or Dask
     pool (that pool already keeps the cores busy) and while the machine's load average says the other
     core is taken (``BUSY_LOAD``): the worker would then only wait for a core, and cost its overhead."""
-    if not hasattr(os, "fork"):
+    if not hasattr(os, "fork") or not sys.platform.startswith("linux"):  # fork without exec is safe on Linux
         return 1
     try:
         cores = len(os.sched_getaffinity(0))
