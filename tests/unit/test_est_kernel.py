@@ -277,3 +277,28 @@ def test_many_states_and_long_sums() -> None:
     with kernel.use_kernels(False):
         ref = filter_pass(*args)
     assert _rel(fast, ref) < AGREE_RTOL
+
+
+def test_time_dependent_model_terms() -> None:
+    """Terms in t (precomputed per step at t_k, t_k + Δt/2, t_k + Δt) agree with the numpy loop."""
+
+    def f(t: Any, x: np.ndarray, u: np.ndarray, th: np.ndarray) -> np.ndarray:
+        (v,), (a,) = unpack(x), unpack(th)
+        return pack(-a * v + np.sin(3.0 * t))
+
+    def g(t: Any, x: np.ndarray, u: np.ndarray, th: np.ndarray) -> np.ndarray:
+        (v,), (a,) = unpack(x), unpack(th)
+        return pack(v + 0.1 * t, v * np.cos(t))
+
+    m = Model("forced", ("x",), ("u",), ("y", "z"), ("a",), f, g)
+    assert kernel.kernel_for(m) is not None
+    t = np.linspace(0.0, 3.0, 151)
+    z = np.random.default_rng(0).normal(size=(151, 2))
+    th = np.array([[0.7], [0.8], [0.9], [1.0], [1.1]])
+    runs = (lambda: simulate_outputs(m, t, np.zeros((151, 1)), np.zeros((1, 1)), th),
+            lambda: filter_pass(m, t, np.zeros((151, 1)), z, np.zeros((1, 1)), th, np.full((5, 1, 2), 0.05)))
+    for run in runs:
+        fast = run()
+        with kernel.use_kernels(False):
+            ref = run()
+        assert _rel(fast, ref) < AGREE_RTOL
