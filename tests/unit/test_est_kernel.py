@@ -287,7 +287,7 @@ def test_time_dependent_model_terms() -> None:
         return pack(-a * v + np.sin(3.0 * t))
 
     def g(t: Any, x: np.ndarray, u: np.ndarray, th: np.ndarray) -> np.ndarray:
-        (v,), (a,) = unpack(x), unpack(th)
+        (v,) = unpack(x)
         return pack(v + 0.1 * t, v * np.cos(t))
 
     m = Model("forced", ("x",), ("u",), ("y", "z"), ("a",), f, g)
