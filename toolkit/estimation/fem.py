@@ -169,7 +169,8 @@ def filter_error(problem: Problem, options: FEMOptions | None = None,
     opt = options or FEMOptions()
     if opt.riccati == "care":
         import scipy.linalg  # noqa: F401  (load scipy and its BLAS before limiting the BLAS threads)
-    with single_threaded_blas():
+    # a diverging trial step gives inf/nan, which the iteration detects and halves: numpy's warnings about it are noise
+    with single_threaded_blas(), np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         return run_filter_error(problem, opt, FilterError(problem, opt), "fem", progress)
 
 

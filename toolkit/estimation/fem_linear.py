@@ -202,5 +202,6 @@ def filter_error_linear(problem: Problem, options: FEMOptions | None = None,
     """Filter error for linear models with analytic sensitivities and Lyapunov-equation gain gradients."""
     opt = options or FEMOptions()
     _scipy_linalg()  # load scipy (and its BLAS) before limiting the BLAS threads
-    with single_threaded_blas():
+    # a diverging trial step gives inf/nan, which the iteration detects and halves: numpy's warnings about it are noise
+    with single_threaded_blas(), np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         return run_filter_error(problem, opt, LinearFilterError(problem, opt), "fem-linear", progress)
