@@ -263,7 +263,15 @@ def identify(spec: StudySpec, ctx: StudyContext, records: Mapping[str, FlightRec
             notes.append(f"model '{model.name}' ({model.structure}) not estimated: {exc}")
             say(f"{model.name}: SKIPPED ({exc})")
             continue
-        starts = start_values(structure, est, ctx, spec, notes)
+        if structure.start_with is not None:  # equation error on a structure with every state measured
+            first_est = structure.start_with
+            eem_mans = [_segment(first_est, records[m.name], ctx.trims[m.condition])
+                        for m in spec.estimation_maneuvers(model)]
+            eem = start_values(first_est, eem_mans, ctx, spec, notes)
+            starts = {**structure.start_values(ctx.prediction), **{n: v for n, v in eem.items()
+                                                                  if n in structure.model.parameters}}
+        else:
+            starts = start_values(structure, est, ctx, spec, notes)
         starts_all[model.name] = starts
         for method in (m for m in model.methods if methods is None or m in methods):
             try:

@@ -48,7 +48,7 @@ SURFACES = ("elevator", "aileron", "rudder")
 DESIGNS = ("doublet", "3211", "m3211", "211", "multistep", "pulse", "sweep", "schroeder", "multisine")
 SPECTRAL_DESIGNS = ("sweep", "schroeder", "multisine")
 MODES = ("auto", "short_period", "phugoid", "dutch_roll", "roll")
-STRUCTURES = ("lon_nonlinear", "lat_linear")
+STRUCTURES = ("lon_nonlinear", "lat_linear", "lat_gust")
 METHODS = ("fem", "oem")
 TURBULENCE_LEVELS = ("none", "light", "moderate", "severe")
 SENSOR_SUITES = ("ideal", "hobby", "fti")
@@ -67,8 +67,9 @@ PRIOR_KEYS: dict[str, Key] = {
 }
 # Biases have no predicted value: a prior on them must be typed in.
 NO_PREDICTION_PREFIXES = ("bx_", "by_")
-STRUCTURE_SURFACES = {"lon_nonlinear": ("elevator",), "lat_linear": ("aileron", "rudder")}
-STRUCTURE_PARAMETERS = {"lon_nonlinear": LON_PARAMETERS, "lat_linear": LAT_PARAMETERS}
+STRUCTURE_SURFACES = {"lon_nonlinear": ("elevator",), "lat_linear": ("aileron", "rudder"),
+                      "lat_gust": ("aileron", "rudder")}
+STRUCTURE_PARAMETERS = {"lon_nonlinear": LON_PARAMETERS, "lat_linear": LAT_PARAMETERS, "lat_gust": LAT_PARAMETERS}
 
 SCHEMA: dict[str, dict[str, Key]] = {
     "study": {
@@ -501,7 +502,8 @@ def model_parameters(structure: str) -> tuple[str, ...]:
     """Every parameter of a study model structure (what may carry a prior): from ``toolkit.study_structures``."""
     from toolkit import study_structures as ss  # late: the structures import this module
 
-    return {"lon_nonlinear": ss.LON_PARAMETERS, "lat_linear": ss.LAT_DERIVATIVES + ss.LAT_BIASES}[structure]
+    return {"lon_nonlinear": ss.LON_PARAMETERS, "lat_linear": ss.LAT_DERIVATIVES + ss.LAT_BIASES,
+            "lat_gust": ss.LAT_DERIVATIVES + ss.LAT_GUST_BIASES}[structure]
 
 
 def _check_priors(col: _Collector, i: int, structure: str, priors: Mapping[str, Any]) -> None:

@@ -76,6 +76,8 @@ class Structure:
     fixed: tuple[str, ...] = ()
     priors: tuple[str, ...] = ()  # default a priori names: the prediction, σ = PRIOR_REL_STD of it
     prior_specs: tuple[PriorSpec, ...] | None = None  # from the spec's [models.priors]; None: the defaults
+    # the structure whose equation error gives the start values when this one has unmeasured states (None: self)
+    start_with: Structure | None = None
 
     def a_priori(self) -> tuple[PriorSpec, ...]:
         """The a priori information of this structure: the spec's, else the defaults."""
@@ -288,17 +290,17 @@ def lat_linear(trim: Any, spec: StudySpec, measured: tuple[str, ...] = ()) -> St
                   constants={"V0": V0}, description="lateral-directional, DHC-2 form, derivatives at V0 scaled "
                   "with the airspeed")
     trims = {"da": trim.controls.get("da", 0.0), "dr": trim.controls.get("dr", 0.0)}
+    # The side velocity about the trim's V0·β0. Once it was about the mean of the record's first 0.5 s, which in
+    # turbulence is a gust sample, different per maneuver, that the shared biases cannot absorb: with every channel
+    # true and the rotary gusts known, output error gave Nr −5 % (r residual 0.005 rad/s against 0.001 of noise).
+    v_trim = V0 * trim.state.get("beta", 0.0)
 
     def channel(rec: Any, name: str) -> np.ndarray:
-        meas = rec.aligned if rec.aligned is not None else rec.measured
-        if name == "v" and "beta" in meas and "V" in meas:
-            vb = side_velocity(meas)
-            return vb - _quiet_mean(rec, "v", values=vb)
         v = _pick(rec, name)
         if name in trims:
             return v - trims[name]
-        if name == "v":
-            return v - _quiet_mean(rec, "v")
+        if name == "v":  # about the trim (not the record's quiet start: docs/study.md, Turbulence)
+            return v - v_trim
         return v
 
     def x0(rec: Any) -> np.ndarray:
@@ -314,7 +316,141 @@ def lat_linear(trim: Any, spec: StudySpec, measured: tuple[str, ...] = ()) -> St
     return Structure(model, channel, x0, noise, defaults, fixed=fixed)
 
 
-STRUCTURES: dict[str, Callable[..., Structure]] = {"lon_nonlinear": lon_nonlinear, "lat_linear": lat_linear}
-__all__ = ["LAT_DERIVATIVES", "LON_PARAMETERS", "STRUCTURES", "Structure", "derivative", "lat_linear",
-           "lon_nonlinear"]
+def roll_gust_time_constant(b_m: float, height_agl_m: float, V: float) -> float:
+    """Time constant of the rotary gust p_g [s] of JSBSim's "Milspec" turbulence: the MIL-STD-1797A form in
+    Yeager 1998 (NASA CR-206937), Eqs. 9-10 and 33: τp = Lp/V with Lp = √(Lw·b)/2.6 and, below 1000 ft,
+    Lw = h (MIL-F-8785C, Sect. 3.7.2.1); 1750 ft above 2000 ft, linear between. (The MIL-F-8785C Dryden
+    filter has 4b/(πV) instead: 0.11 s for the trainer, where the simulator's p_g decorrelates in 0.2-0.27 s.)"""
+    ft = 0.3048
+    h_ft = max(height_agl_m / ft, 10.0)
+    lw = h_ft if h_ft <= 1000.0 else (1750.0 if h_ft >= 2000.0 else 1000.0 + 0.75 * (h_ft - 1000.0))
+    return math.sqrt(lw * ft * b_m) / 2.6 / V
+
+
+def binomial_smooth(x: np.ndarray) -> np.ndarray:
+    """One pass of the zero-phase [1, 2, 1]/4 smoother (ends kept): halves white noise power above ≈ 0.2·fs."""
+    out = x.copy()
+    out[1:-1] = 0.25 * x[:-2] + 0.5 * x[1:-1] + 0.25 * x[2:]
+    return out
+
+
+LAT_GUST_BIASES = ("bx_p", "bx_r", "by_beta", "by_ay", "by_p", "by_r")
+LAT_GUST_INPUTS = ("da", "dr", "V", "q", "phi", "theta", "alpha")
+
+
+def lat_gust(trim: Any, spec: StudySpec, measured: tuple[str, ...] = ()) -> Structure:
+    """Lateral-directional model with the sideslip as a state and, in turbulence, the rotary gusts as states.
+
+    The moment and side-force equations are those of ``lat_linear`` (primed L′, N′ at V0, scaled with V/V0).
+    Side velocity: the kinematic body-axis equation v̇ = ay + g cosθ sinφ − r u + p w (Etkin & Reid 1996,
+    Eq. 4.7,1), with the model's ay, u = V cosα cosβ, w = V sinα cosβ and the measured φ, θ, α, V as inputs; the
+    output is β = asin(v/V) from the vane (its noise is measurement noise now, not noise on an input — the
+    errors-in-variables of ``lat_linear``). In turbulence (JSBSim "Milspec", Yeager 1998 Eqs. 33-35):
+    ṗg = −pg/τp + w_p and ṙg = −rg/τr + (π/3b)·v̇g with τr = 3b/(πV), the lateral gust vg entering the air-relative
+    v̇ as −v̇g. Both through the one noise v̇g: with η = v + (3b/π)·rg as the state, η̇ = v̇_kin − V·rg carries no
+    noise and the gust noise sits on rg alone (F_rg). States (η, p, r, pg, rg); without turbulence (η, p, r).
+    Outputs (β, ay, p, r): ṗ, ṙ differentiated from the gyros are not used — their noise is the gyro noise,
+    coloured and correlated with the p, r outputs one sample ahead, and with gust states the filter error then
+    scaled every L derivative by 0.8 (docs/study.md). The aileron position from a noisy potentiometer is smoothed
+    (``binomial_smooth``, ``SMOOTHED_SURFACES``).
+    """
+    need = ("beta", "ay", "p", "r", "phi", "theta", "alpha", "V", "q", "da", "dr")
+    missing = [n for n in need if measured and n not in measured]
+    if missing:
+        raise InputError(f"structure 'lat_gust' needs the measured channel(s) {', '.join(missing)}")
+    V0 = trim.state["V"]
+    beta0 = trim.state.get("beta", 0.0)
+    cpq, cqr, dpq, dqr = inertia_coupling(trim.inertia_kgm2)
+    gusts = spec.turbulence_level != "none"
+    b_span = trim.geometry["b_m"]
+    k_rg = 3.0 * b_span / math.pi  # V·τr [m]
+    agl = spec.conditions[0].height_agl_m if spec.conditions else trim.state["h"]
+    a_pg = 1.0 / roll_gust_time_constant(b_span, agl, V0)
+    a_rg = V0 / k_rg
+    states = ("eta", "p", "r", "pg", "rg") if gusts else ("eta", "p", "r")
+
+    def parts(x: np.ndarray, u: np.ndarray, th: np.ndarray) -> tuple:
+        if gusts:
+            eta, p, r, pg, rg = unpack(x)
+        else:
+            eta, p, r = unpack(x)
+            pg = rg = 0.0
+        da, dr, V, q, phi, theta, alpha = unpack(u)
+        Lp, Lr, Lda, Ldr, Lv, Np, Nr, Nda, Ndr, Nv, Yp, Yr, Yda, Ydr, Yv, bxp, bxr, bb, bay, bp, br = unpack(th)
+        sb = np.clip((eta - k_rg * rg) / V, -0.99, 0.99)
+        beta = np.arcsin(sb)
+        v = V * (beta - beta0)  # the side velocity the aerodynamics is linear in, about the trim (side_velocity)
+        k1 = V / V0
+        k2 = k1 * k1
+        pa, ra = p - pg, r - rg
+        pdot = k1 * (Lp * pa + Lr * ra + Lv * v) + k2 * (Lda * da + Ldr * dr) + cpq * p * q + cqr * q * r
+        rdot = k1 * (Np * pa + Nr * ra + Nv * v) + k2 * (Nda * da + Ndr * dr) + dpq * p * q + dqr * q * r
+        ay = k1 * (Yp * pa + Yr * ra + Yv * v) + k2 * (Yda * da + Ydr * dr)
+        cb = np.sqrt(1.0 - sb * sb)
+        vdot = ay + G0 * np.cos(theta) * np.sin(phi) - V * cb * (r * np.cos(alpha) - p * np.sin(alpha))
+        return p, r, pg, rg, beta, pdot + bxp, rdot + bxr, ay, vdot - V * rg, (bb, bay, bp, br)
+
+    def f(t: Any, x: np.ndarray, u: np.ndarray, th: np.ndarray) -> np.ndarray:
+        _, _, pg, rg, _, pdot, rdot, _, etadot, _ = parts(x, u, th)
+        if gusts:
+            return pack(etadot, pdot, rdot, -a_pg * pg, -a_rg * rg)
+        return pack(etadot, pdot, rdot)
+
+    def g(t: Any, x: np.ndarray, u: np.ndarray, th: np.ndarray) -> np.ndarray:
+        p, r, _, _, beta, _, _, ay, _, b = parts(x, u, th)
+        return pack(beta + b[0], ay + b[1], p + b[2], r + b[3])
+
+    model = Model(name=f"{spec.aircraft}_lat", states=states, inputs=LAT_GUST_INPUTS,
+                  outputs=("beta", "ay", "p", "r"), parameters=LAT_DERIVATIVES + LAT_GUST_BIASES, f=f, g=g,
+                  constants={"V0": V0}, description="lateral-directional, sideslip and rotary gusts as states")
+    trims = {"da": trim.controls.get("da", 0.0), "dr": trim.controls.get("dr", 0.0)}
+    smooth = _noisy_surfaces(spec)
+
+    def channel(rec: Any, name: str) -> np.ndarray:
+        v = _pick(rec, name)
+        if name in trims:
+            v = v - trims[name]
+            return binomial_smooth(v) if name in smooth else v
+        return v
+
+    def x0(rec: Any) -> np.ndarray:
+        return np.zeros(len(states))
+
+    defaults = {"Lp": -10.0, "Lr": 2.0, "Lda": 30.0, "Ldr": 1.0, "Lv": -1.0 / V0, "Np": -0.5, "Nr": -2.0,
+                "Nda": -1.0, "Ndr": -10.0, "Nv": 1.0 / V0, "Yp": 0.0, "Yr": 0.0, "Yda": 0.0, "Ydr": 2.0,
+                "Yv": -0.5}
+    noise: dict[str, Any] = {n: {"start": F_START, "lower": 0.0} for n in ("eta", "p", "r")}
+    if gusts:  # the rolling disturbance enters through pg; a free F_p let the filter error stall (2 of 5 seeds)
+        noise["p"] = {"start": 0.0, "free": False}
+        noise.update({"pg": {"start": GUST_F_START, "lower": 0.0}, "rg": {"start": GUST_F_START, "lower": 0.0}})
+    # equation error needs every state measured: the start values come from lat_linear's (same derivatives)
+    start = lat_linear(trim, spec, measured) if measured else None
+    return Structure(model, channel, x0, noise, defaults, start_with=start)
+
+
+# Start value of F_pg, F_rg [rad/s/√s], about the intensity of light low-altitude turbulence: σp = 1.9 σw/√(Lw b)
+# (Yeager 1998 Eq. 8) is 0.045 rad/s for the trainer spec's σw = 0.3 m/s, F = σp·√(2/τp) = 0.12. From 0.05 the
+# filter error stalled on 2 of 5 seeds with F_pg ≈ 0.04 ("no improvement after 10 step halvings", Lp +6 %).
+GUST_F_START = 0.1
+# Surfaces whose noisy potentiometer reading is smoothed. The aileron: σ 0.0005 rad times Lδa ≈ 150 /s² is a white
+# rolling disturbance of 0.07 rad/s² that pg absorbs (Lp, Lδa −3 % without). Not the rudder: its noise costs little
+# (Nδr σ ≈ 0.013 rad/s²) and smoothing rounds the servo's kinks at each step (Nδr −0.5 to −1.5 %, up to −4σ).
+SMOOTHED_SURFACES = ("da",)
+
+
+def _noisy_surfaces(spec: StudySpec) -> frozenset[str]:
+    """The SMOOTHED_SURFACES the spec's sensor suite measures with noise."""
+    from toolkit.sensors import load_suite
+
+    try:
+        suite = load_suite(spec.sensor_suite)
+    except (InputError, OSError):
+        return frozenset()
+    return frozenset(n for n in SMOOTHED_SURFACES if n in suite.sensors and suite.sensors[n].noise_std > 0)
+
+
+STRUCTURES: dict[str, Callable[..., Structure]] = {"lon_nonlinear": lon_nonlinear, "lat_linear": lat_linear,
+                                                   "lat_gust": lat_gust}
+__all__ = ["LAT_DERIVATIVES", "LON_PARAMETERS", "STRUCTURES", "Structure", "binomial_smooth", "derivative",
+           "lat_gust", "lat_linear", "lon_nonlinear", "roll_gust_time_constant"]
 

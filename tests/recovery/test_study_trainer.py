@@ -86,11 +86,9 @@ def test_primary_derivatives_within_3_sigma_longitudinal(runs: tuple[StudyRun, S
     assert not off, f"longitudinal FEM primary derivatives beyond {K_SIGMA}σ of truth: {off}"
 
 
-@pytest.mark.xfail(reason="lateral FEM in the spec's JSBSim turbulence: Lp -5.5 % (10σ), Lda -4.3 % (-11σ); the "
-                          "structure is consistent with the truth on noise-free data (test_study_structure_consistency)"
-                          "; the remaining bias is the rotary gusts and the nonlinear filter error, docs/study.md "
-                          "'Model structures and truth'", strict=True)
 def test_primary_derivatives_within_3_sigma_lateral(runs: tuple[StudyRun, StudyRun]) -> None:
+    """Structure lat_gust (sideslip and rotary gusts as states, docs/study.md "Turbulence"); measured with the
+    spec's seed and four other master seeds: every primary within 2.2σ of the truth."""
     card = next(c for c in runs[0].report.scorecards if c.model == "lateral" and c.method == "fem")
     off = {r.name: r.error_sigma for r in card.primary if not r.within(K_SIGMA)}
     assert not off, f"lateral FEM primary derivatives beyond {K_SIGMA}σ of truth: {off}"
