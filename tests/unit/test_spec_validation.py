@@ -86,10 +86,10 @@ def test_unknown_table_and_missing_key() -> None:
 def test_cross_references_are_checked() -> None:
     text, line = _edit(TRAINER.read_text(), 'maneuvers = ["aileron_doublet"',
                        'maneuvers = ["aileron_doublet", "elevator_3211", "rudder_doublet_check"]')
-    with pytest.raises(SpecError, match=rf":{line}: maneuver 'elevator_3211' moves the elevator; a lat_linear"):
+    with pytest.raises(SpecError, match=rf":{line}: maneuver 'elevator_3211' moves the elevator; a lat_gust"):
         validate_text(text, TRAINER)
     text, line = _edit(TRAINER.read_text(), 'primary = ["Lp"', 'primary = ["Lp", "Cmq"]')
-    with pytest.raises(SpecError, match=rf":{line}: 'Cmq' is not a parameter of a lat_linear model"):
+    with pytest.raises(SpecError, match=rf":{line}: 'Cmq' is not a parameter of a lat_gust model"):
         validate_text(text, TRAINER)
 
 
@@ -128,7 +128,7 @@ def test_shipped_specs_state_the_structure_default_priors() -> None:
         lon = by["lon_nonlinear"].priors
         assert lon is not None and tuple(p.name for p in lon) == LON_PRIORS
         assert all(p.source == "prediction" and p.rel_std == PRIOR_REL_STD and p.std is None for p in lon)
-        assert by["lat_linear"].priors == ()
+        assert next(m for m in spec.models if m.name == "lateral").priors == ()
 
 
 def test_absent_priors_mean_the_defaults_and_typed_values_resolve() -> None:
@@ -164,8 +164,8 @@ def test_prior_errors_name_the_parameter_and_the_line() -> None:
             "(did you mean 'Cmadot'?); allowed values: CD0,") in msg
     assert f"maneuvers/bad.toml:{l_both}: 'models[0].priors.CLadot' needs exactly one of 'std'" in msg
     assert f"maneuvers/bad.toml:{l_range}: 'models[0].priors.CLq.std' = -1.0 is out of range; allowed: 0 < x" in msg
-    # lat_linear is dimensional: Clp (non-dimensional) is not one of its parameters, Lp is
-    assert f"maneuvers/bad.toml:{l_lat}: prior on 'Clp': not a parameter of a lat_linear model" in msg
+    # the lateral structures are dimensional: Clp (non-dimensional) is not one of its parameters, Lp is
+    assert f"maneuvers/bad.toml:{l_lat}: prior on 'Clp': not a parameter of a lat_gust model" in msg
     assert "Lp, Lr" in msg and "by_ay" in msg
 
 
