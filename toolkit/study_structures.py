@@ -433,8 +433,9 @@ def lat_gust(trim: Any, spec: StudySpec, measured: tuple[str, ...] = ()) -> Stru
 # filter error stalled on 2 of 5 seeds with F_pg ≈ 0.04 ("no improvement after 10 step halvings", Lp +6 %).
 GUST_F_START = 0.1
 # Surfaces whose noisy potentiometer reading is smoothed. The aileron: σ 0.0005 rad times Lδa ≈ 150 /s² is a white
-# rolling disturbance of 0.07 rad/s² that pg absorbs (Lp, Lδa −3 % without). Not the rudder: its noise costs little
-# (Nδr σ ≈ 0.013 rad/s²) and smoothing rounds the servo's kinks at each step (Nδr −0.5 to −1.5 %, up to −4σ).
+# rolling disturbance of 0.07 rad/s² that pg absorbs (unsmoothed, 4 seeds: Lδa −1.1 to −3.1 %, to −3.1σ; smoothed
+# +0.7 to +2.8 %, the servo's kinks rounded). Not the rudder: its noise costs little (Nδr σ ≈ 0.013 rad/s²) and
+# smoothing it gave Nδr −0.5 to −1.5 % (up to −4σ).
 SMOOTHED_SURFACES = ("da",)
 
 
