@@ -327,10 +327,24 @@ def roll_gust_time_constant(b_m: float, height_agl_m: float, V: float) -> float:
     return math.sqrt(lw * ft * b_m) / 2.6 / V
 
 
-def binomial_smooth(x: np.ndarray) -> np.ndarray:
-    """One pass of the zero-phase [1, 2, 1]/4 smoother (ends kept): halves white noise power above ≈ 0.2·fs."""
+# A sample is left as measured where its second difference exceeds this many σ of what white noise alone gives
+# (√6·σ): a servo's kink at a step, which smoothing would round (4σ: 6e-5 of noise samples are left unsmoothed).
+KINK_SIGMAS = 4.0
+
+
+def binomial_smooth(x: np.ndarray, noise_std: float | None = None) -> np.ndarray:
+    """One pass of the zero-phase [1, 2, 1]/4 smoother (ends kept): white-noise variance × 0.375.
+
+    With ``noise_std`` the samples whose second difference exceeds KINK_SIGMAS·√6·noise_std keep their value:
+    the noise is smoothed, the kinks of a surface moving behind its servo are not (rounding them biased Lδa).
+    """
     out = x.copy()
-    out[1:-1] = 0.25 * x[:-2] + 0.5 * x[1:-1] + 0.25 * x[2:]
+    smooth = 0.25 * x[:-2] + 0.5 * x[1:-1] + 0.25 * x[2:]
+    if noise_std is None:
+        out[1:-1] = smooth
+        return out
+    d2 = x[:-2] - 2.0 * x[1:-1] + x[2:]
+    out[1:-1] = np.where(np.abs(d2) < KINK_SIGMAS * math.sqrt(6.0) * noise_std, smooth, x[1:-1])
     return out
 
 
@@ -410,7 +424,7 @@ def lat_gust(trim: Any, spec: StudySpec, measured: tuple[str, ...] = ()) -> Stru
         v = _pick(rec, name)
         if name in trims:
             v = v - trims[name]
-            return binomial_smooth(v) if name in smooth else v
+            return binomial_smooth(v, smooth[name]) if name in smooth else v
         return v
 
     def x0(rec: Any) -> np.ndarray:
@@ -432,22 +446,24 @@ def lat_gust(trim: Any, spec: StudySpec, measured: tuple[str, ...] = ()) -> Stru
 # (Yeager 1998 Eq. 8) is 0.045 rad/s for the trainer spec's σw = 0.3 m/s, F = σp·√(2/τp) = 0.12. From 0.05 the
 # filter error stalled on 2 of 5 seeds with F_pg ≈ 0.04 ("no improvement after 10 step halvings", Lp +6 %).
 GUST_F_START = 0.1
-# Surfaces whose noisy potentiometer reading is smoothed. The aileron: σ 0.0005 rad times Lδa ≈ 150 /s² is a white
-# rolling disturbance of 0.07 rad/s² that pg absorbs (unsmoothed, 4 seeds: Lδa −1.1 to −3.1 %, to −3.1σ; smoothed
-# +0.7 to +2.8 %, the servo's kinks rounded). Not the rudder: its noise costs little (Nδr σ ≈ 0.013 rad/s²) and
-# smoothing it gave Nδr −0.5 to −1.5 % (up to −4σ).
+# Surfaces whose noisy potentiometer reading is smoothed (kinks kept). The aileron: σ 0.0005 rad times Lδa ≈ 150 /s²
+# is a white rolling disturbance of 0.07 rad/s² that pg absorbs (unsmoothed, 4 seeds: Lδa −1.1 to −3.1 %, to
+# −3.1σ; smoothed with the kinks rounded +0.7 to +2.9 %, to 3.2σ; kinks kept: −3.1 to +0.3 %, within 2.1σ on 7
+# seeds). Not the rudder: its noise costs little (Nδr σ ≈ 0.013 rad/s²); smoothing it with its kinks rounded gave
+# Nδr −0.5 to −1.5 % (up to −4σ).
 SMOOTHED_SURFACES = ("da",)
 
 
-def _noisy_surfaces(spec: StudySpec) -> frozenset[str]:
-    """The SMOOTHED_SURFACES the spec's sensor suite measures with noise."""
+def _noisy_surfaces(spec: StudySpec) -> dict[str, float]:
+    """The SMOOTHED_SURFACES the spec's sensor suite measures with noise, with their noise σ."""
     from toolkit.sensors import load_suite
 
     try:
         suite = load_suite(spec.sensor_suite)
     except (InputError, OSError):
-        return frozenset()
-    return frozenset(n for n in SMOOTHED_SURFACES if n in suite.sensors and suite.sensors[n].noise_std > 0)
+        return {}
+    return {n: suite.sensors[n].noise_std for n in SMOOTHED_SURFACES
+            if n in suite.sensors and suite.sensors[n].noise_std > 0}
 
 
 STRUCTURES: dict[str, Callable[..., Structure]] = {"lon_nonlinear": lon_nonlinear, "lat_linear": lat_linear,

@@ -1,8 +1,8 @@
 """The lateral structure with sideslip and rotary gusts as states (``lat_gust``, docs/study.md "Turbulence").
 
 Analytic solutions and physical invariants of its pieces: the roll-gust time constant of JSBSim's Milspec
-turbulence, the binomial smoother, the kinematic side-velocity equation in a steady coordinated turn and the
-η = v + (3b/π)·rg change of state. Truth recovery in the spec's turbulence is test_study_trainer's lateral test.
+turbulence, the binomial smoother (kinks kept), the kinematic side-velocity equation in a steady coordinated turn
+and the η = v + (3b/π)·rg change of state. Truth recovery in the spec's turbulence is test_study_trainer's lateral test.
 """
 
 from __future__ import annotations
@@ -55,6 +55,18 @@ def test_binomial_smoother_keeps_ramps_and_removes_five_eighths_of_white_noise()
     noise = np.random.default_rng(7).standard_normal(200_000)
     # variance of (n[k-1] + 2 n[k] + n[k+1])/4 for white n: (1 + 4 + 1)/16 = 0.375
     assert np.var(binomial_smooth(noise)) == pytest.approx(0.375, rel=VAR_TOL)
+    # with the noise σ given, white noise is smoothed all the same (only 6e-5 of its samples exceed 4σ)
+    assert np.var(binomial_smooth(noise, 1.0)) == pytest.approx(0.375, rel=VAR_TOL)
+
+
+def test_binomial_smoother_keeps_a_servo_kink() -> None:
+    """A surface starting to move at 4.4 rad/s at t = 0 (the trainer servo after a 10° command step): sampled at
+    100 Hz its kink sample is left as measured when the potentiometer σ is given; plain smoothing rounds it."""
+    t = np.arange(-5, 6) * 0.01
+    x = 4.4 * np.maximum(t, 0.0)
+    k = 5  # the sample at t = 0
+    assert binomial_smooth(x, 0.0005)[k] == x[k]
+    assert binomial_smooth(x)[k] == pytest.approx(4.4 * 0.01 / 4, rel=ROUND_TOL)  # by hand: Δ·dt/4
 
 
 def test_no_gust_states_in_calm_air_and_no_process_noise_on_p_in_turbulence() -> None:
