@@ -239,6 +239,13 @@ DERIVED_RATE_OUTPUTS = True
 LAT_BIASES = ("bx_p", "bx_r", "by_pdot", "by_rdot", "by_ay", "by_p", "by_r")
 
 
+def lateral_defaults(V0: float) -> dict[str, float]:
+    """Generic start values scaled by the trim speed V0 [m/s], used only where the prediction lacks a name: L and N
+    per rad, per (rad/s) and per (m/s); Y in m/s² per unit."""
+    return {"Lp": -10.0, "Lr": 2.0, "Lda": 30.0, "Ldr": 1.0, "Lv": -1.0 / V0, "Np": -0.5, "Nr": -2.0, "Nda": -1.0,
+            "Ndr": -10.0, "Nv": 1.0 / V0, "Yp": 0.0, "Yr": 0.0, "Yda": 0.0, "Ydr": 2.0, "Yv": -0.5}
+
+
 def lat_linear(trim: Any, spec: StudySpec, measured: tuple[str, ...] = ()) -> Structure:
     """DHC-2 form with the derivatives referred to the trim speed V0 and scaled with the measured airspeed:
     rate and sideslip terms ∝ V/V0 (q̄·b/(2V) and q̄/V), control terms ∝ (V/V0)² (q̄). Turbulence makes the
@@ -306,10 +313,7 @@ def lat_linear(trim: Any, spec: StudySpec, measured: tuple[str, ...] = ()) -> St
     def x0(rec: Any) -> np.ndarray:
         return np.zeros(len(states))
 
-    # Generic start values scaled by the trim: L and N per rad, per (rad/s) and per (m/s); Y in m/s² per unit.
-    defaults = {"Lp": -10.0, "Lr": 2.0, "Lda": 30.0, "Ldr": 1.0, "Lv": -1.0 / V0, "Np": -0.5, "Nr": -2.0,
-                "Nda": -1.0, "Ndr": -10.0, "Nv": 1.0 / V0, "Yp": 0.0, "Yr": 0.0, "Yda": 0.0, "Ydr": 2.0,
-                "Yv": -0.5}
+    defaults = lateral_defaults(V0)
     noise = {"p": {"start": F_START, "lower": 0.0}, "r": {"start": F_START, "lower": 0.0}}
     if gusts:
         noise.update({"pg": {"start": 0.05, "lower": 0.0}, "rg": {"start": 0.05, "lower": 0.0}})
@@ -430,9 +434,7 @@ def lat_gust(trim: Any, spec: StudySpec, measured: tuple[str, ...] = ()) -> Stru
     def x0(rec: Any) -> np.ndarray:
         return np.zeros(len(states))
 
-    defaults = {"Lp": -10.0, "Lr": 2.0, "Lda": 30.0, "Ldr": 1.0, "Lv": -1.0 / V0, "Np": -0.5, "Nr": -2.0,
-                "Nda": -1.0, "Ndr": -10.0, "Nv": 1.0 / V0, "Yp": 0.0, "Yr": 0.0, "Yda": 0.0, "Ydr": 2.0,
-                "Yv": -0.5}
+    defaults = lateral_defaults(V0)
     noise: dict[str, Any] = {n: {"start": F_START, "lower": 0.0} for n in ("eta", "p", "r")}
     if gusts:  # the rolling disturbance enters through pg; a free F_p let the filter error stall (2 of 5 seeds)
         noise["p"] = {"start": 0.0, "free": False}
