@@ -107,17 +107,22 @@ def prepare(spec: StudySpec, progress: Progress | None = None) -> StudyContext:
 
 def fly(spec: StudySpec, ctx: StudyContext, seed: int | np.random.SeedSequence) -> dict[str, FlightRecord]:
     """Simulate and measure every maneuver (repeats included) for one master seed."""
-    out = {}
     delays = stages.channel_delays(spec.sensor_suite)
-    for m, ss in zip(spec.maneuvers, maneuver_seeds(seed, len(spec.maneuvers)), strict=True):
-        turb_seed, sensor_ss = ss.spawn(2)
-        jsb_seed = int(turb_seed.generate_state(1, np.uint32)[0] & 0x7FFFFFFF)
-        rng = np.random.default_rng(sensor_ss)
-        trim = ctx.trims[m.condition]
-        true = stages.simulate(spec, trim, ctx.designs[m.name], m, jsb_seed)
-        measured = stages.measure(spec, true, rng)
-        out[m.name] = FlightRecord(m.name, true, measured, {"turbulence": jsb_seed}, stages.align(measured, delays))
-    return out
+    return {m.name: fly_maneuver(spec, ctx, m, ss, delays)
+            for m, ss in zip(spec.maneuvers, maneuver_seeds(seed, len(spec.maneuvers)), strict=True)}
+
+
+def fly_maneuver(spec: StudySpec, ctx: StudyContext, m: Any, ss: np.random.SeedSequence,
+                 delays: Mapping[str, float], rate_hz: float | None = None,
+                 integrators: Mapping[str, str] | None = None) -> FlightRecord:
+    """One maneuver for its child seed ``ss``: the JSBSim turbulence seed and the sensor Generator spawned from it,
+    simulate, measure, align. ``rate_hz``/``integrators``: as ``study_stages.simulate`` (the Monte Carlo plant)."""
+    turb_seed, sensor_ss = ss.spawn(2)
+    jsb_seed = int(turb_seed.generate_state(1, np.uint32)[0] & 0x7FFFFFFF)
+    rng = np.random.default_rng(sensor_ss)
+    true = stages.simulate(spec, ctx.trims[m.condition], ctx.designs[m.name], m, jsb_seed, rate_hz, integrators)
+    measured = stages.measure(spec, true, rng)
+    return FlightRecord(m.name, true, measured, {"turbulence": jsb_seed}, stages.align(measured, delays))
 
 
 # Inputs the simulator holds between command updates (zero-order hold): the throttle command, and the surface

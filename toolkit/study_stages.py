@@ -159,14 +159,17 @@ def full_input(d: InputDesign, m: ManeuverSpec) -> TimeHistory:
                        {"maneuver": m.name, "repeats": m.repeats, "deflection": "perturbation from trim"})
 
 
-def simulate(spec: StudySpec, trim_point: Any, d: InputDesign, m: ManeuverSpec, seed: int) -> TimeHistory:
-    """Fly the maneuver from trim with the spec's turbulence; the true record at the sensor rate."""
+def simulate(spec: StudySpec, trim_point: Any, d: InputDesign, m: ManeuverSpec, seed: int,
+             rate_hz: float | None = None, integrators: Mapping[str, str] | None = None) -> TimeHistory:
+    """Fly the maneuver from trim with the spec's turbulence; the true record at the sensor rate. ``rate_hz``:
+    integration rate (default ``integration_rate``); ``integrators``: JSBSim integration methods
+    (``toolkit.simulate.run``; default JSBSim's)."""
     from toolkit.simulate.run import simulate as sim
 
     inputs = full_input(d, m)
-    rate = integration_rate(trim_point.rate_hz, spec.sensor_rate_hz)
+    rate = integration_rate(trim_point.rate_hz, spec.sensor_rate_hz) if rate_hz is None else rate_hz
     return sim(trim_point, inputs, inputs.duration, turbulence=turbulence_of(spec), seed=seed, rate_hz=rate,
-               record_hz=record_rate(rate, spec.sensor_rate_hz))
+               record_hz=record_rate(rate, spec.sensor_rate_hz), integrators=dict(integrators or {}) or None)
 
 
 def record_rate(integration_hz: float, wanted_hz: float) -> float:

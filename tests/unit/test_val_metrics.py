@@ -52,6 +52,15 @@ ALPHA = 0.05
 REJECT_BAND = 3 * math.sqrt(ALPHA * (1 - ALPHA) / REPEATS)  # binomial 3σ on the false-rejection fraction
 
 
+def _ar1(rng: np.random.Generator, n: int, rho: float) -> np.ndarray:
+    """x_k = ρ x_{k-1} + e_k, x_0 = 0, e white unit Gaussian."""
+    e = rng.normal(size=n)
+    x = np.zeros_like(e)
+    for i in range(1, n):
+        x[i] = rho * x[i - 1] + e[i]
+    return x
+
+
 def test_ljung_box_false_rejection_rate_is_alpha() -> None:
     """On white Gaussian noise the test rejects a fraction α of the series (calibration, 3σ binomial band)."""
     rng = np.random.default_rng(11)
@@ -60,11 +69,7 @@ def test_ljung_box_false_rejection_rate_is_alpha() -> None:
 
 
 def test_ljung_box_rejects_ar1() -> None:
-    rng = np.random.default_rng(12)
-    e = rng.normal(size=600)
-    x = np.zeros_like(e)
-    for i in range(1, x.size):
-        x[i] = 0.5 * x[i - 1] + e[i]
+    x = _ar1(np.random.default_rng(12), 600, 0.5)
     (w,) = whiteness(["y"], [x[:, None]])
     assert not w.white and w.p_value < 1e-6 and w.fraction_outside > 0.05
 
@@ -179,11 +184,7 @@ def test_decorrelation_lag_of_ar1() -> None:
     """AR(1) with ρ = 0.8: r_k = 0.8^k falls inside 1.96/√N (N = 4000: 0.031) near k = ln(0.031)/ln(0.8) ≈ 15."""
     from toolkit.estimation.validation.residuals import decorrelation_lag
 
-    rng = np.random.default_rng(21)
-    e = rng.normal(size=4000)
-    x = np.zeros_like(e)
-    for i in range(1, x.size):
-        x[i] = 0.8 * x[i - 1] + e[i]
+    x = _ar1(np.random.default_rng(21), 4000, 0.8)
     assert 10 <= decorrelation_lag(x[:, None]) <= 22  # sampling spread of r_k about 1/√N = 0.016
 
 

@@ -68,25 +68,12 @@ def _delays(suite: str) -> tuple[tuple[str, float], ...]:
 def fly(spec: Any, ctx: Any, seed: int | np.random.SeedSequence, settings: FlightSettings) -> Any:
     """Simulate and measure the spec's single maneuver for one seed: an ``experiment.FlightRecord``."""
     from toolkit import experiment as ex
-    from toolkit import study_stages as stages
-    from toolkit.simulate.run import simulate
 
     if len(spec.maneuvers) != 1:
         raise InputError(f"a Monte Carlo flight has one maneuver, the spec has {len(spec.maneuvers)}")
     m = spec.maneuvers[0]
-    ss = ex.maneuver_seeds(seed, 1)[0]
-    turb_seed, sensor_ss = ss.spawn(2)
-    jsb_seed = int(turb_seed.generate_state(1, np.uint32)[0] & 0x7FFFFFFF)
-    rng = np.random.default_rng(sensor_ss)
-    trim = ctx.trims[m.condition]
-    inputs = stages.full_input(ctx.designs[m.name], m)
-    rate = settings.rate(spec, trim)
-    true = simulate(trim, inputs, inputs.duration, turbulence=stages.turbulence_of(spec), seed=jsb_seed, rate_hz=rate,
-                    record_hz=stages.record_rate(rate, spec.sensor_rate_hz),
-                    integrators=dict(settings.integrators) or None)
-    measured = stages.measure(spec, true, rng)
-    aligned = stages.align(measured, dict(_delays(spec.sensor_suite)))
-    return ex.FlightRecord(m.name, true, measured, {"turbulence": jsb_seed}, aligned)
+    return ex.fly_maneuver(spec, ctx, m, ex.maneuver_seeds(seed, 1)[0], dict(_delays(spec.sensor_suite)),
+                           settings.rate(spec, ctx.trims[m.condition]), dict(settings.integrators) or None)
 
 
 @dataclass(frozen=True)

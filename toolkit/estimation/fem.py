@@ -190,6 +190,14 @@ def run_filter_error(problem: Problem, opt: FEMOptions, fe: FilterError, method:
             ev.cost = merit.cost(ev.R, values[idx])
         return ev
 
+    def update_r(values: np.ndarray, ev: _Eval, RI: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                                          np.ndarray]:
+        """R ← R̂ of ``ev`` with the F compensation (Eq. 5.41): (values, new R⁻¹, previous F, previous R⁻¹)."""
+        RI_new = 1.0 / ev.R
+        new = values.copy()
+        new[nidx] = compensate_noise(values[nidx], nfree, ev.C[0], RI, RI_new)
+        return new, RI_new, values[nidx].copy(), RI
+
     if opt.initial_R_std is not None:
         sd = np.asarray(opt.initial_R_std, float)
         if sd.size != problem.model.ny or np.any(sd <= 0):
@@ -261,11 +269,7 @@ def run_filter_error(problem: Problem, opt: FEMOptions, fe: FilterError, method:
                     ev = evaluate(values, RI)
                 r_from, khalf = it, 0
                 prev = ev.cost
-                F_old, RI_old = values[nidx].copy(), RI
-                RI_new = 1.0 / ev.R
-                values = values.copy()
-                values[nidx] = compensate_noise(values[nidx], nfree, ev.C[0], RI, RI_new)
-                RI = RI_new
+                values, RI, F_old, RI_old = update_r(values, ev, RI)
                 comp_pending = True
                 continue
         if it == opt.max_iterations:
@@ -319,11 +323,7 @@ def run_filter_error(problem: Problem, opt: FEMOptions, fe: FilterError, method:
                 ev = evaluate(values, RI)  # back at the last good iterate: report its outputs and R
             break
         prev = ev.cost
-        F_old, RI_old = values[nidx].copy(), RI
-        RI_new = 1.0 / ev.R
-        values = values.copy()
-        values[nidx] = compensate_noise(values[nidx], nfree, ev.C[0], RI, RI_new)
-        RI = RI_new
+        values, RI, F_old, RI_old = update_r(values, ev, RI)
         comp_pending = True
     assert ev is not None
     cost = ev.cost if merit.prior is None else stats.cost_det(ev.R)  # reported: the textbook det R̂

@@ -183,7 +183,7 @@ def bounded_step(M: np.ndarray, G: np.ndarray, names: Sequence[str], x: np.ndarr
     raised the cost at every length (the filter error stalled with "no improvement after 10 step halvings").
     """
     n = G.size
-    if not np.any((x <= lower) | (x >= upper)) and np.all(np.isinf(lower)) and np.all(np.isinf(upper)):
+    if np.all(np.isinf(lower)) and np.all(np.isinf(upper)):  # unbounded: the plain Newton step
         return solve_step(M, G, names), np.zeros(n, bool)
     held = (x <= lower) | (x >= upper)
     fixed = np.zeros(n)  # increments of the held parameters (onto their bound)
