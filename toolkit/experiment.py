@@ -164,7 +164,7 @@ def _estimate(structure: Structure, mans: list[Maneuver], starts: Mapping[str, f
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         if method == "fem":
-            opts = FEMOptions(max_iterations=est.max_iterations, tolerance=est.tolerance)
+            opts = FEMOptions(max_iterations=est.max_iterations, tolerance=est.tolerance, **structure.fem_options)
             linear = structure.model.linear is not None
             res = (filter_error_linear if linear else filter_error)(problem, opts)
         else:
@@ -202,6 +202,18 @@ def start_values(structure: Structure, mans: list[Maneuver], ctx: StudyContext, 
         if math.isfinite(v) and structure.plausible(name, v, base.get(name)):
             out[name] = v
     return out
+
+
+def structure_starts(structure: Structure, est: list[Maneuver], flights: list[tuple[FlightRecord, Any]],
+                     ctx: StudyContext, spec: StudySpec, notes: list[str]) -> dict[str, float]:
+    """Start values of a structure on its estimation segments ``est`` (from the ``flights``: record, trim). A
+    structure with unmeasured states takes the equation error of its ``start_with`` (every state measured)."""
+    first = structure.start_with
+    if first is None:
+        return start_values(structure, est, ctx, spec, notes)
+    eem = start_values(first, [_segment(first, rec, trim) for rec, trim in flights], ctx, spec, notes)
+    return {**structure.start_values(ctx.prediction), **{n: v for n, v in eem.items()
+                                                          if n in structure.model.parameters}}
 
 
 def to_fit(model: ModelSpec, structure: Structure, res: EstimationResult, problem: Any,
@@ -268,15 +280,8 @@ def identify(spec: StudySpec, ctx: StudyContext, records: Mapping[str, FlightRec
             notes.append(f"model '{model.name}' ({model.structure}) not estimated: {exc}")
             say(f"{model.name}: SKIPPED ({exc})")
             continue
-        if structure.start_with is not None:  # equation error on a structure with every state measured
-            first_est = structure.start_with
-            eem_mans = [_segment(first_est, records[m.name], ctx.trims[m.condition])
-                        for m in spec.estimation_maneuvers(model)]
-            eem = start_values(first_est, eem_mans, ctx, spec, notes)
-            starts = {**structure.start_values(ctx.prediction), **{n: v for n, v in eem.items()
-                                                                  if n in structure.model.parameters}}
-        else:
-            starts = start_values(structure, est, ctx, spec, notes)
+        starts = structure_starts(structure, est, [(records[m.name], ctx.trims[m.condition])
+                                                   for m in spec.estimation_maneuvers(model)], ctx, spec, notes)
         starts_all[model.name] = starts
         for method in (m for m in model.methods if methods is None or m in methods):
             try:

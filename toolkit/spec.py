@@ -48,9 +48,21 @@ SURFACES = ("elevator", "aileron", "rudder")
 DESIGNS = ("doublet", "3211", "m3211", "211", "multistep", "pulse", "sweep", "schroeder", "multisine")
 SPECTRAL_DESIGNS = ("sweep", "schroeder", "multisine")
 MODES = ("auto", "short_period", "phugoid", "dutch_roll", "roll")
-STRUCTURES = ("lon_nonlinear", "lat_linear", "lat_gust")
+STRUCTURES = ("lon_nonlinear", "lon_gust", "lat_linear", "lat_gust")
 METHODS = ("fem", "oem")
+OTHER_AXES = ("free", "wings_level")
 TURBULENCE_LEVELS = ("none", "light", "moderate", "severe")
+# MIL-F-8785C Sect. 3.7.2.1: wind speed at 20 ft [kt] of the named low-altitude turbulence levels (read by the
+# simulator's turbulence and by the gust-state structures alike)
+TURBULENCE_W20_KT = {"light": 15.0, "moderate": 30.0, "severe": 45.0}
+KT = 1852.0 / 3600.0  # m/s per knot
+
+
+def turbulence_w20_mps(level: str, override_mps: float | None = None) -> float:
+    """The wind speed at 20 ft [m/s] of a turbulence level (0 for "none"); ``override_mps`` wins when given."""
+    if override_mps is not None:
+        return float(override_mps)
+    return 0.0 if level == "none" else TURBULENCE_W20_KT[level] * KT
 SENSOR_SUITES = ("ideal", "hobby", "fti")
 LON_PARAMETERS = ("CL0", "CLalpha", "CLq", "CLadot", "CLde", "CD0", "CDalpha", "Cm0", "Cmalpha", "Cmq", "Cmadot",
                   "Cmde")
@@ -67,9 +79,10 @@ PRIOR_KEYS: dict[str, Key] = {
 }
 # Biases have no predicted value: a prior on them must be typed in.
 NO_PREDICTION_PREFIXES = ("bx_", "by_")
-STRUCTURE_SURFACES = {"lon_nonlinear": ("elevator",), "lat_linear": ("aileron", "rudder"),
+STRUCTURE_SURFACES = {"lon_nonlinear": ("elevator",), "lon_gust": ("elevator",), "lat_linear": ("aileron", "rudder"),
                       "lat_gust": ("aileron", "rudder")}
-STRUCTURE_PARAMETERS = {"lon_nonlinear": LON_PARAMETERS, "lat_linear": LAT_PARAMETERS, "lat_gust": LAT_PARAMETERS}
+STRUCTURE_PARAMETERS = {"lon_nonlinear": LON_PARAMETERS, "lon_gust": LON_PARAMETERS, "lat_linear": LAT_PARAMETERS,
+                        "lat_gust": LAT_PARAMETERS}
 
 SCHEMA: dict[str, dict[str, Key]] = {
     "study": {
@@ -110,6 +123,9 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "alternate_polarity": Key("bool", True),
         "use": Key("str", "estimation", choices=("estimation", "validation")),
         "condition": Key("str", "", doc="name of a [[conditions]] entry; empty = the first"),
+        "other_axes": Key("str", "free", choices=OTHER_AXES, doc="'free': the other controls stay at trim; "
+                          "'wings_level': the aircraft's roll hold keeps the wings level and the heading (the pilot "
+                          "or ArduPlane's attitude loops during a pitch input; docs/study.md)"),
     },
     "models": {  # array of tables
         "name": Key("str"),
@@ -194,6 +210,7 @@ class ManeuverSpec:
     alternate_polarity: bool
     use: str  # "estimation" | "validation"
     condition: str
+    other_axes: str = "free"  # "free" | "wings_level" (the aircraft's roll hold on during the maneuver)
 
 
 @dataclass(frozen=True)
@@ -502,7 +519,8 @@ def model_parameters(structure: str) -> tuple[str, ...]:
     """Every parameter of a study model structure (what may carry a prior): from ``toolkit.study_structures``."""
     from toolkit import study_structures as ss  # late: the structures import this module
 
-    return {"lon_nonlinear": ss.LON_PARAMETERS, "lat_linear": ss.LAT_DERIVATIVES + ss.LAT_BIASES,
+    return {"lon_nonlinear": ss.LON_PARAMETERS, "lon_gust": ss.LON_PARAMETERS,
+            "lat_linear": ss.LAT_DERIVATIVES + ss.LAT_BIASES,
             "lat_gust": ss.LAT_DERIVATIVES + ss.LAT_GUST_BIASES}[structure]
 
 
@@ -564,6 +582,7 @@ def _build(path: Path, c: dict[str, Any], digest: str) -> StudySpec:
             f_min_hz=m["f_min_hz"], f_max_hz=m["f_max_hz"], duration_s=m["duration_s"],
             quiet_before_s=m["quiet_before_s"], free_response_s=m["free_response_s"], repeats=m["repeats"],
             alternate_polarity=m["alternate_polarity"], use=m["use"], condition=m["condition"] or conditions[0].name,
+            other_axes=m["other_axes"],
         ) for m in c["maneuvers"])
     models = tuple(ModelSpec(x["name"], x["structure"], tuple(x["maneuvers"]), tuple(dict.fromkeys(x["methods"])),
                              tuple(x["primary"]), _prior_specs(x["priors"])) for x in c["models"])

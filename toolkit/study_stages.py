@@ -169,7 +169,8 @@ def simulate(spec: StudySpec, trim_point: Any, d: InputDesign, m: ManeuverSpec, 
     inputs = full_input(d, m)
     rate = integration_rate(trim_point.rate_hz, spec.sensor_rate_hz) if rate_hz is None else rate_hz
     return sim(trim_point, inputs, inputs.duration, turbulence=turbulence_of(spec), seed=seed, rate_hz=rate,
-               record_hz=record_rate(rate, spec.sensor_rate_hz), integrators=dict(integrators or {}) or None)
+               record_hz=record_rate(rate, spec.sensor_rate_hz), integrators=dict(integrators or {}) or None,
+               wings_level=getattr(m, "other_axes", "free") == "wings_level")
 
 
 def record_rate(integration_hz: float, wanted_hz: float) -> float:

@@ -78,6 +78,7 @@ class Structure:
     prior_specs: tuple[PriorSpec, ...] | None = None  # from the spec's [models.priors]; None: the defaults
     # the structure whose equation error gives the start values when this one has unmeasured states (None: self)
     start_with: Structure | None = None
+    fem_options: Mapping[str, Any] = field(default_factory=dict)  # FEMOptions fields this structure needs
 
     def a_priori(self) -> tuple[PriorSpec, ...]:
         """The a priori information of this structure: the spec's, else the defaults."""
@@ -468,8 +469,14 @@ def _noisy_surfaces(spec: StudySpec) -> dict[str, float]:
             if n in suite.sensors and suite.sensors[n].noise_std > 0}
 
 
+def _lon_gust(trim: Any, spec: StudySpec, measured: tuple[str, ...] = ()) -> Structure:
+    from toolkit.study_lon_gust import lon_gust  # it builds on this module
+
+    return lon_gust(trim, spec, measured)
+
+
 STRUCTURES: dict[str, Callable[..., Structure]] = {"lon_nonlinear": lon_nonlinear, "lat_linear": lat_linear,
-                                                   "lat_gust": lat_gust}
+                                                   "lat_gust": lat_gust, "lon_gust": _lon_gust}
 __all__ = ["LAT_DERIVATIVES", "LON_PARAMETERS", "STRUCTURES", "Structure", "binomial_smooth", "derivative",
            "lat_gust", "lat_linear", "lon_nonlinear", "roll_gust_time_constant"]
 

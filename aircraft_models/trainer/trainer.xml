@@ -97,6 +97,40 @@
         <output>fcs/elevator-pos-rad</output>
       </switch>
     </channel>
+    <!-- Wings leveller with heading hold, as the pilot (or ArduPlane's attitude controller in SYSID) keeps the other
+         axes during an elevator input: aileron += Kphi (phi_cmd - phi) - Kp p, phi_cmd = -Kpsi sin(psi - psi_ref),
+         clipped. Off by default (ap/wing-leveler = 0); the simulation turns it on after the trim for maneuvers that
+         ask for it (docs/study.md, "other_axes"). Gains for Lda = 147 /s^2, Lp = -10 /s: bank loop omega_n 3.8 rad/s
+         (overdamped), heading loop g/V Kpsi = 0.55 rad/s. -->
+    <property value="0">ap/wing-leveler</property>
+    <property value="0">ap/heading-ref-rad</property>
+    <property value="0.1">ap/roll-gain</property>
+    <property value="0.0">ap/roll-rate-gain</property>
+    <property value="1.0">ap/heading-gain</property>
+    <channel name="Roll Hold">
+      <fcs_function name="Bank Command">
+        <function>
+          <product><value>-1</value><property>ap/heading-gain</property>
+            <sin><difference><property>attitude/psi-rad</property><property>ap/heading-ref-rad</property></difference></sin>
+          </product>
+        </function>
+        <clipto><min>-0.35</min><max>0.35</max></clipto>
+        <output>ap/bank-cmd-rad</output>
+      </fcs_function>
+      <fcs_function name="Roll Hold Aileron">
+        <function>
+          <product><property>ap/wing-leveler</property>
+            <sum>
+              <product><property>ap/roll-gain</property>
+                <difference><property>ap/bank-cmd-rad</property><property>attitude/phi-rad</property></difference></product>
+              <product><value>-1</value><property>ap/roll-rate-gain</property><property>velocities/p-rad_sec</property></product>
+            </sum>
+          </product>
+        </function>
+        <clipto><min>-0.3</min><max>0.3</max></clipto>
+        <output>fcs/roll-hold-rad</output>
+      </fcs_function>
+    </channel>
     <channel name="Roll">
       <summer name="Roll Trim Sum">
         <input>fcs/aileron-cmd-norm</input> <input>fcs/roll-trim-cmd-norm</input>
@@ -104,7 +138,7 @@
       </summer>
       <pure_gain name="Aileron Trim Rad"><input>fcs/roll-trim-sum</input><gain>0.349066</gain></pure_gain>
       <summer name="Aileron Command Rad">
-        <input>fcs/aileron-trim-rad</input> <input>fcs/aileron-ext-rad</input>
+        <input>fcs/aileron-trim-rad</input> <input>fcs/aileron-ext-rad</input> <input>fcs/roll-hold-rad</input>
       </summer>
       <actuator name="Aileron Servo">
         <input>fcs/aileron-command-rad</input>

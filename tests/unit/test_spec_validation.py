@@ -74,6 +74,19 @@ def test_choice_error_lists_allowed_values() -> None:
         validate_text(text, TRAINER)
 
 
+def test_other_axes_and_lon_gust() -> None:
+    """The maneuver's other_axes (issue 4: the roll hold during pitch inputs) and the lon_gust structure."""
+    text, line = _edit(TRAINER.read_text(), 'use = "estimation"', 'use = "estimation"\nother_axes = "held"')
+    with pytest.raises(SpecError, match=rf":{line + 1}: 'maneuvers\[0\].other_axes' = 'held' is not allowed; "
+                                         r"allowed values: free, wings_level"):
+        validate_text(text, TRAINER)
+    text, _ = _edit(TRAINER.read_text(), 'use = "estimation"', 'use = "estimation"\nother_axes = "wings_level"')
+    text = text.replace('structure = "lon_nonlinear"', 'structure = "lon_gust"')
+    spec = validate_text(text, TRAINER)
+    assert spec.maneuvers[0].other_axes == "wings_level" and spec.maneuvers[1].other_axes == "free"
+    assert spec.models[0].structure == "lon_gust"
+
+
 def test_unknown_table_and_missing_key() -> None:
     text = TRAINER.read_text().replace("[estimation]", "[estimations]")
     with pytest.raises(SpecError, match=r"unknown table or key 'estimations' \(did you mean 'estimation'\?\)"):

@@ -118,7 +118,7 @@ def identify(spec: Any, ctx: Any, record: Any, methods: Sequence[str], structure
         est = [ex._segment(structure, record, trim)]
     except ToolkitError as exc:
         return {k: f"{type(exc).__name__}: {exc}" for k in methods}
-    starts = ex.start_values(structure, est, ctx, spec, notes)
+    starts = ex.structure_starts(structure, est, [(record, trim)], ctx, spec, notes)
     e = spec.estimation
     for method in methods:
         s = dict(starts)
@@ -137,7 +137,8 @@ def identify(spec: Any, ctx: Any, record: Any, methods: Sequence[str], structure
                     fe = filter_error if m.linear is None else filter_error_linear
                     if m.linear is None and opt.kernel == "numba":
                         from toolkit.design.kernels import filter_error_compiled as fe
-                    res = fe(problem, FEMOptions(max_iterations=e.max_iterations, tolerance=e.tolerance))
+                    res = fe(problem, FEMOptions(max_iterations=e.max_iterations, tolerance=e.tolerance,
+                                                 **structure.fem_options))
                 else:
                     problem = build_problem(m, est, table)
                     its = opt.oem_iterations if opt.oem_iterations is not None else max(e.max_iterations, 30)

@@ -35,7 +35,7 @@ class FEMOptions:
     step: float = 1e-4  # relative perturbation for forward-difference sensitivities
     max_halvings: int = 10
     r_update_from: int = 3  # R frozen until this iteration (iterFupR), then updated with F compensation
-    riccati: str = "potter"  # "potter" | "care"
+    riccati: str = "potter"  # "potter" | "care" (textbook K = P Cᵀ R⁻¹) | "discrete" (riccati.discrete_gain)
     linearisation_step: float = 1e-4
     initial_R_std: tuple[float, ...] | None = None  # None: initial R from a run with K = 0
     constrain_kc: bool = True
@@ -167,7 +167,7 @@ def filter_error(problem: Problem, options: FEMOptions | None = None,
                  progress: Callable[[int, float], None] | None = None) -> EstimationResult:
     """Estimate the free parameters (system and F) by the nonlinear filter error method."""
     opt = options or FEMOptions()
-    if opt.riccati == "care":
+    if opt.riccati in ("care", "discrete"):
         import scipy.linalg  # noqa: F401  (load scipy and its BLAS before limiting the BLAS threads)
     # a diverging trial step gives inf/nan, which the iteration detects and halves: numpy's warnings about it are noise
     with single_threaded_blas(), np.errstate(over="ignore", invalid="ignore", divide="ignore"):

@@ -83,8 +83,71 @@ def riccati_p(A: np.ndarray, C: np.ndarray, F: np.ndarray, RI: np.ndarray, dt: f
     return P
 
 
+def discrete_gain(A: np.ndarray, C: np.ndarray, F: np.ndarray, RI: np.ndarray, dt: float,
+                  max_iterations: int = 30) -> np.ndarray:
+    """Steady-state gain of the discrete Kalman filter of the same model (B, nx, ny), for strong process noise.
+
+    The textbook gain K = P Cᵀ R⁻¹ of Eq. 5.14 assumes KC ≪ 1, and it takes the filter error's R — the covariance
+    of the innovations, estimated from the residuals — for the measurement-noise covariance. With a large process
+    noise on a state the outputs see almost directly (a gust velocity through α) both fail: diag(KC) > 1 makes
+    the update x̂ = x̃ + K(z − y) overshoot and diverge, and the innovation covariance is then several times the
+    measurement noise, which inflated the estimated F five-fold on simulated data.
+
+    Here the given R is the innovation covariance B (Maine & Iliff's combined formulation: B is the free one, the
+    measurement noise is B − C P Cᵀ). Φ = e^{AΔt}, Qd = ∫0^Δt e^{Aτ} F Fᵀ e^{Aᵀτ} dτ (Van Loan, IEEE Trans.
+    Automatic Control 23(3), 1978); the a-priori covariance P solves P = Φ (P − P Cᵀ B⁻¹ C P) Φᵀ + Qd, by Newton's
+    method from the discrete algebraic Riccati solution with measurement noise B (scipy.linalg.solve_discrete_are),
+    each step the linear equation Φ (dP − dP G P − P G dP) Φᵀ − dP = −residual (G = Cᵀ B⁻¹ C) in its n² unknowns;
+    K = P Cᵀ B⁻¹. B smaller than C P Cᵀ in some direction means F is too large for the observed innovations (the
+    discrete form of the textbook's KC ≤ 1 constraint): that row's gain is NaN, which the filter error takes for a
+    diverging filter (it halves the step, or F at the start).
+    """
+    import scipy.linalg  # lazy: the textbook path needs no scipy
+
+    A3, C3, F3 = np.atleast_3d(A), np.atleast_3d(C), np.atleast_2d(F)
+    n = A3.shape[-1]
+    B = np.diag(1.0 / RI)
+    G = [np.swapaxes(c, 0, 1) @ (RI[:, None] * c) for c in C3]  # Cᵀ B⁻¹ C
+    out = np.empty((A3.shape[0], n, C3.shape[1]))
+    for b in range(A3.shape[0]):
+        M = np.zeros((2 * n, 2 * n))
+        M[:n, :n] = -A3[b]
+        M[:n, n:] = np.diag(F3[b] * F3[b])
+        M[n:, n:] = A3[b].T
+        E = scipy.linalg.expm(M * dt)
+        phi = E[n:, n:].T
+        qd = phi @ E[:n, n:]
+        qd = 0.5 * (qd + qd.T)
+        c, g = C3[b], G[b]
+        try:
+            P = scipy.linalg.solve_discrete_are(phi.T, c.T, qd, B)
+        except (np.linalg.LinAlgError, ValueError):
+            out[b] = np.nan  # no stabilising solution at this trial point
+            continue
+        scale = max(float(np.abs(qd).max()), 1e-300)
+        for _ in range(max_iterations):
+            res = phi @ (P - P @ g @ P) @ phi.T + qd - P
+            if float(np.abs(res).max()) <= 1e-12 * max(scale, float(np.abs(P).max())):
+                break
+            # Newton: L(dP) = Φ (dP − dP G P − P G dP) Φᵀ − dP = −res, vectorised (column-major vec, n² unknowns)
+            eye = np.eye(n)
+            L = np.kron(phi, phi) @ (np.eye(n * n) - np.kron((g @ P).T, eye) - np.kron(eye, P @ g)) - np.eye(n * n)
+            dP = np.linalg.solve(L, -res.reshape(-1, order="F")).reshape(n, n, order="F")
+            P = P + 0.5 * (dP + dP.T)
+        else:
+            P = np.full_like(P, np.nan)
+        if not np.all(np.isfinite(P)) or np.min(np.linalg.eigvalsh(B - c @ P @ c.T)) < 0.0 \
+                or np.min(np.linalg.eigvalsh(P)) < -1e-12 * scale:
+            out[b] = np.nan  # no steady state, or F beyond what B allows: the filter error treats it as divergence
+            continue
+        out[b] = P @ c.T * RI[None, :]
+    return out
+
+
 def steady_gain(A: np.ndarray, C: np.ndarray, F: np.ndarray, RI: np.ndarray, dt: float,
                 method: str = "potter") -> np.ndarray:
-    """K = P Cᵀ R⁻¹ (Eq. 5.48) for diagonal process noise F (B, nx)."""
+    """K = P Cᵀ R⁻¹ (Eq. 5.48) for diagonal process noise F (B, nx); ``method`` "discrete": ``discrete_gain``."""
+    if method == "discrete":
+        return discrete_gain(A, C, F, RI, dt)
     P = riccati_p(A, C, F, RI, dt, method)
     return P @ np.swapaxes(C, -1, -2) * RI[None, None, :]

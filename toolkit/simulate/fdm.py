@@ -115,6 +115,9 @@ class Props:
             self._nodes[path] = n
         return n
 
+    def has(self, path: str) -> bool:
+        return path in self._nodes or bool(self._pm.hasNode(path))
+
     def get(self, path: str) -> float:
         return float(self.node(path).get_double_value())
 

@@ -19,6 +19,7 @@ import numpy as np
 from toolkit.errors import InputError
 from toolkit.simulate.gusts import translational_gusts
 from toolkit.simulate.trim import TrimPoint, surface_map_cached, trimmed_fdm
+from toolkit.spec import KT, TURBULENCE_W20_KT
 from toolkit.timehistory import TimeHistory
 from toolkit.units import DEG, FT, LBF, PSF, SLUG
 
@@ -72,8 +73,10 @@ INTEGRATOR_METHODS = {"none": 0, "euler": 1, "trapezoidal": 2, "ab2": 3, "ab3": 
 MODELS = ("milspec", "tustin", "dryden")  # JSBSim Milspec, JSBSim Tustin, numpy translational Dryden (gusts.py)
 # MIL-F-8785C section 3.7.2.1 low-altitude wind at 20 ft for light / moderate / severe turbulence, paired with
 # the probability-of-exceedance curves JSBSim uses above 2000 ft (light 1e-2 → 3, moderate 1e-3 → 4, severe 1e-5 → 6).
-_NAMED = {"light": (3, 15.0), "moderate": (4, 30.0), "severe": (6, 45.0)}  # (severity index, W20 in kt)
-_KT = 1852.0 / 3600.0
+_NAMED = {name: (idx, TURBULENCE_W20_KT[name]) for name, idx in (("light", 3), ("moderate", 4), ("severe", 6))}
+_KT = KT  # (severity index, W20 in kt) above
+# The roll-hold switch and heading reference an aircraft's FCS provides for ``simulate(wings_level=True)``.
+WINGS_LEVEL = ("ap/wing-leveler", "ap/heading-ref-rad")
 
 
 @dataclass(frozen=True)
@@ -147,8 +150,13 @@ def simulate(
     rate_hz: float | None = None,
     record_hz: float | None = None,
     integrators: Mapping[str, str] | None = None,
+    wings_level: bool = False,
 ) -> TimeHistory:
     """Fly ``duration_s`` from the trim point with input increments and optional turbulence; true record in SI.
+
+    ``wings_level``: turn on the aircraft's roll hold (``WINGS_LEVEL``: its FCS properties, set after the trim
+    with the trim heading as reference) — the aileron then keeps the wings level and the heading while the
+    designed inputs move the other surfaces; an aircraft without those properties is an InputError.
 
     ``rate_hz`` defaults to the trim's rate (trainer 480 Hz); ``record_hz`` to the largest rate/n ≤ 120 Hz
     (``DEFAULT_RECORD_HZ``) and must divide the rate. ``integrators`` overrides JSBSim's integration methods
@@ -171,6 +179,13 @@ def simulate(
                                  rate_hz=rate, parameters=trim.parameters)
     for kind, code in codes.items():
         fdm[f"simulation/integrator/{kind}"] = code
+    if wings_level:
+        missing = [p for p in WINGS_LEVEL if not props.has(p)]
+        if missing:
+            raise InputError(f"aircraft '{trim.aircraft}' has no roll hold for other_axes = 'wings_level' (its FCS "
+                             f"lacks {', '.join(missing)}; see aircraft_models/trainer/trainer.xml, 'Roll Hold')")
+        fdm[WINGS_LEVEL[1]] = trim.state["psi"]
+        fdm[WINGS_LEVEL[0]] = 1.0
     surfaces = surface_map_cached(fdm, ac)
     n_steps = round(duration_s * rate)
     dt = 1.0 / rate

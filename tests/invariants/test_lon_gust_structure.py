@@ -1,0 +1,133 @@
+"""The ``lon_gust`` structure against JSBSim's own turbulence, and the trainer's roll hold (physical invariants).
+
+Fed the simulator's true states — inertial velocities, the north/east/down gusts and JSBSim's rotary gusts in their
+north-east-down components (FGWinds: vTurbPQR = Tl2b·(ξp, ξq, ξr)) — the model's equations must give JSBSim's
+air-relative V and α to rounding and its pitch acceleration to the truth derivatives' linearisation error; ζq must
+follow JSBSim's difference equation ζ̇q = −ξq/τq. The roll hold must keep the wings level in turbulence and leave a
+calm-air flight untouched.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from toolkit import study_lon_gust as lg
+from toolkit.errors import InputError
+from toolkit.io.airdata import ned_from_body
+from toolkit.spec import load_study_spec
+
+ROOT = Path(__file__).resolve().parents[2]
+SEED = 7
+RECORD_S = 8.0
+# V and α are algebraic in the states: rounding only.
+TOL_AIR = 1e-9
+# q̇ of the model against JSBSim's accelerations/qdot: the truth derivatives are a linearisation at the trim (the
+# model is affine in them, JSBSim's tables and α² drag are not) — measured 0.035-0.039 rad/s² rms on 3 free flights
+# in moderate turbulence, 2.7 % of q̇'s rms; 0.08 leaves room for seeds with larger excursions.
+TOL_QDOT_RMS = 0.08
+# ζ̇q over 0.1 s windows against −ξq/τq averaged over the window (trapezoid on the 500 Hz record of a 1000 Hz
+# process, and JSBSim's τq with the airspeed of each frame): relative rms error, measured 0.064 (seed 7); the white
+# gust noise alone, were ζq to carry it, would make this of order 1
+TOL_ZETA_RATE = 0.15
+# roll hold: bank rms in moderate turbulence over 8 s at most this fraction of the free flight's (measured 0.39)
+BANK_RATIO_MAX = 0.6
+TOL_CALM = 1e-9  # rad: the FULL trim leaves a roll residue that drifts φ by 1e-10 rad in 3 s; the hold answers it
+
+
+@pytest.fixture(scope="module")
+def flights() -> dict:
+    pytest.importorskip("jsbsim")
+    from toolkit.simulate import Turbulence, simulate, trim, truth
+
+    tp = trim("trainer", 17.9, 100.0, rate_hz=1000.0)
+    turb = Turbulence(severity="moderate")
+    out = {"trim": tp, "truth": truth(tp)}
+    for wl in (False, True):
+        out[wl] = simulate(tp, None, RECORD_S, turbulence=turb, seed=SEED, rate_hz=1000.0, record_hz=500.0,
+                           wings_level=wl)
+    out["calm"] = {wl: simulate(tp, None, 3.0, seed=SEED, rate_hz=1000.0, record_hz=500.0, wings_level=wl)
+                   for wl in (False, True)}
+    return out
+
+
+def _spec() -> object:
+    spec = load_study_spec(ROOT / "maneuvers" / "trainer.toml")
+    return dataclasses.replace(spec, turbulence_level="moderate", windspeed_20ft_mps=None)
+
+
+@pytest.mark.jsbsim
+def test_equations_reproduce_jsbsim_turbulence(flights: dict, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(lg, "LON_GUST_STATES", lg.GUST_STATES)  # the full gust field, to test the equations
+    tp, rec = flights["trim"], flights[False]
+    model = lg.lon_gust(tp, _spec()).model
+    t = rec
+    ang = (t["phi"], t["theta"], t["psi"])
+    uN, vE, wD = ned_from_body(t["ug"], t["vg"], t["wg"], *ang)
+    xp, xq, xr = ned_from_body(t["pg"], t["qg"], t["rg"], *ang)
+    b = tp.geometry["b_m"]
+    full = {"u": t["u"] + t["ug"], "w": t["w"] + t["wg"], "theta": t["theta"], "q": t["q"], "ug": uN, "vg": vE,
+            "wg": wD, "pg": xp, "zq": xq - math.pi / (4 * b) * wD, "zr": xr - math.pi / (3 * b) * vE}
+    assert model.states == ("u", "w", "theta", "q", *lg.GUST_STATES)
+    X = np.column_stack([full[n] for n in model.states])
+    U = np.column_stack([t[n] for n in model.inputs])
+    nd = flights["truth"].nondimensional
+    theta = np.array([nd.get(n, 0.0) for n in model.parameters])
+    Y = model.g(0.0, X, U, theta)
+    assert np.max(np.abs(Y[:, model.outputs.index("V")] - t["V"])) < TOL_AIR * 20.0
+    assert np.max(np.abs(Y[:, model.outputs.index("alpha")] - t["alpha"])) < TOL_AIR
+    Fx = model.f(0.0, X, U, theta)
+    qdot_err = Fx[:, model.states.index("q")] - t["qdot"]
+    assert np.sqrt(np.mean(qdot_err**2)) < TOL_QDOT_RMS
+    # ζ̇q = −ξq/τq (JSBSim's difference equation), over 0.1 s windows: ζq carries no white noise, ξq does
+    n = round(0.1 / (t.time[1] - t.time[0]))
+    rate = (full["zq"][n::n] - full["zq"][:-n:n]) / (t.time[n::n] - t.time[:-n:n])
+    want = np.array([np.mean(-(math.pi * t["V"] / (4 * b) * xq)[k:k + n + 1]) for k in range(0, t.time.size - n, n)])
+    assert np.sqrt(np.mean((rate - want) ** 2)) < TOL_ZETA_RATE * np.sqrt(np.mean(want**2))
+
+
+@pytest.mark.jsbsim
+def test_roll_hold_keeps_the_wings_level(flights: dict) -> None:
+    free, held = flights[False], flights[True]
+    rms = {k: float(np.sqrt(np.mean(r["phi"] ** 2))) for k, r in (("free", free), ("held", held))}
+    assert rms["held"] < BANK_RATIO_MAX * rms["free"], rms
+    assert np.max(np.abs(np.angle(np.exp(1j * (held["psi"] - held["psi"][0]))))) < 0.35  # the heading hold
+    assert np.ptp(held["da"]) > 0.0  # the aileron moved to do it
+    calm = flights["calm"]  # in calm air from trim the hold has nothing to do (it answers the trim's 1e-12 residue)
+    np.testing.assert_allclose(calm[True]["theta"], calm[False]["theta"], rtol=0, atol=TOL_CALM)
+    np.testing.assert_allclose(calm[True]["da"], calm[False]["da"], rtol=0, atol=TOL_CALM)
+
+
+@pytest.mark.jsbsim
+def test_aircraft_without_roll_hold_is_an_error() -> None:
+    pytest.importorskip("jsbsim")
+    from toolkit.simulate import simulate, trim
+    from toolkit.units import FT, KT
+
+    tp = trim("c172p", 100 * KT, 3000 * FT)
+    with pytest.raises(InputError, match=r"c172p.*roll hold"):
+        simulate(tp, None, 1.0, wings_level=True)
+
+
+def test_scale_lengths_and_gust_noise_follow_mil_f_8785c() -> None:
+    """Lw = h and Lu = h/(0.177 + 0.000823 h)^1.2 (h in ft, MIL-F-8785C Fig. 10); F = σ√(2/τ) per gust."""
+    h = 100.0
+    lu, lw = lg.scale_lengths(h)
+    h_ft = h / 0.3048
+    assert lw == pytest.approx(h)
+    assert lu == pytest.approx(h_ft / (0.177 + 0.000823 * h_ft) ** 1.2 * 0.3048)
+    assert lg.scale_lengths(5000 * 0.3048) == pytest.approx((1750 * 0.3048, 1750 * 0.3048))
+    spec = _spec()
+    V, b = 17.9, 1.575
+    f = lg.gust_noise(spec, h, V, b)
+    sw = 0.1 * 30.0 * 1852.0 / 3600.0  # moderate: W20 = 30 kt
+    su = sw / (0.177 + 0.000823 * h_ft) ** 0.4
+    assert f["wg"] == pytest.approx(sw * math.sqrt(4.0 * V / lw))
+    assert f["ug"] == pytest.approx(su * math.sqrt(2.0 * V / lu))
+    assert f["vg"] == pytest.approx(su * math.sqrt(4.0 * V / lu))
+    with pytest.raises(InputError, match="1000 ft"):
+        lg.gust_noise(spec, 2000.0, V, b)

@@ -1,0 +1,211 @@
+"""``lon_gust``: the longitudinal model with the gusts of JSBSim's Milspec turbulence as states.
+
+Why: in turbulence the point-mass model ``lon_nonlinear`` puts white process noise on α and q. JSBSim's
+"Milspec" turbulence (FGWinds.cpp, the MIL-STD-1797A form of Yeager 1998, NASA CR-206937, Eqs. 30-35) is not
+that: the pitch gust is the lagged derivative of the vertical gust, q̇g = (−qg + ẇg/V)/τq with τq = 4b/(πV), so
+the pitching moment's disturbance is correlated with the α equation's (−ẇg/V), which a diagonal white F cannot
+represent. Measured on four Monte Carlo flights of the trainer (moderate turbulence, 3-2-1-1, fti suite):
+``lon_nonlinear`` filter error gives Cmq −46 to −132 % off the truth. docs/study.md ("Longitudinal model in
+turbulence") has the measurements behind every choice below.
+
+The structure (body axes at the c.g., x forward, z down; Etkin & Reid 1996, Eqs. 4.5,4 and 4.7,1-4.7,3):
+- states (u, w, θ, q, ug, wg, zq): u, w the inertial body velocities [m/s]; ug, wg the gust velocities north and
+  down [m/s], rotated into body axes by the measured φ, θ, ψ; zq = ξq − (π/4b)·wg with ξq JSBSim's pitch gust
+  (north-east-down components: FGWinds applies vTurbPQR = Tl2b·(ξp, ξq, ξr)). zq carries no noise — ζ̇q = −ξq/τq,
+  exactly JSBSim's difference equation (Yeager Eq. 34) — so the one white noise of the vertical gust sits on wg
+  alone (F_wg), the device of ``lat_gust``'s η.
+- gusts first-order Markov as JSBSim's Milspec: u̇g = −(V/Lu)·ug + w_u, ẇg = −(2V/Lw)·wg + w_w with the
+  MIL-F-8785C low-altitude scale lengths (``scale_lengths``).
+- the east gust, the roll gust and the yaw gust (``GUST_STATES`` vg, pg, zr) reach the longitudinal outputs only
+  through sinφ and sinψ: as states their F is not identifiable (free it ran to 30-130 on 3 of 4 seeds) and the
+  constant-gain filter pushed them 10 m/s astray; they are not carried (``LON_GUST_STATES``). With the wings held
+  level (maneuver option ``other_axes = "wings_level"``) what they leave is small; in free flight the heading
+  wanders by up to 150° in 18 s of moderate turbulence, the north gust is then no longer along the flight path
+  and JSBSim's north-framed roll gust becomes the body pitch gust: no longitudinal model fits that.
+- air-relative velocity (u − Wx, VUW·tanβ, w − Wz); V and α from it; the aerodynamics sees q − qg.
+- u̇ = X/m − g sinθ + r v − q w,  ẇ = Z/m + g cosθ cosφ + q u − p v,  θ̇ = q cosφ − r sinφ,
+  q̇ = M/Iyy + ((Izz − Ixx) p r + Ixz (r² − p²))/Iyy, with the measured p, r, φ, ψ, β as inputs.
+- α̇ of the CLα̇, Cmα̇ terms is JSBSim's: (u_a·ẇ − w_a·u̇)/(u_a² + w_a²) with the inertial accelerations (the air's
+  own acceleration is not in it), solved for in closed form as in ``lon_nonlinear``.
+- process noise on the gusts only (F_ug, F_wg free, from the spec's turbulence): free F_u, F_w traded with F_wg
+  and moved Cmα by up to 60 % on near-noise-free data. The filter error uses the discrete steady-state gain
+  (``FEMOptions.riccati = "discrete"``): the textbook gain gave diag(KC) = 2.8 for wg and diverged.
+Outputs (V, α, θ, q, ax, az) as in ``lon_nonlinear``; the same coefficients and parameter names. Low altitude only
+(h ≤ 1000 ft, where the gust intensities follow from the wind at 20 ft).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from toolkit.errors import InputError
+from toolkit.estimation import Model, pack, unpack
+from toolkit.spec import StudySpec, turbulence_w20_mps
+from toolkit.study_structures import (
+    F_START,
+    GENERIC_START,
+    LON_FIXED,
+    LON_PARAMETERS,
+    LON_PRIORS,
+    Structure,
+    _pick,
+    lon_nonlinear,
+    roll_gust_time_constant,
+)
+from toolkit.units import G0
+
+FT = 0.3048
+# JSBSim's gusts in model order: north, east, down [m/s], roll [rad/s], ζq, ζr [rad/s] (module docstring); the
+# model equations take all six, the structure carries LON_GUST_STATES (the others are 0).
+GUST_STATES = ("ug", "vg", "wg", "pg", "zq", "zr")
+LON_GUST_STATES = ("ug", "wg", "zq")
+LON_GUST_INPUTS = ("de", "thrust", "phi", "psi", "p", "r", "beta")
+# Samples averaged for the initial state: the record starts from calm air (the gust states are 0 there) but the
+# vertical gust grows at once — over 0.5 s the record's α mean already carried 0.5σw/V of gust.
+X0_SAMPLES = 5
+
+
+def scale_lengths(height_m: float) -> tuple[float, float]:
+    """Dryden scale lengths (Lu, Lw) [m] of JSBSim's Milspec turbulence: MIL-F-8785C, Sect. 3.7.2.3 and Fig. 10
+    below 1000 ft (Lw = h, Lu = h/(0.177 + 0.000823 h)^1.2, h in ft, clipped at 10 ft); 1750 ft above 2000 ft,
+    linear between (FGWinds.cpp). JSBSim takes the height above sea level."""
+    h = max(height_m / FT, 10.0)
+    if h <= 1000.0:
+        lu, lw = h / (0.177 + 0.000823 * h) ** 1.2, h
+    elif h <= 2000.0:
+        lu = lw = 1000.0 + 0.75 * (h - 1000.0)
+    else:
+        lu = lw = 1750.0
+    return lu * FT, lw * FT
+
+
+def gust_noise(spec: StudySpec, height_m: float, V: float, b_m: float) -> dict[str, float]:
+    """White-noise intensities F [unit/√s] of JSBSim's Milspec gust states below 1000 ft for the spec's turbulence:
+    σu = σv = σw/(0.177 + 0.000823 h)^0.4, σw = 0.1·W20 (MIL-F-8785C, Sect. 3.7.2.3, Fig. 11; h in ft),
+    σp = 1.9 σw/√(Lw b) (Yeager 1998, Eq. 8); F = σ·√(2/τ) of a first-order process with time constant τ
+    (τu = Lu/V, τv = Lu/(2V), τw = Lw/(2V), τp = Lp/V: FGWinds.cpp, Yeager 1998 Eqs. 30-33)."""
+    h_ft = height_m / FT
+    if h_ft > 1000.0:
+        raise InputError(f"structure 'lon_gust' knows the low-altitude turbulence only (h ≤ 1000 ft), the trim is at "
+                         f"{h_ft:.0f} ft: use 'lon_nonlinear'")
+    sw = 0.1 * turbulence_w20_mps(spec.turbulence_level, spec.windspeed_20ft_mps)
+    su = sw / (0.177 + 0.000823 * max(h_ft, 10.0)) ** 0.4
+    lu, lw = scale_lengths(height_m)
+    lp = roll_gust_time_constant(b_m, height_m, 1.0)
+    sp = 1.9 * sw / math.sqrt(lw * b_m)
+    return {"ug": su * math.sqrt(2.0 * V / lu), "vg": su * math.sqrt(4.0 * V / lu), "wg": sw * math.sqrt(4.0 * V / lw),
+            "pg": sp * math.sqrt(2.0 * V / lp)}
+
+
+def lon_gust(trim: Any, spec: StudySpec, measured: tuple[str, ...] = ()) -> Structure:
+    """Longitudinal model with the gusts as states (module docstring); without turbulence it is ``lon_nonlinear``
+    with the measured bank and lateral rates as inputs and no gust states."""
+    need = ("V", "alpha", "theta", "q", "ax", "az", "phi", "psi", "p", "r", "beta", "de")
+    missing = [n for n in need if measured and n not in measured]
+    if missing:
+        raise InputError(f"structure 'lon_gust' needs the measured channel(s) {', '.join(missing)}")
+    m, inertia = trim.mass_kg, trim.inertia_kgm2
+    iyy = inertia["Iyy"]
+    c_pr = (inertia["Izz"] - inertia["Ixx"]) / iyy
+    c_p2 = inertia.get("Ixz", 0.0) / iyy
+    alpha0 = trim.state["alpha"]
+    S, cbar, rho, b_span = trim.geometry["S_m2"], trim.geometry["cbar_m"], trim.rho_kgm3, trim.geometry["b_m"]
+    sm, scy = S / m, S * cbar / iyy
+    gusts = spec.turbulence_level != "none"
+    lu, lw = scale_lengths(trim.state["h"])
+    k_q, k_r = math.pi / (4.0 * b_span), math.pi / (3.0 * b_span)  # 1/(V τq), 1/(V τr)
+    lp = roll_gust_time_constant(b_span, trim.state["h"], 1.0)  # Lp [m]: τp·V
+    gust_states = tuple(n for n in GUST_STATES if n in LON_GUST_STATES) if gusts else ()
+    states = ("u", "w", "theta", "q", *gust_states)
+    outputs = ("V", "alpha", "theta", "q", "ax", "az")
+
+    def parts(x: np.ndarray, u: np.ndarray, th: np.ndarray) -> tuple:
+        xs = dict(zip(states, unpack(x), strict=True))
+        ui, wi, the, q = xs["u"], xs["w"], xs["theta"], xs["q"]
+        ug, vg, wg, xp, zq, zr = (xs.get(n, 0.0) for n in GUST_STATES)
+        de, T, phi, psi, p, r, beta = unpack(u)
+        CD0, CDal, CDal2, CL0, CLal, CLq, CLad, CLde, Cm0, Cmal, Cmq, Cmad, Cmde = unpack(th)
+        st, ct, sf, cf = np.sin(the), np.cos(the), np.sin(phi), np.cos(phi)
+        cp, sp = np.cos(psi), np.sin(psi)
+        # NED -> body rows (Etkin & Reid 1996, Eq. 4.5,4): the gusts (ug, vg, wg) north, east, down
+        r_y = (sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct)
+        wx = ct * cp * ug + ct * sp * vg - st * wg
+        wy = r_y[0] * ug + r_y[1] * vg + r_y[2] * wg
+        wz = (cf * st * cp + sf * sp) * ug + (cf * st * sp - sf * cp) * vg + cf * ct * wg
+        ua, wa = ui - wx, wi - wz
+        vuw2 = ua * ua + wa * wa
+        vuw = np.sqrt(vuw2)
+        tb = np.tan(beta)
+        va = vuw * tb  # side velocity from the vane's β
+        V = vuw * np.sqrt(1.0 + tb * tb)
+        al = np.arctan2(wa, ua)
+        # JSBSim's rotary gusts have north-east-down components (FGWinds: vTurbPQR = Tl2b·(ξp, ξq, ξr)): roll xp,
+        # pitch xq = ζq + (π/4b)·wg, yaw xr = ζr + (π/3b)·vg; their body-y component is the pitch gust the tail
+        # sees (with the heading wandering by 0.3 rad in moderate turbulence, −sinψ·xp is a third of it)
+        xq = zq + k_q * wg
+        xr = zr + k_r * vg
+        qg = r_y[0] * xp + r_y[1] * xq + r_y[2] * xr
+        qa = q - qg
+        qbar = 0.5 * rho * V * V
+        k = cbar / (2.0 * V)
+        sa, ca = wa / vuw, ua / vuw
+        dal = al - alpha0
+        CD = CD0 + CDal * al + CDal2 * dal * dal
+        CL_rest = CL0 + CLal * al + CLq * qa * k + CLde * de
+        # inertial accelerations without the α̇ term, then α̇ = (ua ẇ − wa u̇)/VUW² solved with CL's α̇ share
+        X0 = sm * qbar * (CL_rest * sa - CD * ca) + T / m
+        Z0 = sm * qbar * (-CL_rest * ca - CD * sa)
+        vi = va + wy  # inertial side velocity
+        udot0 = X0 - G0 * st + r * vi - q * wi
+        wdot0 = Z0 + G0 * ct * cf + q * ui - p * vi
+        a0 = (ua * wdot0 - wa * udot0) / vuw2
+        aldot = a0 / (1.0 + sm * qbar * CLad * k / vuw)
+        CL = CL_rest + CLad * aldot * k
+        ax = sm * qbar * (CL * sa - CD * ca) + T / m
+        az = sm * qbar * (-CL * ca - CD * sa)
+        udot = ax - G0 * st + r * vi - q * wi
+        wdot = az + G0 * ct * cf + q * ui - p * vi
+        qdot = scy * qbar * (Cm0 + Cmal * al + Cmq * qa * k + Cmad * aldot * k + Cmde * de) + c_pr * p * r \
+            + c_p2 * (r * r - p * p)
+        return V, al, the, q, ax, az, udot, wdot, qdot, q * cf - r * sf, (ug, vg, wg, xp, xq, xr)
+
+    def f(t: Any, x: np.ndarray, u: np.ndarray, th: np.ndarray) -> np.ndarray:
+        V, _, _, _, _, _, udot, wdot, qdot, thetadot, (ug, vg, wg, xp, xq, xr) = parts(x, u, th)
+        # Milspec: u, v, w first-order with τu, τu/2, τw/2, p with τp; ζ̇q = −xq/τq, ζ̇r = −xr/τr
+        rates = {"ug": -V / lu * ug, "vg": -2.0 * V / lu * vg, "wg": -2.0 * V / lw * wg, "pg": -V / lp * xp,
+                 "zq": -k_q * V * xq, "zr": -k_r * V * xr}
+        return pack(udot, wdot, thetadot, qdot, *(rates[n] for n in gust_states))
+
+    def g(t: Any, x: np.ndarray, u: np.ndarray, th: np.ndarray) -> np.ndarray:
+        V, al, the, q, ax, az, *_ = parts(x, u, th)
+        every = {"V": V, "alpha": al, "theta": the, "q": q, "ax": ax, "az": az}
+        return pack(*(every[n] for n in outputs))
+
+    model = Model(name=f"{spec.aircraft}_lon", states=states, inputs=LON_GUST_INPUTS, outputs=outputs,
+                  parameters=LON_PARAMETERS, f=f, g=g,
+                  constants={"m": m, "Iyy": iyy, "S": S, "cbar": cbar, "rho": rho, "alpha0": alpha0, "b": b_span},
+                  description="longitudinal, body axes, gusts (ug, wg) and the pitch gust as states")
+
+    def x0(rec: Any) -> np.ndarray:
+        meas = rec.aligned if rec.aligned is not None else rec.measured
+        n = min(X0_SAMPLES, meas.time.size)
+        V, al, the = (float(np.mean(_pick(rec, c)[:n])) for c in ("V", "alpha", "theta"))
+        start = [V * math.cos(al), V * math.sin(al), the, 0.0]
+        return np.array(start + [0.0] * len(gust_states))
+
+    if not gusts:  # calm air: lon_nonlinear's small free noise on the velocities absorbs model error
+        noise: dict[str, Any] = {"u": {"start": F_START, "lower": 0.0}, "w": {"start": F_START, "lower": 0.0},
+                                 "theta": {"start": 0.0, "free": False}, "q": {"start": 0.0, "free": False}}
+    else:
+        noise = {n: {"start": 0.0, "free": False} for n in ("u", "w", "theta", "q", "zq")}
+        known = gust_noise(spec, trim.state["h"], trim.state["V"], b_span)
+        noise.update({n: {"start": known[n], "lower": 0.0} for n in ("ug", "wg")})
+    start = lon_nonlinear(trim, spec, measured)
+    return Structure(model, _pick, x0, noise, GENERIC_START, fixed=LON_FIXED, priors=LON_PRIORS, start_with=start,
+                     fem_options={"riccati": "discrete"} if gusts else {})
+
+
+__all__ = ["lon_gust", "scale_lengths"]
