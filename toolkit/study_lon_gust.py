@@ -203,6 +203,8 @@ def lon_gust(trim: Any, spec: StudySpec, measured: tuple[str, ...] = ()) -> Stru
         noise = {n: {"start": 0.0, "free": False} for n in ("u", "w", "theta", "q", "zq")}
         known = gust_noise(spec, trim.state["h"], trim.state["V"], b_span)
         noise.update({n: {"start": known[n], "lower": 0.0} for n in ("ug", "wg")})
+        # carried only when LON_GUST_STATES asks (tests, diagnostics): held at the spec's turbulence
+        noise.update({n: {"start": known.get(n, 0.0), "free": False} for n in gust_states if n not in noise})
     start = lon_nonlinear(trim, spec, measured)
     return Structure(model, _pick, x0, noise, GENERIC_START, fixed=LON_FIXED, priors=LON_PRIORS, start_with=start,
                      fem_options={"riccati": "discrete"} if gusts else {})

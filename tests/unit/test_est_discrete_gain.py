@@ -78,13 +78,15 @@ def test_strong_process_noise_gain_is_the_kalman_gain(scale: float) -> None:
         assert np.max(np.linalg.eigvals(textbook @ C).real) > 1.0
 
 
-def test_infeasible_process_noise_gives_nan() -> None:
-    """An F whose predicted output variance C P Cᵀ exceeds the innovation covariance cannot be: that row is NaN
-    (the filter error halves the step as for a diverging filter); a feasible row beside it is unaffected."""
+def test_too_much_process_noise_for_the_innovations() -> None:
+    """An F whose predicted output variance C P Cᵀ exceeds the innovation covariance cannot be: KC then has an
+    eigenvalue at or above 1 (the filter error's cost rises there), while a feasible F beside it has all below."""
     A, C = _system(0)
     RI = np.full(3, 1.0 / 0.05**2)
-    K = discrete_gain(np.stack([A, A]), np.stack([C, C]), np.array([[30.0] * 4, [0.01] * 4]), RI, 0.01)
-    assert np.all(np.isnan(K[0])) and np.all(np.isfinite(K[1]))
+    K = discrete_gain(np.stack([A, A]), np.stack([C, C]), np.array([[3.0] * 4, [0.01] * 4]), RI, 0.01)
+    assert np.all(np.isfinite(K))
+    assert np.max(np.abs(np.linalg.eigvals(K[0] @ C))) >= 1.0 - 1e-9
+    assert np.max(np.abs(np.linalg.eigvals(K[1] @ C))) < 1.0
 
 
 @pytest.mark.parametrize("seed", range(5))

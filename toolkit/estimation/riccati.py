@@ -99,8 +99,10 @@ def discrete_gain(A: np.ndarray, C: np.ndarray, F: np.ndarray, RI: np.ndarray, d
     method from the discrete algebraic Riccati solution with measurement noise B (scipy.linalg.solve_discrete_are),
     each step the linear equation Φ (dP − dP G P − P G dP) Φᵀ − dP = −residual (G = Cᵀ B⁻¹ C) in its n² unknowns;
     K = P Cᵀ B⁻¹. B smaller than C P Cᵀ in some direction means F is too large for the observed innovations (the
-    discrete form of the textbook's KC ≤ 1 constraint): that row's gain is NaN, which the filter error takes for a
-    diverging filter (it halves the step, or F at the start).
+    discrete form of the textbook's KC ≤ 1 constraint): then an eigenvalue of KC reaches 1 and the filter error's
+    cost rises (or the filter diverges, and the step is halved). The gain stays continuous across that boundary,
+    so the forward-difference sensitivities of a point next to it stay finite. A row without a steady state
+    (Newton not converged) is NaN, which the filter error takes for a diverging filter.
     """
     import scipy.linalg  # lazy: the textbook path needs no scipy
 
@@ -114,34 +116,44 @@ def discrete_gain(A: np.ndarray, C: np.ndarray, F: np.ndarray, RI: np.ndarray, d
         M[:n, :n] = -A3[b]
         M[:n, n:] = np.diag(F3[b] * F3[b])
         M[n:, n:] = A3[b].T
-        E = scipy.linalg.expm(M * dt)
-        phi = E[n:, n:].T
-        qd = phi @ E[:n, n:]
-        qd = 0.5 * (qd + qd.T)
         c, g = C3[b], G[b]
         try:
+            E = scipy.linalg.expm(M * dt)
+            phi = E[n:, n:].T
+            qd = phi @ E[:n, n:]
+            qd = 0.5 * (qd + qd.T)
             P = scipy.linalg.solve_discrete_are(phi.T, c.T, qd, B)
         except (np.linalg.LinAlgError, ValueError):
             out[b] = np.nan  # no stabilising solution at this trial point
             continue
         scale = max(float(np.abs(qd).max()), 1e-300)
-        for _ in range(max_iterations):
-            res = phi @ (P - P @ g @ P) @ phi.T + qd - P
-            if float(np.abs(res).max()) <= 1e-12 * max(scale, float(np.abs(P).max())):
-                break
-            # Newton: L(dP) = Φ (dP − dP G P − P G dP) Φᵀ − dP = −res, vectorised (column-major vec, n² unknowns)
-            eye = np.eye(n)
-            L = np.kron(phi, phi) @ (np.eye(n * n) - np.kron((g @ P).T, eye) - np.kron(eye, P @ g)) - np.eye(n * n)
-            dP = np.linalg.solve(L, -res.reshape(-1, order="F")).reshape(n, n, order="F")
-            P = P + 0.5 * (dP + dP.T)
-        else:
+        try:
+            P = _newton_fixed_b(P, phi, qd, g, scale, max_iterations)
+        except (np.linalg.LinAlgError, ValueError, FloatingPointError):
             P = np.full_like(P, np.nan)
-        if not np.all(np.isfinite(P)) or np.min(np.linalg.eigvalsh(B - c @ P @ c.T)) < 0.0 \
-                or np.min(np.linalg.eigvalsh(P)) < -1e-12 * scale:
-            out[b] = np.nan  # no steady state, or F beyond what B allows: the filter error treats it as divergence
+        if not np.all(np.isfinite(P)):  # no steady state: the filter error treats it as a diverging filter
+            out[b] = np.nan
             continue
         out[b] = P @ c.T * RI[None, :]
     return out
+
+
+def _newton_fixed_b(P: np.ndarray, phi: np.ndarray, qd: np.ndarray, g: np.ndarray, scale: float,
+                    max_iterations: int) -> np.ndarray:
+    """P = Φ (P − P G P) Φᵀ + Qd by Newton's method from P; NaN when it does not converge."""
+    n = P.shape[0]
+    eye, big = np.eye(n), np.eye(n * n)
+    for _ in range(max_iterations):
+        res = phi @ (P - P @ g @ P) @ phi.T + qd - P
+        if not np.all(np.isfinite(res)):
+            break
+        if float(np.abs(res).max()) <= 1e-12 * max(scale, float(np.abs(P).max())):
+            return P
+        # L(dP) = Φ (dP − dP G P − P G dP) Φᵀ − dP = −res, vectorised (column-major vec, n² unknowns)
+        L = np.kron(phi, phi) @ (big - np.kron((g @ P).T, eye) - np.kron(eye, P @ g)) - big
+        dP = np.linalg.solve(L, -res.reshape(-1, order="F")).reshape(n, n, order="F")
+        P = P + 0.5 * (dP + dP.T)
+    return np.full_like(P, np.nan)
 
 
 def steady_gain(A: np.ndarray, C: np.ndarray, F: np.ndarray, RI: np.ndarray, dt: float,

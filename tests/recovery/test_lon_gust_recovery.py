@@ -1,0 +1,75 @@
+"""Truth recovery of ``lon_gust`` on data its own equations make (docs/study.md, "Longitudinal model in turbulence").
+
+The trainer flies the spec's 3-2-1-1 in moderate turbulence with the wings held level (JSBSim), which gives the
+measured inputs δe, thrust, φ, ψ, p, r, β. The structure's own equations then make the outputs: the simulator's
+truth derivatives, white noise on the north and down gusts at the spec's intensity (Euler-Maruyama at 1 kHz),
+the fti suite's output noise. Filter error (discrete steady-state gain) from 0.9 × truth must recover every
+primary derivative within k·σ of its CRB, and the horizontal-gust intensity F_ug.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from toolkit import experiment as ex
+from toolkit.estimation import FEMOptions, Maneuver, build_problem, filter_error
+from toolkit.spec import load_study_spec
+from toolkit.study_structures import STRUCTURES
+
+pytestmark = pytest.mark.jsbsim
+ROOT = Path(__file__).resolve().parents[2]
+PRIMARY = ("CLalpha", "Cmalpha", "Cmq", "Cmde")
+K_SIGMA = 3.0  # measured on four seeds: all within 2.2σ
+SUB = 10  # Euler-Maruyama substeps per 10 ms sample
+NOISE = np.array([0.1, 0.002, 0.001, 0.001, 0.01, 0.01])  # fti σ of V, α, θ, q, ax, az
+# F_ug comes out at 0.73-0.80 of its 0.80 on four seeds; F_wg at half its value (the filter error's relaxation,
+# docs/study.md) — not asserted
+F_UG_REL_TOL = 0.2
+
+
+def test_lon_gust_recovers_its_own_data() -> None:
+    pytest.importorskip("jsbsim")
+    spec = load_study_spec(ROOT / "maneuvers" / "trainer.toml")
+    lon = spec.models[0]
+    mans = tuple(dataclasses.replace(m, other_axes="wings_level") for m in spec.maneuvers if m.name == "elevator_3211")
+    spec = dataclasses.replace(spec, maneuvers=mans, turbulence_level="moderate", windspeed_20ft_mps=None,
+                               models=(dataclasses.replace(lon, structure="lon_gust", maneuvers=(mans[0].name,)),))
+    ctx = ex.prepare(spec)
+    rec = ex.fly(spec, ctx, 2)[mans[0].name]
+    trim = ctx.trims[mans[0].condition]
+    st = STRUCTURES["lon_gust"](trim, spec, tuple(rec.measured.names))
+    m0 = ex._segment(st, rec, trim)
+    model = st.model
+    truth = np.array([ctx.truth.get(n, ctx.prediction.get(n, 0.0)) for n in model.parameters])
+    f = np.zeros(model.nx)
+    for n in ("ug", "wg"):
+        f[model.states.index(n)] = st.process_noise[n]["start"]
+    rng = np.random.default_rng(11)
+    dt = m0.dt / SUB
+    x, rows = m0.x0.copy(), []
+    for i in range(m0.time.size):
+        rows.append(model.g(0.0, x, m0.u[i], truth))
+        if i == m0.time.size - 1:
+            break
+        for j in range(SUB):
+            u = m0.u[i] + (m0.u[i + 1] - m0.u[i]) * (j / SUB)
+            x = x + dt * model.f(0.0, x, u, truth) + np.sqrt(dt) * f * rng.standard_normal(model.nx)
+    z = np.array(rows) + NOISE * rng.standard_normal((m0.time.size, model.ny))
+    starts = {n: 0.9 * float(v) for n, v in zip(model.parameters, truth, strict=True)}
+    problem = build_problem(model, [Maneuver("self", m0.time, m0.u, z, m0.x0)],
+                            st.parameter_table(starts, ctx.prediction), process_noise=st.process_noise)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = filter_error(problem, FEMOptions(max_iterations=20, tolerance=1e-5, **st.fem_options))
+    assert res.converged, res.stop_reason
+    got = dict(zip(res.names, zip(res.values, res.std, strict=True), strict=True))
+    want = dict(zip(model.parameters, truth, strict=True))
+    for n in PRIMARY:
+        v, s = got[n]
+        assert abs(v - want[n]) < K_SIGMA * s, (n, v, want[n], s)
+    assert abs(got["F_ug"][0] / f[model.states.index("ug")] - 1.0) < F_UG_REL_TOL
