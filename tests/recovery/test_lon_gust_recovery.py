@@ -73,3 +73,23 @@ def test_lon_gust_recovers_its_own_data() -> None:
         v, s = got[n]
         assert abs(v - want[n]) < K_SIGMA * s, (n, v, want[n], s)
     assert abs(got["F_ug"][0] / f[model.states.index("ug")] - 1.0) < F_UG_REL_TOL
+
+
+def test_monte_carlo_path_with_lon_gust(tmp_path: Path) -> None:
+    """The acceptance-4 configuration (tests/cli/data/compare_trainer_lon_gust.toml) through the Monte Carlo code
+    path with 2 runs: both flown with the wings held level, both estimated by the filter error (the 100-run
+    version is a long test, tests/recovery/test_design_monte_carlo.py)."""
+    pytest.importorskip("jsbsim")
+    from toolkit.design.compare import compare, load_config
+
+    cfg = load_config(ROOT / "tests" / "cli" / "data" / "compare_trainer_lon_gust.toml")
+    plant = {**cfg.plant, "turbulence": "moderate", "integration_hz": 1000.0,
+             "integrators": {"rate/rotational": "ab2"}, "oem_start": "truth"}
+    res = compare(cfg.with_(runs=2, designs=(cfg.designs[1],), plant=plant), tmp_path, progress=False)
+    d = res["designs"][0]
+    for name in PRIMARY:
+        p = d["parameters"][name]
+        fe = p["fem"]
+        assert fe["runs_used"] == 2 and np.isfinite(fe["mean"]) and fe["mean_crb"] > 0, (name, fe)
+        # moderate turbulence, 3-2-1-1: the 100-run scatter is 2.3-9.6 % of the truth; 2 runs stay within 30 %
+        assert abs(fe["mean"] / p["truth"] - 1.0) < 0.3, (name, p)
