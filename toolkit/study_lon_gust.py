@@ -207,7 +207,7 @@ def lon_gust(trim: Any, spec: StudySpec, measured: tuple[str, ...] = ()) -> Stru
         noise.update({n: {"start": known.get(n, 0.0), "free": False} for n in gust_states if n not in noise})
     start = lon_nonlinear(trim, spec, measured)
     return Structure(model, _pick, x0, noise, GENERIC_START, fixed=LON_FIXED, priors=LON_PRIORS, start_with=start,
-                     fem_options={"riccati": "discrete"} if gusts else {})
+                     fem_options={"riccati": "discrete", "whiten_passes": 1} if gusts else {})
 
 
 __all__ = ["lon_gust", "scale_lengths"]
