@@ -29,7 +29,9 @@ The structure (body axes at the c.g., x forward, z down; Etkin & Reid 1996, Eqs.
   own acceleration is not in it), solved for in closed form as in ``lon_nonlinear``.
 - process noise on the gusts only (F_ug, F_wg free, from the spec's turbulence): free F_u, F_w traded with F_wg
   and moved Cmα by up to 60 % on near-noise-free data. The filter error uses the discrete steady-state gain
-  (``FEMOptions.riccati = "discrete"``): the textbook gain gave diag(KC) = 2.8 for wg and diverged.
+  (``FEMOptions.riccati = "discrete"``: the textbook gain gave diag(KC) = 2.8 for wg and diverged) and a second
+  pass on whitened outputs (``whiten_passes = 1``: one gust step moves α, az and q together, residual
+  correlations 0.9, which the diagonal R misweights).
 Outputs (V, α, θ, q, ax, az) as in ``lon_nonlinear``; the same coefficients and parameter names. Low altitude only
 (h ≤ 1000 ft, where the gust intensities follow from the wind at 20 ft).
 """
