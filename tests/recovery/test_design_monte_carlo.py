@@ -66,9 +66,9 @@ def test_trainer_moderate_turbulence_acceptance_4(tmp_path: Path) -> None:
         assert abs(oe["bias"]) > abs(fe["bias"]), (name, oe)  # OE shows its bias in turbulence
 
 
-@pytest.mark.xfail(strict=True, reason="issue 4 line 4 open: lon_gust, wings level, whitened pass, 100 runs (680 s): "
-                   "FE 92 converged, bias +0.6/+0.3/+2.5/0.0 % (0.49/0.06/0.47/0.00 sigma_emp), sigma/CRB "
-                   "1.9/4.1/3.5/3.3 for CLalpha, Cmalpha, Cmq, Cmde (docs/study.md, Longitudinal model in turbulence)")
+@pytest.mark.xfail(strict=True, reason="issue 4 line 4 open: lon_gust, wings level, whitened pass, 100 runs (665 s): "
+                   "FE 91 converged, bias +0.6/+0.2/+2.2/0.0 % (0.47/0.03/0.42/0.01 sigma_emp), sigma/CRB "
+                   "2.7/5.5/4.5/4.4 for CLalpha, Cmalpha, Cmq, Cmde (docs/study.md, Longitudinal model in turbulence)")
 def test_trainer_moderate_turbulence_lon_gust_acceptance_4(tmp_path: Path) -> None:
     """The same with the longitudinal model that carries JSBSim's gusts (``lon_gust``) and the wings held level."""
     pytest.importorskip("jsbsim")

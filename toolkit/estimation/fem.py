@@ -210,6 +210,10 @@ def whitened_pass(problem: Problem, opt: FEMOptions, first: EstimationResult,
     model = replace(problem.model, g=g)
     mans = tuple(replace(m, z=m.z @ T.T) for m in problem.maneuvers)
     params = tuple(replace(p, value=float(v)) for p, v in zip(problem.parameters, first.values, strict=True))
+    # R of the whitened outputs from the first pass (about 1), not from an output-error run: from that the frozen-R
+    # iterations inflated F three- to ten-fold on 2 of 4 structure-made records; from this F_wg, F_ug come out
+    # within 7 % of the simulated intensities on all four
+    opt = replace(opt, initial_R_std=tuple(float(v) for v in np.sqrt(np.einsum("ij,jk,ik->i", T, cov, T))))
     second = run_filter_error(replace(problem, model=model, maneuvers=mans, parameters=params), opt,
                               FilterError(replace(problem, model=model, maneuvers=mans, parameters=params), opt),
                               "fem", progress)
