@@ -57,9 +57,8 @@ from toolkit.study_structures import (
     lon_nonlinear,
     roll_gust_time_constant,
 )
-from toolkit.units import G0
+from toolkit.units import FT, G0
 
-FT = 0.3048
 # JSBSim's gusts in model order: north, east, down [m/s], roll [rad/s], ζq, ζr [rad/s] (module docstring); the
 # model equations take all six, the structure carries LON_GUST_STATES (the others are 0).
 GUST_STATES = ("ug", "vg", "wg", "pg", "zq", "zr")
@@ -71,17 +70,11 @@ X0_SAMPLES = 5
 
 
 def scale_lengths(height_m: float) -> tuple[float, float]:
-    """Dryden scale lengths (Lu, Lw) [m] of JSBSim's Milspec turbulence: MIL-F-8785C, Sect. 3.7.2.3 and Fig. 10
-    below 1000 ft (Lw = h, Lu = h/(0.177 + 0.000823 h)^1.2, h in ft, clipped at 10 ft); 1750 ft above 2000 ft,
-    linear between (FGWinds.cpp). JSBSim takes the height above sea level."""
+    """Dryden scale lengths (Lu, Lw) [m] of JSBSim's Milspec turbulence below 1000 ft: MIL-F-8785C, Sect. 3.7.2.3
+    and Fig. 10 (Lw = h, Lu = h/(0.177 + 0.000823 h)^1.2, h in ft, clipped at 10 ft; FGWinds.cpp). JSBSim takes the
+    height above sea level. Above 1000 ft the structure does not apply (``gust_noise``)."""
     h = max(height_m / FT, 10.0)
-    if h <= 1000.0:
-        lu, lw = h / (0.177 + 0.000823 * h) ** 1.2, h
-    elif h <= 2000.0:
-        lu = lw = 1000.0 + 0.75 * (h - 1000.0)
-    else:
-        lu = lw = 1750.0
-    return lu * FT, lw * FT
+    return h / (0.177 + 0.000823 * h) ** 1.2 * FT, h * FT
 
 
 def gust_noise(spec: StudySpec, height_m: float, V: float, b_m: float) -> dict[str, float]:

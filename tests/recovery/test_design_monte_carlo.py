@@ -57,13 +57,7 @@ def test_trainer_moderate_turbulence_acceptance_4(tmp_path: Path) -> None:
     cfg = load_config(ROOT / "tests" / "cli" / "data" / "compare_trainer.toml")
     plant = {**cfg.plant, "turbulence": "moderate", **FAST_PLANT, **({"kernel": "numba"} if available() else {})}
     cfg = cfg.with_(runs=RUNS, designs=(cfg.designs[1],), plant=plant)
-    res = compare(cfg, tmp_path, progress=False)
-    d = res["designs"][0]
-    for name in cfg.primary:
-        fe, oe = d["parameters"][name]["fem"], d["parameters"][name]["oem"]
-        assert RATIO_LO <= fe["sigma_ratio"] <= RATIO_HI, (name, fe)
-        assert abs(fe["bias"]) < BIAS_SIGMA * fe["std"], (name, fe)
-        assert abs(oe["bias"]) > abs(fe["bias"]), (name, oe)  # OE shows its bias in turbulence
+    _assert_acceptance_4(compare(cfg, tmp_path, progress=False), cfg.primary)
 
 
 @pytest.mark.xfail(strict=True, reason="issue 4 line 4 open: lon_gust, wings level, whitened pass, 100 runs (665 s): "
@@ -75,9 +69,13 @@ def test_trainer_moderate_turbulence_lon_gust_acceptance_4(tmp_path: Path) -> No
     cfg = load_config(ROOT / "tests" / "cli" / "data" / "compare_trainer_lon_gust.toml")
     plant = {**cfg.plant, "turbulence": "moderate", **FAST_PLANT, "oem_start": "truth"}
     cfg = cfg.with_(runs=RUNS, designs=(cfg.designs[1],), plant=plant)
-    res = compare(cfg, tmp_path, progress=False)
+    _assert_acceptance_4(compare(cfg, tmp_path, progress=False), cfg.primary)
+
+
+def _assert_acceptance_4(res: dict, primary: tuple[str, ...]) -> None:
+    """FE σ/CRB within RATIO_LO..RATIO_HI and |bias| < BIAS_SIGMA σ per primary; OE shows its bias in turbulence."""
     d = res["designs"][0]
-    for name in cfg.primary:
+    for name in primary:
         fe, oe = d["parameters"][name]["fem"], d["parameters"][name]["oem"]
         assert RATIO_LO <= fe["sigma_ratio"] <= RATIO_HI, (name, fe)
         assert abs(fe["bias"]) < BIAS_SIGMA * fe["std"], (name, fe)

@@ -214,9 +214,8 @@ def whitened_pass(problem: Problem, opt: FEMOptions, first: EstimationResult,
     # iterations inflated F three- to ten-fold on 2 of 4 structure-made records; from this F_wg, F_ug come out
     # within 7 % of the simulated intensities on all four
     opt = replace(opt, initial_R_std=tuple(float(v) for v in np.sqrt(np.einsum("ij,jk,ik->i", T, cov, T))))
-    second = run_filter_error(replace(problem, model=model, maneuvers=mans, parameters=params), opt,
-                              FilterError(replace(problem, model=model, maneuvers=mans, parameters=params), opt),
-                              "fem", progress)
+    whitened = replace(problem, model=model, maneuvers=mans, parameters=params)
+    second = run_filter_error(whitened, opt, FilterError(whitened, opt), "fem", progress)
     R = np.einsum("ij,j,ij->i", Ti, second.R, Ti)
     cost = float(np.prod(second.R) / np.linalg.det(T) ** 2)
     K = None if second.K is None else [k @ T for k in second.K]
