@@ -29,9 +29,10 @@ The structure (body axes at the c.g., x forward, z down; Etkin & Reid 1996, Eqs.
   own acceleration is not in it), solved for in closed form as in ``lon_nonlinear``.
 - process noise on the gusts only (F_ug, F_wg free, from the spec's turbulence): free F_u, F_w traded with F_wg
   and moved Cmα by up to 60 % on near-noise-free data. The filter error uses the discrete steady-state gain
-  (``FEMOptions.riccati = "discrete"``: the textbook gain gave diag(KC) = 2.8 for wg and diverged) and a second
-  pass on whitened outputs (``whiten_passes = 1``: one gust step moves α, az and q together, residual
-  correlations 0.9, which the diagonal R misweights).
+  (``FEMOptions.riccati = "discrete"``: the textbook gain gave diag(KC) = 2.8 for wg and diverged) and then the
+  exact likelihood with the measurement noise estimated (``formulation = "exact"``, ``fem_exact``: one gust step
+  moves α, az and q together, innovation correlations 0.9, which the textbook's diagonal R misweights; on the
+  structure's own data it halved F_wg and biased Cmα by 1.7σ, the exact pass recovers both).
 Outputs (V, α, θ, q, ax, az) as in ``lon_nonlinear``; the same coefficients and parameter names. Low altitude only
 (h ≤ 1000 ft, where the gust intensities follow from the wind at 20 ft).
 """
@@ -202,7 +203,7 @@ def lon_gust(trim: Any, spec: StudySpec, measured: tuple[str, ...] = ()) -> Stru
         noise.update({n: {"start": known.get(n, 0.0), "free": False} for n in gust_states if n not in noise})
     start = lon_nonlinear(trim, spec, measured)
     return Structure(model, _pick, x0, noise, GENERIC_START, fixed=LON_FIXED, priors=LON_PRIORS, start_with=start,
-                     fem_options={"riccati": "discrete", "whiten_passes": 1} if gusts else {})
+                     fem_options={"riccati": "discrete", "formulation": "exact"} if gusts else {})
 
 
 __all__ = ["lon_gust", "scale_lengths"]

@@ -104,9 +104,9 @@
          (overdamped), heading loop g/V Kpsi = 0.55 rad/s. -->
     <property value="0">ap/wing-leveler</property>
     <property value="0">ap/heading-ref-rad</property>
-    <property value="0.1">ap/roll-gain</property>
-    <property value="0.0">ap/roll-rate-gain</property>
-    <property value="1.0">ap/heading-gain</property>
+    <property value="1.0">ap/roll-gain</property>
+    <property value="0.1">ap/roll-rate-gain</property>
+    <property value="0.3">ap/heading-gain</property>
     <channel name="Roll Hold">
       <fcs_function name="Bank Command">
         <function>

@@ -34,8 +34,9 @@ TOL_QDOT_RMS = 0.08
 # process, and JSBSim's τq with the airspeed of each frame): relative rms error, measured 0.064 (seed 7); the white
 # gust noise alone, were ζq to carry it, would make this of order 1
 TOL_ZETA_RATE = 0.15
-# roll hold: bank rms in moderate turbulence over 8 s at most this fraction of the free flight's (measured 0.39)
-BANK_RATIO_MAX = 0.6
+# roll hold: bank rms in moderate turbulence over 8 s at most this fraction of the free flight's (measured 0.39 with
+# the first gains Kφ = 0.1, Kp = 0, Kψ = 1; 0.06 over 18 s with the present ones, aircraft_models/trainer/README.md)
+BANK_RATIO_MAX = 0.2
 TOL_CALM = 1e-9  # rad: the FULL trim leaves a roll residue that drifts φ by 1e-10 rad in 3 s; the hold answers it
 
 

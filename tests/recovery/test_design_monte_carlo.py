@@ -60,9 +60,9 @@ def test_trainer_moderate_turbulence_acceptance_4(tmp_path: Path) -> None:
     _assert_acceptance_4(compare(cfg, tmp_path, progress=False), cfg.primary)
 
 
-@pytest.mark.xfail(strict=True, reason="issue 4 line 4 open: lon_gust, wings level, whitened pass, 100 runs (665 s): "
-                   "FE 91 converged, bias +0.6/+0.2/+2.2/0.0 % (0.47/0.03/0.42/0.01 sigma_emp), sigma/CRB "
-                   "2.7/5.5/4.5/4.4 for CLalpha, Cmalpha, Cmq, Cmde (docs/study.md, Longitudinal model in turbulence)")
+@pytest.mark.xfail(strict=True, reason="issue 4 line 4 open: lon_gust, wings level, exact likelihood, 100 runs "
+                   "(960 s): FE 100 converged, bias 0.15/-0.28/0.16/0.31 sigma_emp, sigma/CRB 1.72/5.24/4.49/4.84 "
+                   "for CLalpha, Cmalpha, Cmq, Cmde (docs/study.md, Longitudinal model in turbulence)")
 def test_trainer_moderate_turbulence_lon_gust_acceptance_4(tmp_path: Path) -> None:
     """The same with the longitudinal model that carries JSBSim's gusts (``lon_gust``) and the wings held level."""
     pytest.importorskip("jsbsim")

@@ -2,9 +2,10 @@
 
 The trainer flies the spec's 3-2-1-1 in moderate turbulence with the wings held level (JSBSim), which gives the
 measured inputs δe, thrust, φ, ψ, p, r, β. The structure's own equations then make the outputs: the simulator's
-truth derivatives, white noise on the north and down gusts at the spec's intensity (Euler-Maruyama at 1 kHz),
-the fti suite's output noise. Filter error (discrete steady-state gain, one pass) from 0.9 × truth must recover
-every primary derivative within k·σ of its CRB, and the horizontal-gust intensity F_ug.
+truth derivatives, white noise on the north and down gusts at the spec's intensity (RK4 at 1 kHz with the
+filter's input rule, Wiener increments on the gusts), the fti suite's output noise. The structure's filter error
+(discrete gain, exact likelihood with the measurement noise estimated) from 0.9 × truth must recover every primary
+derivative and both gust intensities within k·σ of their CRB.
 """
 
 from __future__ import annotations
@@ -24,12 +25,9 @@ from toolkit.study_structures import STRUCTURES
 pytestmark = pytest.mark.jsbsim
 ROOT = Path(__file__).resolve().parents[2]
 PRIMARY = ("CLalpha", "Cmalpha", "Cmq", "Cmde")
-K_SIGMA = 3.0  # measured on four seeds: all within 2.2σ
-SUB = 10  # Euler-Maruyama substeps per 10 ms sample
+K_SIGMA = 3.0  # measured on 35 records (docs/study.md): |bias| ≤ 0.97σ, σ/CRB 0.98-1.42
+SUB = 10  # RK4 substeps per 10 ms sample
 NOISE = np.array([0.1, 0.002, 0.001, 0.001, 0.01, 0.01])  # fti σ of V, α, θ, q, ax, az
-# F_ug comes out at 0.73-0.80 of its 0.80 on four seeds; F_wg at half its value (the filter error's relaxation,
-# docs/study.md) — not asserted
-F_UG_REL_TOL = 0.2
 
 
 def test_lon_gust_recovers_its_own_data() -> None:
@@ -56,26 +54,28 @@ def test_lon_gust_recovers_its_own_data() -> None:
         rows.append(model.g(0.0, x, m0.u[i], truth))
         if i == m0.time.size - 1:
             break
+        du = m0.u[i + 1] - m0.u[i]
         for j in range(SUB):
-            u = m0.u[i] + (m0.u[i + 1] - m0.u[i]) * (j / SUB)
-            x = x + dt * model.f(0.0, x, u, truth) + np.sqrt(dt) * f * rng.standard_normal(model.nx)
+            ua, ub, uc = (m0.u[i] + du * (j + h) / SUB for h in (0.0, 0.5, 1.0))
+            k1 = model.f(0.0, x, ua, truth)
+            k2 = model.f(0.0, x + 0.5 * dt * k1, ub, truth)
+            k3 = model.f(0.0, x + 0.5 * dt * k2, ub, truth)
+            k4 = model.f(0.0, x + dt * k3, uc, truth)
+            x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4) + np.sqrt(dt) * f * rng.standard_normal(model.nx)
     z = np.array(rows) + NOISE * rng.standard_normal((m0.time.size, model.ny))
     starts = {n: 0.9 * float(v) for n, v in zip(model.parameters, truth, strict=True)}
     problem = build_problem(model, [Maneuver("self", m0.time, m0.u, z, m0.x0)],
                             st.parameter_table(starts, ctx.prediction), process_noise=st.process_noise)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        # the discrete-gain filter error itself, one pass: the whitened second pass (lon_gust's default) is not
-        # stable on this data — on four seeds it found F_wg 1.25 for 1.3 on two and inflated F (3-8) on the others
-        res = filter_error(problem, FEMOptions(max_iterations=20, tolerance=1e-5,
-                                               **{**st.fem_options, "whiten_passes": 0}))
+        res = filter_error(problem, FEMOptions(max_iterations=20, tolerance=1e-5, **st.fem_options))
     assert res.converged, res.stop_reason
     got = dict(zip(res.names, zip(res.values, res.std, strict=True), strict=True))
     want = dict(zip(model.parameters, truth, strict=True))
-    for n in PRIMARY:
+    want.update({f"F_{n}": f[model.states.index(n)] for n in ("ug", "wg")})
+    for n in (*PRIMARY, "F_ug", "F_wg"):
         v, s = got[n]
         assert abs(v - want[n]) < K_SIGMA * s, (n, v, want[n], s)
-    assert abs(got["F_ug"][0] / f[model.states.index("ug")] - 1.0) < F_UG_REL_TOL
 
 
 def test_monte_carlo_path_with_lon_gust(tmp_path: Path) -> None:

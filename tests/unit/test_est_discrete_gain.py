@@ -111,30 +111,3 @@ def test_batched_rows_are_independent() -> None:
     for b in range(2):
         one = discrete_gain(A[None], C[None], F[b:b + 1], RI, 0.02)[0]
         np.testing.assert_allclose(both[b], one, rtol=1e-12, atol=1e-14)
-
-
-def test_whitened_pass_bookkeeping(shared_file) -> None:
-    """FEMOptions.whiten_passes: the second pass runs on outputs whitened by the first's residual covariance and is
-    reported in the physical outputs — its outputs are the constant-gain filter's with K = K'·T at its estimate.
-    (On the HFB-320 flight data it moves Cmq by 6σ: its innovations are correlated too; the textbook run, which
-    issue 2 reproduces, is the default.)"""
-    import warnings
-
-    from toolkit.estimation import estimate, load_case
-    from toolkit.estimation.simulate import filter_pass
-    from toolkit.paths import project_root
-
-    shared_file("flight_test/hfb320_lon/hfb320_1_10.asc")
-    case = load_case(project_root() / "maneuvers" / "reference" / "hfb320_lon.toml")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        plain = estimate(case, "fem")
-        white = estimate(case, "fem", whiten_passes=1)
-    assert white.settings["whitened_by_first_pass"] and white.output_names == plain.output_names
-    p = case.problem
-    theta, _, x0 = p.split(white.values[None], 0)
-    m = p.maneuvers[0]
-    y = filter_pass(p.model, m.time, m.u, m.z, x0[0], theta, white.K[0][None])[0]
-    np.testing.assert_allclose(y, white.outputs[0], rtol=1e-9, atol=1e-12 * np.abs(y).max())
-    assert white.converged and white.iterations > plain.iterations
-    np.testing.assert_array_equal(white.measured[0], m.z)  # reported against the physical measurements

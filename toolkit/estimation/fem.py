@@ -12,15 +12,13 @@ updated every iteration with the heuristic F compensation (Eq. 5.41).
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, replace
-from typing import Any
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
 from toolkit.errors import ConvergenceError, InputError
 from toolkit.estimation import stats
 from toolkit.estimation.blas import single_threaded_blas
-from toolkit.estimation.model import pack, unpack
 from toolkit.estimation.oem import perturbations
 from toolkit.estimation.problem import Problem
 from toolkit.estimation.result import EstimationResult, make_result
@@ -41,8 +39,9 @@ class FEMOptions:
     linearisation_step: float = 1e-4
     initial_R_std: tuple[float, ...] | None = None  # None: initial R from a run with K = 0
     constrain_kc: bool = True
-    # extra passes on outputs whitened by the previous pass's innovation covariance (``whitened_pass``)
-    whiten_passes: int = 0
+    # "relaxation": the textbook iteration only; "exact": then the exact likelihood with the measurement noise G
+    # estimated and a full innovation covariance (``fem_exact``), started from the textbook result
+    formulation: str = "relaxation"
 
 
 @dataclass
@@ -171,61 +170,18 @@ def filter_error(problem: Problem, options: FEMOptions | None = None,
                  progress: Callable[[int, float], None] | None = None) -> EstimationResult:
     """Estimate the free parameters (system and F) by the nonlinear filter error method."""
     opt = options or FEMOptions()
+    if opt.formulation not in ("relaxation", "exact"):
+        raise InputError(f"FEMOptions.formulation '{opt.formulation}': use 'relaxation' or 'exact'")
     if opt.riccati in ("care", "discrete"):
         import scipy.linalg  # noqa: F401  (load scipy and its BLAS before limiting the BLAS threads)
     # a diverging trial step gives inf/nan, which the iteration detects and halves: numpy's warnings about it are noise
     with single_threaded_blas(), np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         res = run_filter_error(problem, opt, FilterError(problem, opt), "fem", progress)
-        for _ in range(opt.whiten_passes):
-            res = whitened_pass(problem, opt, res, progress)
+        if opt.formulation == "exact":
+            from toolkit.estimation.fem_exact import exact_pass
+
+            res = exact_pass(problem, opt, res, progress)
         return res
-
-
-def whitened_pass(problem: Problem, opt: FEMOptions, first: EstimationResult,
-                  progress: Callable[[int, float], None] | None = None) -> EstimationResult:
-    """One more filter-error run on the outputs whitened by ``first``'s innovation covariance.
-
-    The textbook R is diagonal. When one process noise drives several outputs at once (a vertical gust moves α,
-    az and q within one sample: innovation correlations of 0.91-0.93 measured for ``lon_gust``), a diagonal R
-    misweights them and the Cramér-Rao σ comes out several times too small. With T = L⁻¹, L Lᵀ the full residual
-    covariance of ``first``, the outputs T·y and T·z have nearly uncorrelated innovations, so the diagonal R is
-    accurate there; the maximum-likelihood estimate with a full R is invariant to a fixed T. Starts from
-    ``first``'s values; the result is reported in the physical outputs (y = T⁻¹·y', K = K'·T, R = diag(T⁻¹ R' T⁻ᵀ)).
-    """
-    E = np.concatenate([z - y for z, y in zip(first.measured, first.outputs, strict=True)], axis=0)
-    if not np.all(np.isfinite(E)):
-        return first
-    cov = E.T @ E / E.shape[0]
-    try:
-        T = np.linalg.inv(np.linalg.cholesky(cov))
-    except np.linalg.LinAlgError:
-        return first
-    Ti = np.linalg.inv(T)
-    g0, ny = problem.model.g, problem.model.ny
-
-    def g(t: Any, x: np.ndarray, u: np.ndarray, th: np.ndarray) -> np.ndarray:
-        ys = unpack(g0(t, x, u, th))  # written out: the traced kernels need scalar arithmetic
-        return pack(*(sum(float(T[i, j]) * ys[j] for j in range(i + 1)) for i in range(ny)))
-
-    model = replace(problem.model, g=g)
-    mans = tuple(replace(m, z=m.z @ T.T) for m in problem.maneuvers)
-    params = tuple(replace(p, value=float(v)) for p, v in zip(problem.parameters, first.values, strict=True))
-    # R of the whitened outputs from the first pass (about 1), not from an output-error run: from that the frozen-R
-    # iterations inflated F three- to ten-fold on 2 of 4 structure-made records; from this F_wg, F_ug come out
-    # within 7 % of the simulated intensities on all four
-    opt = replace(opt, initial_R_std=tuple(float(v) for v in np.sqrt(np.einsum("ij,jk,ik->i", T, cov, T))))
-    whitened = replace(problem, model=model, maneuvers=mans, parameters=params)
-    second = run_filter_error(whitened, opt, FilterError(whitened, opt), "fem", progress)
-    R = np.einsum("ij,j,ij->i", Ti, second.R, Ti)
-    cost = float(np.prod(second.R) / np.linalg.det(T) ** 2)
-    K = None if second.K is None else [k @ T for k in second.K]
-    return make_result(problem, "fem", second.values, second.information, cost=cost,
-                       iterations=first.iterations + second.iterations, converged=second.converged,
-                       stop_reason=f"{second.stop_reason} (whitened outputs, pass 2)",
-                       history_values=list(first.history_values) + list(second.history_values),
-                       history_cost=list(first.history_cost) + list(second.history_cost),
-                       outputs=[y @ Ti.T for y in second.outputs], R=R, F=second.F, K=K,
-                       settings={**second.settings, "whitened_by_first_pass": True})
 
 
 def run_filter_error(problem: Problem, opt: FEMOptions, fe: FilterError, method: str,

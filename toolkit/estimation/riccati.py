@@ -112,16 +112,9 @@ def discrete_gain(A: np.ndarray, C: np.ndarray, F: np.ndarray, RI: np.ndarray, d
     G = [np.swapaxes(c, 0, 1) @ (RI[:, None] * c) for c in C3]  # Cᵀ B⁻¹ C
     out = np.empty((A3.shape[0], n, C3.shape[1]))
     for b in range(A3.shape[0]):
-        M = np.zeros((2 * n, 2 * n))
-        M[:n, :n] = -A3[b]
-        M[:n, n:] = np.diag(F3[b] * F3[b])
-        M[n:, n:] = A3[b].T
         c, g = C3[b], G[b]
         try:
-            E = scipy.linalg.expm(M * dt)
-            phi = E[n:, n:].T
-            qd = phi @ E[:n, n:]
-            qd = 0.5 * (qd + qd.T)
+            phi, qd = discretise(A3[b], F3[b], dt)
             P = scipy.linalg.solve_discrete_are(phi.T, c.T, qd, B)
         except (np.linalg.LinAlgError, ValueError):
             out[b] = np.nan  # no stabilising solution at this trial point
@@ -136,6 +129,22 @@ def discrete_gain(A: np.ndarray, C: np.ndarray, F: np.ndarray, RI: np.ndarray, d
             continue
         out[b] = P @ c.T * RI[None, :]
     return out
+
+
+def discretise(A: np.ndarray, F: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Φ = e^{AΔt} and Qd = ∫0^Δt e^{Aτ} F Fᵀ e^{Aᵀτ} dτ for diagonal F (Van Loan, IEEE Trans. Automatic Control
+    23(3), 1978, Sec. 4): one matrix exponential of [[−A, F Fᵀ], [0, Aᵀ]]·Δt. A (n, n), F (n,)."""
+    import scipy.linalg
+
+    n = A.shape[-1]
+    M = np.zeros((2 * n, 2 * n))
+    M[:n, :n] = -A
+    M[:n, n:] = np.diag(F * F)
+    M[n:, n:] = A.T
+    E = scipy.linalg.expm(M * dt)
+    phi = E[n:, n:].T
+    qd = phi @ E[:n, n:]
+    return phi, 0.5 * (qd + qd.T)
 
 
 def _newton_fixed_b(P: np.ndarray, phi: np.ndarray, qd: np.ndarray, g: np.ndarray, scale: float,

@@ -1,0 +1,305 @@
+"""Filter error with the measurement noise among the parameters: the exact Gaussian likelihood.
+
+The textbook filter error (``fem``, book Sec. 5.5) estimates R — a *diagonal* innovation covariance — in closed
+form and relaxes it against the Gauss-Newton steps in θ and F; its gain takes R for the measurement noise (or,
+with ``riccati="discrete"``, for the innovation covariance). When one process noise moves several outputs within
+one sample (a vertical gust through α, az and q: innovation correlations above 0.9), the diagonal R misweights the
+outputs and its implied measurement noise diag(R) − C P Cᵀ has large spurious correlations; on data made by the
+model itself the textbook iteration then halves F and biases the derivatives by 1-2 σ.
+
+Here the measurement noise is a diagonal G Gᵀ of its own, G among the parameters (the F and G of Maine & Iliff,
+*Identification of Dynamic Systems: Theory and Formulation*, NASA RP-1138, 1985, process-noise chapters). For every
+θ, F, G: Φ = e^{AΔt} and Qd (``riccati.discretise``; A and C linearised at x0, u(1) as the textbook), the
+a-priori steady-state covariance P of the discrete Kalman filter (scipy.linalg.solve_discrete_are), the
+innovation covariance B = C P Cᵀ + G Gᵀ (a full matrix) and the gain K = P Cᵀ B⁻¹. One constant-gain filter
+pass gives the innovations e_k, and the negative log-likelihood
+
+    L = ½ Σ_k e_kᵀ B⁻¹ e_k + ½ N ln det B    (+ the prior penalty ½ Σ ((θ − θp)/σp)², when a prior is given)
+
+is minimised by Fisher scoring: with forward-difference sensitivities ∂e/∂θ_j and ∂B/∂θ_j (each perturbed
+parameter with its own gain and B, all in one batched pass),
+
+    ∇_j = Σ e_kᵀ B⁻¹ ∂e_k/∂θ_j + ½ tr(B⁻¹ ∂B/∂θ_j (N I − B⁻¹ Σ e eᵀ)),
+    M_ij = Σ ∂e_kᵀ/∂θ_i B⁻¹ ∂e_k/∂θ_j + ½ N tr(B⁻¹ ∂B/∂θ_i B⁻¹ ∂B/∂θ_j)
+
+(the Fisher information of Gaussian innovations whose covariance depends on θ; Gupta & Mehra, IEEE Trans.
+Automatic Control 19(6), 1974). G is carried as the variances σ_j² (bounded below): for a pure measurement noise
+one scoring step in the variance is the exact minimiser, where steps in ln σ overshoot from a small start and crawl
+from a large one (measured: 15 iterations against 27 on a JSBSim record). The Cramér-Rao bounds of θ and F are
+those of the full information matrix with G marginalised (its Schur complement). Started from the textbook
+filter error's estimate; converged when the last step moved no parameter by more than ``EXACT_STEP_SIGMA`` of its
+standard deviation.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from toolkit.estimation import stats
+from toolkit.estimation.oem import perturbations
+from toolkit.estimation.problem import Problem
+from toolkit.estimation.result import EstimationResult, make_result
+from toolkit.estimation.riccati import discretise, linearise
+from toolkit.estimation.simulate import filter_pass
+
+# Converged when max_j |Δ_j| / σ_j of the last accepted step is below this: 1 % of a standard deviation moves no
+# Monte Carlo mean by a visible amount (the acceptance tests ask for biases below 0.3 σ).
+EXACT_STEP_SIGMA = 0.01
+# Iteration limit of the exact pass (its own: Fisher scoring in the noise parameters converges linearly; measured
+# 10-25 iterations on JSBSim records, where the textbook pass before it has the textbook's 15)
+EXACT_MAX_ITERATIONS = 30
+# Floor of a measurement-noise σ at the start, as a fraction of the innovation σ of its output: the textbook estimate
+# can leave less than nothing for the measurement noise (diag R < diag C P Cᵀ).
+START_G_FLOOR = 0.05
+# Lower bound of a measurement-noise σ, as a fraction of the innovation σ of its output: when the process noise
+# explains an output's innovations wholly, its G tends to 0 and the likelihood no longer depends on it; there it is
+# held on the bound (the bounded-variable step), and counted as known in the Cramér-Rao bounds.
+G_LOWER = 1e-3
+
+
+@dataclass
+class _Eval:
+    cost: float  # negative log-likelihood + prior penalty
+    det: float  # det of the full residual covariance (the number the textbook reports)
+    E: list[np.ndarray]  # innovations per maneuver (N, ny)
+    B: list[np.ndarray]  # innovation covariance per maneuver (ny, ny)
+    Y: list[np.ndarray]
+    K: list[np.ndarray]
+    # perturbed rows (when asked): innovations (p, N, ny) and B (p, ny, ny) per maneuver
+    Ep: list[np.ndarray] | None = None
+    Bp: list[np.ndarray] | None = None
+
+
+def exact_gains(A: np.ndarray, C: np.ndarray, F: np.ndarray, sigma: np.ndarray,
+                dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Steady-state gains K (B, nx, ny) and innovation covariances (B, ny, ny) of the discrete Kalman filter.
+
+    A (B, nx, nx), C (B, ny, nx), F (B, nx) process-noise σ (continuous, unit white noise), sigma (B, ny)
+    measurement-noise σ. A row without a stabilising Riccati solution is NaN (the caller's cost is then infinite).
+    """
+    import scipy.linalg
+
+    nb, ny, nx = C.shape
+    K = np.full((nb, nx, ny), np.nan)
+    Bm = np.full((nb, ny, ny), np.nan)
+    for b in range(nb):
+        Rm = np.diag(sigma[b] ** 2)
+        try:
+            phi, qd = discretise(A[b], F[b], dt)
+            P = scipy.linalg.solve_discrete_are(phi.T, C[b].T, qd, Rm)
+        except (np.linalg.LinAlgError, ValueError):
+            continue
+        Bk = C[b] @ P @ C[b].T + Rm
+        Bk = 0.5 * (Bk + Bk.T)
+        Bm[b] = Bk
+        K[b] = np.linalg.solve(Bk, C[b] @ P).T  # P Cᵀ B⁻¹ (P, B symmetric)
+    return K, Bm
+
+
+def _nll(E: np.ndarray, B: np.ndarray) -> float:
+    """½ Σ eᵀ B⁻¹ e + ½ N ln det B of one maneuver (inf for an invalid B or non-finite innovations)."""
+    if not (np.all(np.isfinite(B)) and np.all(np.isfinite(E))):
+        return np.inf
+    try:
+        L = np.linalg.cholesky(B)
+    except np.linalg.LinAlgError:
+        return np.inf
+    W = np.linalg.solve(L, E.T)
+    return 0.5 * float(np.sum(W * W)) + E.shape[0] * float(np.sum(np.log(np.diag(L))))
+
+
+class ExactFilterError:
+    """Cost evaluations and Fisher-scoring systems over v = (free entries of the full vector, σ_G²)."""
+
+    def __init__(self, problem: Problem, step: float, linearisation_step: float) -> None:
+        self.p = problem
+        self.step = step
+        self.dx = linearisation_step
+        self.idx = problem.free_index
+        self.ny = problem.model.ny
+        self.prior = stats.prior_of(problem)
+
+    def full(self, v: np.ndarray, base: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Rows of v (B, p + ny) -> full parameter vectors (B, n) and measurement-noise σ (B, ny)."""
+        v = np.atleast_2d(v)
+        rows = np.repeat(base[None], v.shape[0], axis=0)
+        rows[:, self.idx] = v[:, : self.idx.size]
+        return rows, np.sqrt(np.maximum(v[:, self.idx.size:], 0.0))
+
+    def _perturbed(self, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        d = perturbations(v, np.arange(v.size), self.step)
+        rows = np.repeat(v[None], d.size, axis=0)
+        rows[np.arange(d.size), np.arange(d.size)] += d
+        return rows, d
+
+    def evaluate(self, v: np.ndarray, base: np.ndarray, with_gradient: bool) -> _Eval:
+        # a diverging trial point gives inf/nan, which the iteration takes for a cost increase: numpy's warnings about
+        # it are noise
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            return self._evaluate(v, base, with_gradient)
+
+    def _evaluate(self, v: np.ndarray, base: np.ndarray, with_gradient: bool) -> _Eval:
+        d = None
+        vv = v[None]
+        if with_gradient:
+            prow, d = self._perturbed(v)
+            vv = np.vstack([vv, prow])
+        rows, sigma = self.full(vv, base)
+        E, B, Y, K, Ep, Bp = [], [], [], [], [], []
+        cost = 0.0
+        for k, m in enumerate(self.p.maneuvers):
+            theta, F, x0 = self.p.split(rows, k)
+            assert F is not None
+            A, C = linearise(self.p.model, x0, m.u[0], theta, float(m.time[0]), self.dx)
+            Kk, Bk = exact_gains(A, C, F, sigma, m.dt)
+            bad = ~np.all(np.isfinite(Kk), axis=(1, 2))
+            Kk[bad] = 0.0
+            Yk = filter_pass(self.p.model, m.time, m.u, m.z, x0, theta, Kk)
+            Ek = m.z[None] - Yk
+            Ek[bad] = np.nan
+            cost += _nll(Ek[0], Bk[0])
+            E.append(Ek[0])
+            B.append(Bk[0])
+            Y.append(Yk[0])
+            K.append(Kk[0])
+            Ep.append(Ek[1:])
+            Bp.append(Bk[1:])
+        if self.prior is not None:
+            cost += self.prior.penalty(v[: self.idx.size])
+        resid = np.concatenate(E, axis=0)
+        det = float(np.linalg.det(resid.T @ resid / resid.shape[0])) if np.isfinite(cost) else np.inf
+        ev = _Eval(cost, det, E, B, Y, K)
+        if with_gradient:
+            ev.Ep, ev.Bp = Ep, Bp
+            self._d = d
+        return ev
+
+    def scoring(self, v: np.ndarray, ev: _Eval) -> tuple[np.ndarray, np.ndarray]:
+        """Gradient ∇L and Fisher information M over v (module docstring), prior included."""
+        assert ev.Ep is not None and ev.Bp is not None
+        d = self._d
+        p = d.size
+        grad = np.zeros(p)
+        M = np.zeros((p, p))
+        for e, B, ep, bp in zip(ev.E, ev.B, ev.Ep, ev.Bp, strict=True):
+            n = e.shape[0]
+            S = (ep - e[None]) / d[:, None, None]  # ∂e/∂v_j (p, N, ny)
+            dB = (bp - B[None]) / d[:, None, None]  # (p, ny, ny)
+            Bi = np.linalg.inv(B)
+            SB = S @ Bi  # (p, N, ny)
+            M += np.einsum("ika,jka->ij", SB, S)
+            grad += np.einsum("ika,ka->i", SB, e)
+            W = e.T @ e
+            BidB = Bi[None] @ dB  # B⁻¹ ∂B (p, ny, ny)
+            grad += 0.5 * np.einsum("iab,ba->i", BidB, n * np.eye(self.ny) - Bi @ W)
+            M += 0.5 * n * np.einsum("iab,jba->ij", BidB, BidB)
+        if self.prior is not None:
+            nf = self.idx.size
+            th = v[:nf]
+            grad[:nf] += self.prior.weight * (th - self.prior.value)
+            M[:nf, :nf] += np.diag(self.prior.weight)
+        return grad, 0.5 * (M + M.T)
+
+
+def _sigma(M: np.ndarray, held: np.ndarray) -> np.ndarray:
+    """Standard deviations from M with the entries held on a bound counted as known (σ = inf there)."""
+    sd = np.full(M.shape[0], np.inf)
+    f = ~held
+    if f.any():
+        sd[f] = np.sqrt(np.abs(np.diag(stats.covariance(M[np.ix_(f, f)]))))
+    return sd
+
+
+def start_sigma(problem: Problem, first: EstimationResult, linearisation_step: float) -> np.ndarray:
+    """Measurement-noise σ to start from: what the textbook estimate leaves of its innovation variance.
+
+    Its gain is K = P Cᵀ B⁻¹ with B = diag R̂ (``riccati.discrete_gain``) or K = P Cᵀ R⁻¹ (Potter), so
+    C P Cᵀ = C K R̂ in both; σ_j² = R̂_jj − (C K R̂)_jj, floored at ``START_G_FLOOR``² R̂_jj.
+    """
+    R = np.asarray(first.R, float)
+    m = problem.maneuvers[0]
+    theta, _, x0 = problem.split(first.values, 0)
+    _, C = linearise(problem.model, x0, m.u[0], theta, float(m.time[0]), linearisation_step)
+    explained = np.zeros_like(R)
+    if first.K is not None and np.all(np.isfinite(first.K[0])):
+        explained = np.diag(C[0] @ np.asarray(first.K[0]) * R[None, :])
+    return np.sqrt(np.maximum(R - explained, START_G_FLOOR**2 * R))
+
+
+def exact_pass(problem: Problem, opt: object, first: EstimationResult,
+               progress: Callable[[int, float], None] | None = None) -> EstimationResult:
+    """Refine ``first`` (a textbook filter-error result) by the exact likelihood with G estimated.
+
+    ``opt`` is the caller's ``FEMOptions`` (step, linearisation_step, max_halvings; the iteration limit is
+    ``EXACT_MAX_ITERATIONS``).
+    """
+    step, dx = opt.step, opt.linearisation_step  # type: ignore[attr-defined]
+    max_it, max_halvings = EXACT_MAX_ITERATIONS, opt.max_halvings  # type: ignore[attr-defined]
+    fe = ExactFilterError(problem, step, dx)
+    idx = fe.idx
+    base = np.asarray(first.values, float).copy()
+    v = np.concatenate([base[idx], start_sigma(problem, first, dx) ** 2])
+    names = list(problem.free_names) + [f"G_{o}" for o in problem.model.outputs]
+    lower = np.concatenate([problem.lower[idx], G_LOWER**2 * np.asarray(first.R, float)])
+    upper = np.concatenate([problem.upper[idx], np.full(fe.ny, np.inf)])
+    ev = fe.evaluate(v, base, with_gradient=True)
+    hist_v = [fe.full(v, base)[0][0]]
+    hist_c = [ev.det]
+    converged, reason, it = False, "", 0
+    M = None
+    if not np.isfinite(ev.cost):
+        reason = "the exact-likelihood filter diverges at the textbook estimate"
+    while np.isfinite(ev.cost):
+        grad, M = fe.scoring(v, ev)
+        if it == max_it:
+            reason = f"maximum number of iterations ({max_it}) reached"
+            break
+        delta, held = stats.bounded_step(M, grad, names, v, lower, upper)
+        sd = _sigma(M, held)
+        size = float(np.max(np.abs(delta) / np.where(sd > 0, sd, np.inf)))
+        lam, trial = 1.0, None
+        for _ in range(max_halvings + 1):
+            cand = np.clip(v + lam * delta, lower, upper)
+            tev = fe.evaluate(cand, base, with_gradient=True)
+            if tev.cost <= ev.cost:
+                trial = (cand, tev)
+                break
+            lam *= 0.5
+        if trial is None:
+            if size < EXACT_STEP_SIGMA:
+                converged, reason = True, f"step {size:.2g} σ at the minimum (no decrease left)"
+            else:
+                reason = f"no improvement after {max_halvings} step halvings"
+            break
+        v, ev = trial
+        it += 1
+        hist_v.append(fe.full(v, base)[0][0])
+        hist_c.append(ev.det)
+        if progress:
+            progress(it, ev.cost)
+        if lam * size < EXACT_STEP_SIGMA:
+            converged, reason = True, f"last step {lam * size:.2g} σ < {EXACT_STEP_SIGMA:g} σ"
+            grad, M = fe.scoring(v, ev)
+            break
+    values, sigma = fe.full(v, base)
+    values, sigma = values[0], sigma[0]
+    info = None
+    if M is not None and np.all(np.isfinite(M)):
+        nf = idx.size
+        g = nf + np.flatnonzero(v[nf:] > lower[nf:])  # the G off their bound (those on it count as known)
+        Mtt, Mts, Mss = M[:nf, :nf], M[:nf, g], M[np.ix_(g, g)]
+        info = Mtt - Mts @ np.linalg.solve(Mss, Mts.T)  # G marginalised (Schur complement)
+        info = 0.5 * (info + info.T)
+    R = np.mean(np.concatenate(ev.E, axis=0) ** 2, axis=0)
+    nidx = problem.noise_index
+    settings = {**asdict(opt), "measurement_noise_std": dict(  # type: ignore[call-overload]
+        zip(problem.model.outputs, (float(s) for s in sigma), strict=True)),
+        "innovation_covariance": [b.tolist() for b in ev.B], "negative_log_likelihood": float(ev.cost)}
+    return make_result(problem, "fem", values, info, cost=ev.det, iterations=first.iterations + it,
+                       converged=converged, stop_reason=f"{reason} (exact likelihood, G estimated)",
+                       history_values=list(first.history_values) + hist_v,
+                       history_cost=list(first.history_cost) + hist_c,
+                       outputs=ev.Y, R=R, F=None if nidx is None else values[nidx], K=ev.K, settings=settings)
