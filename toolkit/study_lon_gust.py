@@ -15,7 +15,10 @@ The structure (body axes at the c.g., x forward, z down; Etkin & Reid 1996, Eqs.
   exactly JSBSim's difference equation (Yeager Eq. 34) — so the one white noise of the vertical gust sits on wg
   alone (F_wg), the device of ``lat_gust``'s η.
 - gusts first-order Markov as JSBSim's Milspec: u̇g = −(V/Lu)·ug + w_u, ẇg = −(2V/Lw)·wg + w_w with the
-  MIL-F-8785C low-altitude scale lengths (``scale_lengths``).
+  MIL-F-8785C low-altitude scale lengths (``scale_lengths``). V in these time constants and in τq is the inertial
+  speed, as FGWinds takes it: against JSBSim's pitch gust ζ̇q = −ξq/τq holds to 1.1-1.5 % with it, 5.5-10 % with
+  the airspeed (ug moves the two apart by up to 15 %), and the Monte Carlo scatter followed that misfit
+  (docs/study.md, "Longitudinal model in turbulence", item 9).
 - the east gust, the roll gust and the yaw gust (``GUST_STATES`` vg, pg, zr) reach the longitudinal outputs only
   through sinφ and sinψ: as states their F is not identifiable (free it ran to 30-130 on 3 of 4 seeds) and the
   constant-gain filter pushed them 10 m/s astray; they are not carried (``LON_GUST_STATES``). With the wings held
@@ -166,10 +169,11 @@ def lon_gust(trim: Any, spec: StudySpec, measured: tuple[str, ...] = ()) -> Stru
         wdot = az + G0 * ct * cf + q * ui - p * vi
         qdot = scy * qbar * (Cm0 + Cmal * al + Cmq * qa * k + Cmad * aldot * k + Cmde * de) + c_pr * p * r \
             + c_p2 * (r * r - p * p)
-        return V, al, the, q, ax, az, udot, wdot, qdot, q * cf - r * sf, (ug, vg, wg, xp, xq, xr)
+        vin = np.sqrt(ui * ui + vi * vi + wi * wi)  # inertial speed: FGWinds' τ = L/V takes it (item 9, docs/study.md)
+        return V, al, the, q, ax, az, udot, wdot, qdot, q * cf - r * sf, (ug, vg, wg, xp, xq, xr), vin
 
     def f(t: Any, x: np.ndarray, u: np.ndarray, th: np.ndarray) -> np.ndarray:
-        V, _, _, _, _, _, udot, wdot, qdot, thetadot, (ug, vg, wg, xp, xq, xr) = parts(x, u, th)
+        _, _, _, _, _, _, udot, wdot, qdot, thetadot, (ug, vg, wg, xp, xq, xr), V = parts(x, u, th)
         # Milspec: u, v, w first-order with τu, τu/2, τw/2, p with τp; ζ̇q = −xq/τq, ζ̇r = −xr/τr
         rates = {"ug": -V / lu * ug, "vg": -2.0 * V / lu * vg, "wg": -2.0 * V / lw * wg, "pg": -V / lp * xp,
                  "zq": -k_q * V * xq, "zr": -k_r * V * xr}

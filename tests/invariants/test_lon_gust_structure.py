@@ -30,10 +30,11 @@ TOL_AIR = 1e-9
 # model is affine in them, JSBSim's tables and α² drag are not) — measured 0.035-0.039 rad/s² rms on 3 free flights
 # in moderate turbulence, 2.7 % of q̇'s rms; 0.08 leaves room for seeds with larger excursions.
 TOL_QDOT_RMS = 0.08
-# ζ̇q over 0.1 s windows against −ξq/τq averaged over the window (trapezoid on the 500 Hz record of a 1000 Hz
-# process, and JSBSim's τq with the airspeed of each frame): relative rms error, measured 0.064 (seed 7); the white
-# gust noise alone, were ζq to carry it, would make this of order 1
-TOL_ZETA_RATE = 0.15
+# ζ̇q over 0.1 s windows against −ξq/τq averaged over the window (the 500 Hz record of a 1000 Hz process), τq with
+# the inertial speed as FGWinds takes it: relative rms error, measured 0.011 (seed 7; 0.064 with the airspeed, and
+# 0.014-0.015 on three Monte Carlo records against 0.055-0.10); the white gust noise alone, were ζq to carry it,
+# would make this of order 1
+TOL_ZETA_RATE = 0.03
 # roll hold: bank rms in moderate turbulence over 8 s at most this fraction of the free flight's (measured 0.39 with
 # the first gains Kφ = 0.1, Kp = 0, Kψ = 1; 0.06 over 18 s with the present ones, aircraft_models/trainer/README.md)
 BANK_RATIO_MAX = 0.2
@@ -87,8 +88,12 @@ def test_equations_reproduce_jsbsim_turbulence(flights: dict, monkeypatch: pytes
     # ζ̇q = −ξq/τq (JSBSim's difference equation), over 0.1 s windows: ζq carries no white noise, ξq does
     n = round(0.1 / (t.time[1] - t.time[0]))
     rate = (full["zq"][n::n] - full["zq"][:-n:n]) / (t.time[n::n] - t.time[:-n:n])
-    want = np.array([np.mean(-(math.pi * t["V"] / (4 * b) * xq)[k:k + n + 1]) for k in range(0, t.time.size - n, n)])
-    assert np.sqrt(np.mean((rate - want) ** 2)) < TOL_ZETA_RATE * np.sqrt(np.mean(want**2))
+    v_in = np.sqrt(full["u"] ** 2 + (t["v"] + t["vg"]) ** 2 + full["w"] ** 2)  # FGWinds' τq takes the inertial speed
+    want = np.array([np.mean(-(math.pi * v_in / (4 * b) * xq)[k:k + n + 1]) for k in range(0, t.time.size - n, n)])
+    err = np.sqrt(np.mean((rate - want) ** 2)) / np.sqrt(np.mean(want**2))
+    assert err < TOL_ZETA_RATE
+    # and the model's own ζ̇q is that equation, with the inertial speed of its states
+    np.testing.assert_allclose(Fx[:, model.states.index("zq")], -math.pi * v_in / (4 * b) * xq, rtol=1e-9, atol=1e-12)
 
 
 @pytest.mark.jsbsim

@@ -61,7 +61,7 @@ def test_trainer_moderate_turbulence_acceptance_4(tmp_path: Path) -> None:
 
 
 @pytest.mark.xfail(strict=True, reason="issue 4 line 4 open: lon_gust, wings level, exact likelihood, 100 runs "
-                   "(960 s): FE 100 converged, bias 0.15/-0.28/0.16/0.31 sigma_emp, sigma/CRB 1.72/5.24/4.49/4.84 "
+                   "(960 s): FE 100 converged, bias 0.16/-0.27/0.09/0.57 sigma_emp, sigma/CRB 1.62/4.42/3.67/2.56 "
                    "for CLalpha, Cmalpha, Cmq, Cmde (docs/study.md, Longitudinal model in turbulence)")
 def test_trainer_moderate_turbulence_lon_gust_acceptance_4(tmp_path: Path) -> None:
     """The same with the longitudinal model that carries JSBSim's gusts (``lon_gust``) and the wings held level."""
