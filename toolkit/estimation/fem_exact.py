@@ -48,8 +48,9 @@ from toolkit.estimation.simulate import filter_pass
 # Converged when max_j |Δ_j| / σ_j of the last accepted step is below this: 1 % of a standard deviation moves no
 # Monte Carlo mean by a visible amount (the acceptance tests ask for biases below 0.3 σ).
 EXACT_STEP_SIGMA = 0.01
-# Iteration limit of the exact pass (its own: Fisher scoring in the noise parameters converges linearly; measured
-# 10-25 iterations on JSBSim records, where the textbook pass before it has the textbook's 15)
+# Iteration limit of the exact pass (its own: Fisher scoring in the noise parameters converges linearly; with the
+# textbook's 15 it stopped at the limit on 43 of 100 JSBSim Monte Carlo records; with 30, and the stiffer roll hold
+# of the trainer, on none of 100)
 EXACT_MAX_ITERATIONS = 30
 # Floor of a measurement-noise σ at the start, as a fraction of the innovation σ of its output: the textbook estimate
 # can leave less than nothing for the measurement noise (diag R < diag C P Cᵀ).
@@ -234,7 +235,8 @@ def exact_pass(problem: Problem, opt: object, first: EstimationResult,
     """Refine ``first`` (a textbook filter-error result) by the exact likelihood with G estimated.
 
     ``opt`` is the caller's ``FEMOptions`` (step, linearisation_step, max_halvings; the iteration limit is
-    ``EXACT_MAX_ITERATIONS``).
+    ``EXACT_MAX_ITERATIONS``). The result's iterations and history continue ``first``'s; its cost and history_cost
+    are det of the full residual covariance (the textbook pass's entries: det of its diagonal R̂).
     """
     step, dx = opt.step, opt.linearisation_step  # type: ignore[attr-defined]
     max_it, max_halvings = EXACT_MAX_ITERATIONS, opt.max_halvings  # type: ignore[attr-defined]
