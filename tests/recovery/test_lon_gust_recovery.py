@@ -3,15 +3,16 @@
 The trainer flies the spec's 3-2-1-1 in moderate turbulence with the wings held level (JSBSim), which gives the
 measured inputs δe, thrust, φ, ψ, p, r, β. The structure's own equations then make the outputs: the simulator's
 truth derivatives, white noise on the north and down gusts at the spec's intensity (RK4 at 1 kHz with the
-filter's input rule, Wiener increments on the gusts), the fti suite's output noise. The structure's filter error
-(discrete gain, exact likelihood with the measurement noise estimated) from 0.9 × truth must recover every primary
-derivative and both gust intensities within k·σ of their CRB.
+filter's input rule, Wiener increments on the gusts: conftest ``model_sde``), the fti suite's output noise. The
+structure's filter error (discrete gain, exact likelihood with the measurement noise estimated) from 0.9 × truth
+must recover every primary derivative and both gust intensities within k·σ of their CRB.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import warnings
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -30,7 +31,7 @@ SUB = 10  # RK4 substeps per 10 ms sample
 NOISE = np.array([0.1, 0.002, 0.001, 0.001, 0.01, 0.01])  # fti σ of V, α, θ, q, ax, az
 
 
-def test_lon_gust_recovers_its_own_data() -> None:
+def test_lon_gust_recovers_its_own_data(model_sde: Callable[..., np.ndarray]) -> None:
     pytest.importorskip("jsbsim")
     spec = load_study_spec(ROOT / "maneuvers" / "trainer.toml")
     lon = spec.models[0]
@@ -48,21 +49,8 @@ def test_lon_gust_recovers_its_own_data() -> None:
     for n in ("ug", "wg"):
         f[model.states.index(n)] = st.process_noise[n]["start"]
     rng = np.random.default_rng(11)
-    dt = m0.dt / SUB
-    x, rows = m0.x0.copy(), []
-    for i in range(m0.time.size):
-        rows.append(model.g(0.0, x, m0.u[i], truth))
-        if i == m0.time.size - 1:
-            break
-        du = m0.u[i + 1] - m0.u[i]
-        for j in range(SUB):
-            ua, ub, uc = (m0.u[i] + du * (j + h) / SUB for h in (0.0, 0.5, 1.0))
-            k1 = model.f(0.0, x, ua, truth)
-            k2 = model.f(0.0, x + 0.5 * dt * k1, ub, truth)
-            k3 = model.f(0.0, x + 0.5 * dt * k2, ub, truth)
-            k4 = model.f(0.0, x + dt * k3, uc, truth)
-            x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4) + np.sqrt(dt) * f * rng.standard_normal(model.nx)
-    z = np.array(rows) + NOISE * rng.standard_normal((m0.time.size, model.ny))
+    z = model_sde(model, m0.time, m0.u, m0.x0, truth, f, rng, SUB)
+    z = z + NOISE * rng.standard_normal((m0.time.size, model.ny))
     starts = {n: 0.9 * float(v) for n, v in zip(model.parameters, truth, strict=True)}
     problem = build_problem(model, [Maneuver("self", m0.time, m0.u, z, m0.x0)],
                             st.parameter_table(starts, ctx.prediction), process_noise=st.process_noise)

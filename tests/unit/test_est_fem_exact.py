@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import warnings
+from collections.abc import Callable
 
 import numpy as np
 import pytest
@@ -22,7 +23,9 @@ from toolkit.estimation.fem_exact import ExactFilterError, exact_gains, exact_pa
 from toolkit.estimation.simulate import filter_pass
 
 TOL_ANALYTIC = 1e-9  # closed form against scipy's DARE (rounding of a 1×1 solve)
-TOL_RECURSION = 1e-8  # the recursion is run until it changes by less than 1e-13; DARE to rounding
+# the recursion is run until it changes by less than 1e-13, and its Qd is a 4000-point midpoint sum: measured
+# 3e-11 (B) and 1.3e-10 (K), relative
+TOL_RECURSION = 1e-8
 # forward-difference sensitivities (relative step 1e-4) against central differences of the likelihood: agreement to
 # O(step) (measured 4e-3 of the smallest entry alone, 4e-5 of the others)
 TOL_GRADIENT = 2e-3
@@ -61,8 +64,9 @@ def test_gain_is_the_fixed_point_of_the_riccati_recursion() -> None:
             break
         P = Pn
     Bk = C @ P @ C.T + np.diag(sigma**2)
-    assert np.max(np.abs(B[0] - Bk)) / np.max(np.abs(Bk)) < TOL_RECURSION * 1e2  # Qd sum: about 1e-7 relative
-    assert np.max(np.abs(K[0] - P @ C.T @ np.linalg.inv(Bk))) < 1e-6
+    Kk = P @ C.T @ np.linalg.inv(Bk)
+    assert np.max(np.abs(B[0] - Bk)) / np.max(np.abs(Bk)) < TOL_RECURSION
+    assert np.max(np.abs(K[0] - Kk)) / np.max(np.abs(Kk)) < TOL_RECURSION
 
 
 def _sp_model():
@@ -71,10 +75,9 @@ def _sp_model():
         "C": {"az": ["Zw", 0], "w": [1, 0], "q": [0, 1]}, "D": {"az": ["Zde"]}})
 
 
-def _sp_data(seed: int, noise: np.ndarray = SP_NOISE, n: int = 600, dt: float = 0.05, sub: int = 10) -> Maneuver:
-    """Short-period data with a strong process noise on w, made by the filter's own model: RK4 substeps with the
-    filter's input rule (linear between samples) and the Wiener increments √h·F·n (additive noise: the scheme is
-    exact in the noise to the order of the drift)."""
+def _sp_data(sde: Callable[..., np.ndarray], seed: int, noise: np.ndarray = SP_NOISE, n: int = 600,
+             dt: float = 0.05) -> Maneuver:
+    """Short-period data with a strong process noise on w, made by the filter's own model (conftest ``model_sde``)."""
     m = _sp_model()
     rng = np.random.default_rng(seed)
     t = np.arange(n) * dt
@@ -82,21 +85,8 @@ def _sp_data(seed: int, noise: np.ndarray = SP_NOISE, n: int = 600, dt: float = 
     for t0 in (0.5, 15.0):  # two 3-2-1-1 of 0.35 s per unit
         for a, b, s in ((0.0, 1.05, 1), (1.05, 1.75, -1), (1.75, 2.1, 1), (2.1, 2.45, -1)):
             u[(t >= t0 + a) & (t < t0 + b)] = 0.02 * s
-    th = np.array([SP_TRUE[p] for p in m.parameters])[None]
-    x = np.zeros((1, 2))
-    h = dt / sub
-    fv = np.array([F_W, 0.0])
-    z = np.empty((n, 3))
-    for k in range(n):
-        z[k] = m.g(t[k], x, u[None, k:k + 1], th)[0]
-        un = u[min(k + 1, n - 1)]
-        for j in range(sub):
-            ua, ub, uc = (np.array([[u[k] + (un - u[k]) * f]]) for f in (j / sub, (j + 0.5) / sub, (j + 1.0) / sub))
-            k1 = m.f(0, x, ua, th)
-            k2 = m.f(0, x + 0.5 * h * k1, ub, th)
-            k3 = m.f(0, x + 0.5 * h * k2, ub, th)
-            k4 = m.f(0, x + h * k3, uc, th)
-            x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4) + math.sqrt(h) * fv * rng.standard_normal(2)
+    th = np.array([SP_TRUE[p] for p in m.parameters])
+    z = sde(m, t, u[:, None], np.zeros(2), th, np.array([F_W, 0.0]), rng)
     z += noise * rng.standard_normal((n, 3))
     return Maneuver("m", t, u[:, None], z, [0.0, 0.0])
 
@@ -113,8 +103,8 @@ def _estimate(man: Maneuver):
         return filter_error(_sp_problem(man), FEMOptions(riccati="discrete", formulation="exact"))
 
 
-def test_scoring_gradient_is_the_likelihood_gradient() -> None:
-    prob = _sp_problem(_sp_data(0))
+def test_scoring_gradient_is_the_likelihood_gradient(model_sde: Callable[..., np.ndarray]) -> None:
+    prob = _sp_problem(_sp_data(model_sde, 0))
     fe = ExactFilterError(prob, 1e-4, 1e-4)
     base = prob.values
     v = np.concatenate([base[fe.idx], SP_NOISE**2 * 1.3])
@@ -132,14 +122,11 @@ def test_scoring_gradient_is_the_likelihood_gradient() -> None:
     assert np.all(np.linalg.eigvalsh(M) > 0)
 
 
-def test_single_record_recovers_derivatives_noise_and_measurement_noise() -> None:
-    res = _estimate(_sp_data(11))
+def test_single_record_recovers_derivatives_and_process_noise(model_sde: Callable[..., np.ndarray]) -> None:
+    res = _estimate(_sp_data(model_sde, 11))
     assert res.converged, res.stop_reason
     for name, true in {**SP_TRUE, "F_w": F_W}.items():
         assert abs(res.value(name) - true) < 3.0 * res.sigma(name), name  # 3σ of the CRB
-    sd = res.settings["measurement_noise_std"]
-    for out, true in zip(("az", "w", "q"), SP_NOISE, strict=True):
-        assert abs(sd[out] / true - 1.0) < 0.25, out  # 600 samples, the noise shares B with C P Cᵀ
 
 
 # Monte Carlo: 60 records. The sampling error of an empirical σ is 1/√(2·60) = 9 %: 0.7-1.35 is more than 3 of them;
@@ -149,18 +136,23 @@ RATIO_BAND = (0.7, 1.35)
 BIAS_SIGMA = 0.4
 
 
-def test_monte_carlo_scatter_matches_the_cramer_rao_bounds() -> None:
+def test_monte_carlo_scatter_matches_the_cramer_rao_bounds(model_sde: Callable[..., np.ndarray]) -> None:
     """Truth recovery and CRB consistency with a process noise that dominates the outputs (measured at 100 runs:
     σ/CRB 1.01-1.09, |bias| ≤ 0.18 σ; the textbook relaxation on the same runs: F_w −12 %, σ/CRB of F_w 9.8, of
     Zw 0.21)."""
     names = [*SP_TRUE, "F_w"]
-    vals, sds = [], []
+    vals, sds, g = [], [], []
     for seed in range(MC_RUNS):
-        res = _estimate(_sp_data(100 + seed))
+        res = _estimate(_sp_data(model_sde, 100 + seed))
         assert res.converged, (seed, res.stop_reason)
         vals.append([res.value(n) for n in names])
         sds.append([res.sigma(n) for n in names])
+        g.append([res.settings["measurement_noise_std"][o] for o in ("az", "w", "q")])
     v, s = np.array(vals), np.array(sds)
+    # the measurement noise (no CRB reported for it: marginalised) against the truth within 3 standard errors of
+    # the 60-run mean
+    gm, gse = np.mean(g, axis=0), np.std(g, axis=0, ddof=1) / math.sqrt(MC_RUNS)
+    assert np.all(np.abs(gm - SP_NOISE) < 3.0 * gse), (gm, gse)
     for j, name in enumerate(names):
         true = SP_TRUE.get(name, F_W)
         emp = float(np.std(v[:, j], ddof=1))
@@ -169,21 +161,21 @@ def test_monte_carlo_scatter_matches_the_cramer_rao_bounds() -> None:
         assert abs(float(np.mean(v[:, j])) - true) < BIAS_SIGMA * emp, name
 
 
-def test_output_without_measurement_noise_stays_regular() -> None:
+def test_output_without_measurement_noise_stays_regular(model_sde: Callable[..., np.ndarray]) -> None:
     """w measured without noise: nearly all of its innovation is process noise. Its G comes out small (what is left
     is the filter's own discretisation error) and the information matrix stays regular (with G as ln σ it did not:
     "the outputs do not depend on G_az" on a JSBSim record)."""
-    res = _estimate(_sp_data(5, noise=np.array([0.03, 0.0, 0.002])))
+    res = _estimate(_sp_data(model_sde, 5, noise=np.array([0.03, 0.0, 0.002])))
     assert res.converged, res.stop_reason
     assert np.all(np.isfinite(res.std[res.free]))
     assert res.settings["measurement_noise_std"]["w"] < 0.1 * math.sqrt(res.R[1])
     assert abs(res.value("F_w") - F_W) < 3.0 * res.sigma("F_w")
 
 
-def test_result_bookkeeping() -> None:
+def test_result_bookkeeping(model_sde: Callable[..., np.ndarray]) -> None:
     """The reported outputs are the constant-gain filter's at the reported gain; R is the innovations' mean square;
     the iterations and the history carry the textbook pass that started it; the measurement noise is reported."""
-    man = _sp_data(2)
+    man = _sp_data(model_sde, 2)
     res = _estimate(man)
     prob = _sp_problem(man)
     theta, _, x0 = prob.split(res.values[None], 0)
@@ -195,14 +187,14 @@ def test_result_bookkeeping() -> None:
     assert res.settings["formulation"] == "exact" and "exact likelihood" in res.stop_reason
 
 
-def test_unknown_formulation_is_an_input_error() -> None:
+def test_unknown_formulation_is_an_input_error(model_sde: Callable[..., np.ndarray]) -> None:
     with pytest.raises(InputError, match="formulation 'full'"):
-        filter_error(_sp_problem(_sp_data(0, n=50)), FEMOptions(formulation="full"))
+        filter_error(_sp_problem(_sp_data(model_sde, 0, n=50)), FEMOptions(formulation="full"))
 
 
-def test_exact_pass_reports_a_diverging_start_as_not_converged() -> None:
-    first = _estimate(_sp_data(1, n=100))
-    prob = _sp_problem(_sp_data(1, n=100))
+def test_exact_pass_reports_a_diverging_start_as_not_converged(model_sde: Callable[..., np.ndarray]) -> None:
+    first = _estimate(_sp_data(model_sde, 1, n=100))
+    prob = _sp_problem(_sp_data(model_sde, 1, n=100))
     bad = first.values.copy()
     bad[list(prob.names).index("Zw")] = 5e3  # w diverges within the record
     with pytest.warns(ToolkitWarning, match="did not converge"):

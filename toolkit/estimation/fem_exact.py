@@ -69,7 +69,8 @@ class _Eval:
     B: list[np.ndarray]  # innovation covariance per maneuver (ny, ny)
     Y: list[np.ndarray]
     K: list[np.ndarray]
-    # perturbed rows (when asked): innovations (p, N, ny) and B (p, ny, ny) per maneuver
+    # perturbed rows (when asked): their steps (p,), innovations (p, N, ny) and B (p, ny, ny) per maneuver
+    d: np.ndarray | None = None
     Ep: list[np.ndarray] | None = None
     Bp: list[np.ndarray] | None = None
 
@@ -174,14 +175,13 @@ class ExactFilterError:
         det = float(np.linalg.det(resid.T @ resid / resid.shape[0])) if np.isfinite(cost) else np.inf
         ev = _Eval(cost, det, E, B, Y, K)
         if with_gradient:
-            ev.Ep, ev.Bp = Ep, Bp
-            self._d = d
+            ev.d, ev.Ep, ev.Bp = d, Ep, Bp
         return ev
 
     def scoring(self, v: np.ndarray, ev: _Eval) -> tuple[np.ndarray, np.ndarray]:
         """Gradient ∇L and Fisher information M over v (module docstring), prior included."""
-        assert ev.Ep is not None and ev.Bp is not None
-        d = self._d
+        assert ev.d is not None and ev.Ep is not None and ev.Bp is not None
+        d = ev.d
         p = d.size
         grad = np.zeros(p)
         M = np.zeros((p, p))
