@@ -124,8 +124,8 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "use": Key("str", "estimation", choices=("estimation", "validation")),
         "condition": Key("str", "", doc="name of a [[conditions]] entry; empty = the first"),
         "other_axes": Key("str", "free", choices=OTHER_AXES, doc="'free': the other controls stay at trim; "
-                          "'wings_level': the aircraft's roll hold keeps the wings level and the heading (the pilot "
-                          "or ArduPlane's attitude loops during a pitch input; docs/study.md)"),
+                          "'wings_level': the aircraft's autopilot keeps the wings level and the heading (aileron and "
+                          "rudder loops during a pitch input; docs/study.md)"),
     },
     "models": {  # array of tables
         "name": Key("str"),
@@ -210,7 +210,7 @@ class ManeuverSpec:
     alternate_polarity: bool
     use: str  # "estimation" | "validation"
     condition: str
-    other_axes: str = "free"  # "free" | "wings_level" (the aircraft's roll hold on during the maneuver)
+    other_axes: str = "free"  # "free" | "wings_level" (the aircraft's hold of the other axes on during the maneuver)
 
 
 @dataclass(frozen=True)

@@ -21,10 +21,12 @@ The structure (body axes at the c.g., x forward, z down; Etkin & Reid 1996, Eqs.
   (docs/study.md, "Longitudinal model in turbulence", item 9).
 - the east gust, the roll gust and the yaw gust (``GUST_STATES`` vg, pg, zr) reach the longitudinal outputs only
   through sinφ and sinψ: as states their F is not identifiable (free it ran to 30-130 on 3 of 4 seeds) and the
-  constant-gain filter pushed them 10 m/s astray; they are not carried (``LON_GUST_STATES``). With the wings held
-  level (maneuver option ``other_axes = "wings_level"``) what they leave is small; in free flight the heading
-  wanders by up to 150° in 18 s of moderate turbulence, the north gust is then no longer along the flight path
-  and JSBSim's north-framed roll gust becomes the body pitch gust: no longitudinal model fits that.
+  constant-gain filter pushed them 10 m/s astray; they are not carried (``LON_GUST_STATES``). With the wings and
+  the heading held (maneuver option ``other_axes = "wings_level"``: bank and heading rms 0.004-0.007 rad) what they
+  leave is small; a heading error ψ turns JSBSim's north-framed roll gust, larger than its pitch gust, into the
+  body pitch gust −sin ψ·ξp (at ψ rms 0.055 rad 8 % of it, and the Monte Carlo's Cmq scatter 3.7 times the CRB;
+  docs/study.md item 11), and in free flight the heading wanders by up to 150° in 18 s: no longitudinal model
+  fits that. Carried as states they do not help either: the constant gain is linearised where ψ ≈ 0.
 - air-relative velocity (u − Wx, VUW·tanβ, w − Wz); V and α from it; the aerodynamics sees q − qg.
 - u̇ = X/m − g sinθ + r v − q w,  ẇ = Z/m + g cosθ cosφ + q u − p v,  θ̇ = q cosφ − r sinφ,
   q̇ = M/Iyy + ((Izz − Ixx) p r + Ixz (r² − p²))/Iyy, with the measured p, r, φ, ψ, β as inputs.

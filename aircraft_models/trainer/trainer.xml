@@ -97,16 +97,22 @@
         <output>fcs/elevator-pos-rad</output>
       </switch>
     </channel>
-    <!-- Wings leveller with heading hold, as the pilot (or ArduPlane's attitude controller in SYSID) keeps the other
-         axes during an elevator input: aileron += Kphi (phi_cmd - phi) - Kp p, phi_cmd = -Kpsi sin(psi - psi_ref),
-         clipped. Off by default (ap/wing-leveler = 0); the simulation turns it on after the trim for maneuvers that
-         ask for it (docs/study.md, "other_axes"). Gains for Lda = 147 /s^2, Lp = -10 /s: bank loop omega_n 3.8 rad/s
-         (overdamped), heading loop g/V Kpsi = 0.55 rad/s. -->
+    <!-- Wings leveller and heading hold, as an autopilot keeps the other axes during an elevator input:
+         aileron += Kphi (phi_cmd - phi) - Kp p, phi_cmd = -Kpsi sin(psi - psi_ref); rudder += Kpsi_r sin(psi - psi_ref)
+         + Kr r; each clipped. Off by default (ap/wing-leveler = 0); the simulation turns it on after the trim for
+         maneuvers that ask for it (docs/study.md, "other_axes"). For Lda = 147 /s^2, Lp = -10 /s: bank loop
+         omega_n = sqrt(Lda Kphi) = 24 rad/s, zeta = (-Lp + Lda Kp)/(2 omega_n) = 0.81; for Ndr = -25.6 /s^2,
+         Nr = -1.45 /s: yaw loop omega_n = sqrt(-Ndr Kpsi_r) = 14 rad/s, zeta = (-Nr - Ndr Kr)/(2 omega_n) = 0.68
+         (plus the weathercock stiffness). Stiff on purpose, faster than the servos (25 /s, off by default): JSBSim's
+         rotary gusts are north-east-down (FGWinds), so a heading error psi turns the roll gust into a pitch gust
+         (-sin psi xi_p) that no longitudinal model carries (aircraft_models/trainer/README.md). -->
     <property value="0">ap/wing-leveler</property>
     <property value="0">ap/heading-ref-rad</property>
-    <property value="1.0">ap/roll-gain</property>
-    <property value="0.1">ap/roll-rate-gain</property>
+    <property value="4">ap/roll-gain</property>
+    <property value="0.2">ap/roll-rate-gain</property>
     <property value="0.3">ap/heading-gain</property>
+    <property value="8">ap/yaw-gain</property>
+    <property value="0.7">ap/yaw-rate-gain</property>
     <channel name="Roll Hold">
       <fcs_function name="Bank Command">
         <function>
@@ -129,6 +135,19 @@
         </function>
         <clipto><min>-0.3</min><max>0.3</max></clipto>
         <output>fcs/roll-hold-rad</output>
+      </fcs_function>
+      <fcs_function name="Yaw Hold Rudder">
+        <function>
+          <product><property>ap/wing-leveler</property>
+            <sum>
+              <product><property>ap/yaw-gain</property>
+                <sin><difference><property>attitude/psi-rad</property><property>ap/heading-ref-rad</property></difference></sin></product>
+              <product><property>ap/yaw-rate-gain</property><property>velocities/r-rad_sec</property></product>
+            </sum>
+          </product>
+        </function>
+        <clipto><min>-0.3</min><max>0.3</max></clipto>
+        <output>fcs/yaw-hold-rad</output>
       </fcs_function>
     </channel>
     <channel name="Roll">
@@ -158,7 +177,7 @@
       </summer>
       <pure_gain name="Rudder Trim Rad"><input>fcs/yaw-trim-sum</input><gain>0.436332</gain></pure_gain>
       <summer name="Rudder Command Rad">
-        <input>fcs/rudder-trim-rad</input> <input>fcs/rudder-ext-rad</input>
+        <input>fcs/rudder-trim-rad</input> <input>fcs/rudder-ext-rad</input> <input>fcs/yaw-hold-rad</input>
       </summer>
       <actuator name="Rudder Servo">
         <input>fcs/rudder-command-rad</input>

@@ -2,7 +2,7 @@
 
 Fed the simulator's true states — inertial velocities, the north/east/down gusts and JSBSim's rotary gusts in their
 north-east-down components (FGWinds: vTurbPQR = Tl2b·(ξp, ξq, ξr)) — the model's equations must give JSBSim's
-air-relative V and α to rounding and its pitch acceleration to the truth derivatives' linearisation error; ζq must
+air-relative V and α to rounding and its pitch acceleration to JSBSim's one-frame α̇ lag; ζq must
 follow JSBSim's difference equation ζ̇q = −ξq/τq. The roll hold must keep the wings level in turbulence and leave a
 calm-air flight untouched.
 """
@@ -26,9 +26,10 @@ SEED = 7
 RECORD_S = 8.0
 # V [m/s] and α [rad] are algebraic in the states: rounding only (measured 1e-14 m/s, 8e-17 rad)
 TOL_AIR = 1e-9
-# q̇ of the model against JSBSim's accelerations/qdot: the truth derivatives are a linearisation at the trim (the
-# model is affine in them, JSBSim's tables and α² drag are not) — measured 0.035-0.039 rad/s² rms on 3 free flights
-# in moderate turbulence, 2.7 % of q̇'s rms; 0.08 leaves room for seeds with larger excursions.
+# q̇ of the model against JSBSim's accelerations/qdot: JSBSim computes aero/alphadot from the previous frame's
+# accelerations, the model from the present ones — measured 0.035-0.039 rad/s² rms on 3 free flights in moderate
+# turbulence (2.7 % of q̇'s rms), all of it that lag: with JSBSim's own α̇ the Cm formula gives its q̇ to 0.001
+# (docs/study.md, "Longitudinal model in turbulence", item 12); 0.08 leaves room for seeds with larger excursions.
 TOL_QDOT_RMS = 0.08
 # ζ̇q over 0.1 s windows against −ξq/τq averaged over the window (the 500 Hz record of a 1000 Hz process), τq with
 # the inertial speed as FGWinds takes it: relative rms error, measured 0.011 (seed 7; 0.064 with the airspeed, and
@@ -36,9 +37,14 @@ TOL_QDOT_RMS = 0.08
 # would make this of order 1
 TOL_ZETA_RATE = 0.03
 # roll hold: bank rms in moderate turbulence over 8 s at most this fraction of the free flight's (measured 0.39 with
-# the first gains Kφ = 0.1, Kp = 0, Kψ = 1; 0.06 over 18 s with the present ones, aircraft_models/trainer/README.md)
+# the first gains Kφ = 0.1, Kp = 0, Kψ = 1; 0.06 over 18 s with Kφ = 1, Kp = 0.1; 0.019 with the present ones of
+# aircraft_models/trainer/README.md)
 BANK_RATIO_MAX = 0.2
+# heading hold (rudder and bank): the largest heading excursion [rad] over the 8 s (measured 0.0072; 0.50 free; the
+# aileron-only hold before left 0.055 rad rms over 18 s, too much: docs/study.md, item 11)
+HEADING_MAX = 0.03
 TOL_CALM = 1e-9  # rad: the FULL trim leaves a roll residue that drifts φ by 1e-10 rad in 3 s; the hold answers it
+TOL_CALM_RUDDER = 5e-9  # rad: the yaw hold (gain 8) answers the trim's heading residue with 5.7e-10 rad in 3 s
 
 
 @pytest.fixture(scope="module")
@@ -101,11 +107,13 @@ def test_roll_hold_keeps_the_wings_level(flights: dict) -> None:
     free, held = flights[False], flights[True]
     rms = {k: float(np.sqrt(np.mean(r["phi"] ** 2))) for k, r in (("free", free), ("held", held))}
     assert rms["held"] < BANK_RATIO_MAX * rms["free"], rms
-    assert np.max(np.abs(np.angle(np.exp(1j * (held["psi"] - held["psi"][0]))))) < 0.35  # the heading hold
-    assert np.ptp(held["da"]) > 0.0  # the aileron moved to do it
+    assert np.max(np.abs(np.angle(np.exp(1j * (held["psi"] - held["psi"][0]))))) < HEADING_MAX  # the heading hold
+    for c in ("da", "dr"):  # the aileron and the rudder moved to do it
+        assert np.ptp(held[c]) > 0.0, c
     calm = flights["calm"]  # in calm air from trim the hold has nothing to do (it answers the trim's 1e-12 residue)
-    np.testing.assert_allclose(calm[True]["theta"], calm[False]["theta"], rtol=0, atol=TOL_CALM)
-    np.testing.assert_allclose(calm[True]["da"], calm[False]["da"], rtol=0, atol=TOL_CALM)
+    for c in ("theta", "V", "da", "dr"):
+        tol = TOL_CALM_RUDDER if c == "dr" else TOL_CALM
+        np.testing.assert_allclose(calm[True][c], calm[False][c], rtol=0, atol=tol, err_msg=c)
 
 
 @pytest.mark.jsbsim

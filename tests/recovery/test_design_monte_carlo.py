@@ -60,9 +60,10 @@ def test_trainer_moderate_turbulence_acceptance_4(tmp_path: Path) -> None:
     _assert_acceptance_4(compare(cfg, tmp_path, progress=False), cfg.primary)
 
 
-@pytest.mark.xfail(strict=True, reason="issue 4 line 4 open: lon_gust, wings level, exact likelihood, 100 runs "
-                   "(960 s): FE 100 converged, bias 0.16/-0.27/0.09/0.57 sigma_emp, sigma/CRB 1.62/4.42/3.67/2.56 "
-                   "for CLalpha, Cmalpha, Cmq, Cmde (docs/study.md, Longitudinal model in turbulence)")
+@pytest.mark.xfail(strict=True, reason="issue 4 line 4 open: lon_gust, wings and heading held, exact likelihood, "
+                   "100 runs (1140 s): FE 100 converged, bias 0.25/-0.72/-0.35/0.30 sigma_emp, sigma/CRB "
+                   "1.59/1.93/1.97/1.90 for CLalpha, Cmalpha, Cmq, Cmde (docs/study.md, Longitudinal model in "
+                   "turbulence, items 10-12)")
 def test_trainer_moderate_turbulence_lon_gust_acceptance_4(tmp_path: Path) -> None:
     """The same with the longitudinal model that carries JSBSim's gusts (``lon_gust``) and the wings held level."""
     pytest.importorskip("jsbsim")

@@ -75,7 +75,8 @@ MODELS = ("milspec", "tustin", "dryden")  # JSBSim Milspec, JSBSim Tustin, numpy
 # the probability-of-exceedance curves JSBSim uses above 2000 ft (light 1e-2 → 3, moderate 1e-3 → 4, severe 1e-5 → 6).
 _NAMED = {name: (idx, TURBULENCE_W20_KT[name]) for name, idx in (("light", 3), ("moderate", 4), ("severe", 6))}
 _KT = KT  # (severity index, W20 in kt) above
-# The roll-hold switch and heading reference an aircraft's FCS provides for ``simulate(wings_level=True)``.
+# The hold switch and the heading reference an aircraft's FCS provides for ``simulate(wings_level=True)``
+# (aircraft_models/trainer/trainer.xml, "Roll Hold").
 WINGS_LEVEL = ("ap/wing-leveler", "ap/heading-ref-rad")
 
 
@@ -154,15 +155,16 @@ def simulate(
 ) -> TimeHistory:
     """Fly ``duration_s`` from the trim point with input increments and optional turbulence; true record in SI.
 
-    ``wings_level``: turn on the aircraft's roll hold (``WINGS_LEVEL``: its FCS properties, set after the trim
-    with the trim heading as reference) — the aileron then keeps the wings level and the heading while the
-    designed inputs move the other surfaces; an aircraft without those properties is an InputError.
+    ``wings_level``: turn on the aircraft's hold of the other axes (``WINGS_LEVEL``: its FCS properties, set after
+    the trim with the trim heading as reference) — aileron and rudder then keep the wings level and the heading
+    while the designed inputs move the elevator; an aircraft without those properties is an InputError.
 
     ``rate_hz`` defaults to the trim's rate (trainer 480 Hz); ``record_hz`` to the largest rate/n ≤ 120 Hz
     (``DEFAULT_RECORD_HZ``) and must divide the rate. ``integrators`` overrides JSBSim's integration methods
     after the trim, ``{kind: method}`` with kinds ``INTEGRATOR_KINDS`` and methods ``INTEGRATOR_METHODS``
     (e.g. ``{"rate/rotational": "ab2"}``); None keeps JSBSim's defaults.
-    The same (trim, inputs, turbulence, seed) gives a bit-identical record.
+    The same (trim, inputs, turbulence, seed) gives a bit-identical record. JSBSim's generator takes seed 0 as 1
+    (measured: the same turbulence); ``toolkit.experiment`` derives 31-bit seeds, where that is a 1-in-2³¹ event.
     """
     rate = float(rate_hz if rate_hz is not None else trim.rate_hz)
     rec = float(record_hz if record_hz is not None else rate / math.ceil(rate / DEFAULT_RECORD_HZ - 1e-9))
