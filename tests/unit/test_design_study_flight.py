@@ -102,6 +102,27 @@ def test_plant_options_are_checked() -> None:
         _plant(oem_start="prediction")
     with pytest.raises(InputError, match="oem_iterations must be a positive integer"):
         _plant(oem_iterations=0)
+    with pytest.raises(InputError, match="structure 'lon_gusty' is not one of"):
+        _plant(structure="lon_gusty")
+    with pytest.raises(InputError, match="other_axes 'level' is not one of"):
+        _plant(other_axes="level")
+    with pytest.raises(InputError, match=r"'lat_gust' cannot replace 'lon_nonlinear'.*surface 'elevator'"):
+        _plant(structure="lat_gust")
+
+
+@pytest.mark.jsbsim
+def test_structure_and_other_axes_overrides() -> None:
+    """The comparison varies the study's structure and the maneuver's other_axes without a copy of the spec: the
+    rest of the spec (trim, sensors, models' priors) is the study's own."""
+    pytest.importorskip("jsbsim")
+    base, over = _plant(), _plant(structure="lon_gust", other_axes="wings_level")
+    (spec0, m0, man0, _), (spec1, m1, man1, _) = base._ctx(), over._ctx()
+    assert (m0.structure, man0.other_axes) == ("lon_nonlinear", "free")  # the shipped trainer spec
+    assert (m1.structure, man1.other_axes) == ("lon_gust", "wings_level")
+    assert dataclasses.replace(m1, structure=m0.structure) == m0
+    assert dataclasses.replace(man1, other_axes=man0.other_axes) == man0
+    assert spec1.sensor_suite == spec0.sensor_suite and spec1.conditions == spec0.conditions
+    assert "zq" in over._structure(over._measured_names()).model.states
 
 
 @pytest.mark.jsbsim

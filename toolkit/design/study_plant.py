@@ -2,8 +2,10 @@
 
 ``[compare.plant] type = "study"`` names a study spec (e.g. ``maneuvers/trainer.toml``) and one of its
 ``[[models]]``. The study's trim point, simulator truth, predicted modes, turbulence and sensor suite are used
-unchanged; each compared design replaces the study's maneuvers by one estimation maneuver on the model's
-surface, so a Monte Carlo run is exactly a study run with another seed and another input
+unchanged — but for the plant's overrides ``turbulence`` (level), ``structure`` (another structure of the same axis,
+e.g. ``lon_gust`` for ``lon_nonlinear``) and ``other_axes`` (of the maneuver flown), so that a comparison can vary
+them without a copy of the spec; each compared design replaces the study's maneuvers by one estimation maneuver on
+the model's surface, so a Monte Carlo run is exactly a study run with another seed and another input
 (``experiment.fly`` then ``experiment.identify``: equation-error start values, then filter error and output
 error).
 
@@ -31,6 +33,7 @@ import numpy as np
 from toolkit.errors import InputError
 from toolkit.estimation import cramer_rao
 from toolkit.inputs import InputDesign
+from toolkit.spec import OTHER_AXES, STRUCTURE_PARAMETERS, STRUCTURE_SURFACES, STRUCTURES
 
 CRB_STEP = 1e-6  # relative forward-difference step of the OE sensitivities (book Sec. 4.10 default)
 SURFACE_CHANNEL = {"elevator": "de", "aileron": "da", "rudder": "dr"}
@@ -45,17 +48,30 @@ HELD_SOURCES = ("prediction", "truth")
 LINEARISED_HELD = {"lon_nonlinear": ("CLadot", "Cmadot")}
 
 
+@dataclass(frozen=True)
+class StudyKey:
+    """What a study plant's cached set-up depends on: the spec file, its model and the plant's overrides."""
+
+    spec_path: str
+    model: str
+    rate_hz: float | None = None
+    turbulence: str | None = None
+    structure: str | None = None
+    other_axes: str | None = None
+
+
 @functools.lru_cache(maxsize=4)
-def _study(spec_path: str, model: str, rate_hz: float | None, turbulence: str | None) -> tuple[Any, Any, Any, Any]:
+def _study(key: StudyKey) -> tuple[Any, Any, Any, Any]:
     """(spec with one placeholder maneuver, model spec, its first estimation maneuver, StudyContext), per process."""
     from toolkit import experiment as ex
     from toolkit.spec import load_study_spec
 
+    spec_path, model = key.spec_path, key.model
     spec = load_study_spec(spec_path)
-    if rate_hz:
-        spec = dataclasses.replace(spec, sensor_rate_hz=float(rate_hz))
-    if turbulence:
-        spec = dataclasses.replace(spec, turbulence_level=turbulence, windspeed_20ft_mps=None)
+    if key.rate_hz:
+        spec = dataclasses.replace(spec, sensor_rate_hz=float(key.rate_hz))
+    if key.turbulence:
+        spec = dataclasses.replace(spec, turbulence_level=key.turbulence, windspeed_20ft_mps=None)
     models = {m.name: m for m in spec.models}
     if model not in models:
         raise InputError(f"{spec_path}: no [[models]] named '{model}' (models: {', '.join(models)})")
@@ -63,6 +79,14 @@ def _study(spec_path: str, model: str, rate_hz: float | None, turbulence: str | 
     first = next((spec.maneuver(n) for n in mspec.maneuvers if spec.maneuver(n).use == "estimation"), None)
     if first is None:
         raise InputError(f"{spec_path}: model '{model}' has no estimation maneuver to take the surface from")
+    if key.structure and key.structure != mspec.structure:
+        if first.surface not in STRUCTURE_SURFACES[key.structure] or \
+                STRUCTURE_PARAMETERS[key.structure] != STRUCTURE_PARAMETERS[mspec.structure]:
+            raise InputError(f"plant.structure '{key.structure}' cannot replace '{mspec.structure}' of model '{model}' "
+                             f"in {spec_path}: another axis (surface '{first.surface}')")
+        mspec = dataclasses.replace(mspec, structure=key.structure)
+    if key.other_axes:
+        first = dataclasses.replace(first, other_axes=key.other_axes)
     base = dataclasses.replace(first, name="mc", repeats=1, alternate_polarity=False, use="estimation")
     one = dataclasses.replace(spec, maneuvers=(base,), models=(dataclasses.replace(mspec, maneuvers=("mc",)),))
     return one, mspec, base, ex.prepare(one)
@@ -77,6 +101,8 @@ class StudyPlant:
     dt: float
     rate_hz: float | None = None
     turbulence: str | None = None  # override of the study's turbulence level (none, light, moderate, severe)
+    structure: str | None = None  # override of the model's structure (same axis: lon_nonlinear | lon_gust, ...)
+    other_axes: str | None = None  # override of the maneuver's other_axes (free | wings_level)
     linear: bool = False
     integration_hz: float | None = None  # JSBSim rate of the Monte Carlo flights (None: the study's)
     integrators: tuple[tuple[str, str], ...] = ()  # JSBSim integrators ((kind, method), ...)
@@ -104,6 +130,12 @@ class StudyPlant:
         turb = s.pop("turbulence", None)
         if turb is not None and turb not in TURBULENCE_LEVELS:
             raise InputError(f"plant.turbulence '{turb}' is not one of {', '.join(TURBULENCE_LEVELS)}")
+        structure = s.pop("structure", None)
+        if structure is not None and structure not in STRUCTURES:
+            raise InputError(f"plant.structure '{structure}' is not one of {', '.join(STRUCTURES)}")
+        other_axes = s.pop("other_axes", None)
+        if other_axes is not None and other_axes not in OTHER_AXES:
+            raise InputError(f"plant.other_axes '{other_axes}' is not one of {', '.join(OTHER_AXES)}")
         integ = s.pop("integration_hz", None)
         if integ is not None and not (isinstance(integ, int | float) and integ > 0):
             raise InputError(f"plant.integration_hz must be a positive number, got {integ!r}")
@@ -130,9 +162,9 @@ class StudyPlant:
             raise InputError(f"plant.kernel '{kernel}' is not one of {', '.join(KERNELS)}")
         if s:
             raise InputError(f"plant: unknown key(s) {', '.join(sorted(s))} for type 'study' "
-                             f"(spec, model, rate_hz, turbulence, integration_hz, integrators, estimator, held, "
-                             f"oem_start, oem_start_factor, oem_iterations, kernel)")
-        plant = cls(str(p), model, float(dt), None if rate is None else float(rate), turb,
+                             f"(spec, model, rate_hz, turbulence, structure, other_axes, integration_hz, integrators, "
+                             f"estimator, held, oem_start, oem_start_factor, oem_iterations, kernel)")
+        plant = cls(str(p), model, float(dt), None if rate is None else float(rate), turb, structure, other_axes,
                     integration_hz=None if integ is None else float(integ),
                     integrators=tuple(sorted((str(k), str(v)) for k, v in integrators.items())),
                     estimator=estimator, held=held, oem_start=oem_start, oem_start_factor=float(factor),
@@ -165,8 +197,12 @@ class StudyPlant:
 
         return EstimationSettings(self.oem_start, self.oem_start_factor, self.oem_iterations, self.kernel)
 
+    @property
+    def key(self) -> StudyKey:
+        return StudyKey(self.spec_path, self.model, self.rate_hz, self.turbulence, self.structure, self.other_axes)
+
     def _ctx(self) -> tuple[Any, Any, Any, Any]:
-        return _study(self.spec_path, self.model, self.rate_hz, self.turbulence)
+        return _study(self.key)
 
     def _trim(self) -> Any:
         spec, _, _, ctx = self._ctx()
@@ -181,11 +217,11 @@ class StudyPlant:
         return ("alpha", "q", "theta", "V", "az", "beta", "p", "r", "phi", "ay")
 
     def _structure(self, measured: Sequence[str]) -> Any:
-        return _structure(self.spec_path, self.model, self.rate_hz, self.turbulence, tuple(measured))
+        return _structure(self.key, tuple(measured))
 
     def _linearised(self, measured: Sequence[str] | None = None) -> Any:
         names = self._measured_names() if measured is None else tuple(measured)
-        return _linearised(self.spec_path, self.model, self.rate_hz, self.turbulence, names, self.held)
+        return _linearised(self.key, names, self.held)
 
     def parameter_names(self) -> tuple[str, ...]:
         """The structure's free parameters that the simulator truth knows (those it holds fixed are not estimated;
@@ -227,7 +263,7 @@ class StudyPlant:
         return fly(run_spec, ctx, seed, self.settings)
 
     def _measured_names(self) -> tuple[str, ...]:
-        return _measured_names(self.spec_path, self.model, self.rate_hz, self.turbulence)
+        return _measured_names(self.key)
 
     def response(self, u: np.ndarray) -> np.ndarray:
         """Noise-free output perturbations from trim (JSBSim, no turbulence), columns ``output_names``."""
@@ -297,11 +333,11 @@ class StudyPlant:
 
 
 @functools.lru_cache(maxsize=8)
-def _measured_names(spec_path: str, model: str, rate_hz: float | None, turbulence: str | None) -> tuple[str, ...]:
+def _measured_names(key: StudyKey) -> tuple[str, ...]:
     """The channels the study's suite delivers (a 1 s flight with zero input, once per process)."""
     from toolkit import experiment as ex
 
-    spec, _, base, ctx = _study(spec_path, model, rate_hz, turbulence)
+    spec, _, base, ctx = _study(key)
     n = round(spec.sensor_rate_hz) + 1
     d = InputDesign("mc", "compare", 1.0 / spec.sensor_rate_hz, {SURFACE_CHANNEL[base.surface]: np.zeros(n)})
     one = dataclasses.replace(ctx, designs={"mc": d}, timing={"mc": ctx.timing["mc"]})
@@ -309,23 +345,21 @@ def _measured_names(spec_path: str, model: str, rate_hz: float | None, turbulenc
 
 
 @functools.lru_cache(maxsize=8)
-def _structure(spec_path: str, model: str, rate_hz: float | None, turbulence: str | None,
-               measured: tuple[str, ...]) -> Any:
-    from toolkit.study_structures import STRUCTURES
+def _structure(key: StudyKey, measured: tuple[str, ...]) -> Any:
+    from toolkit.study_structures import STRUCTURES as BUILDERS
 
-    spec, mspec, _, ctx = _study(spec_path, model, rate_hz, turbulence)
-    return STRUCTURES[mspec.structure](ctx.trims[spec.maneuvers[0].condition], spec, measured)
+    spec, mspec, _, ctx = _study(key)
+    return BUILDERS[mspec.structure](ctx.trims[spec.maneuvers[0].condition], spec, measured)
 
 
 @functools.lru_cache(maxsize=8)
-def _linearised(spec_path: str, model: str, rate_hz: float | None, turbulence: str | None,
-                measured: tuple[str, ...], held_source: str) -> Any:
+def _linearised(key: StudyKey, measured: tuple[str, ...], held_source: str) -> Any:
     """The structure linearised about the trim, its non-affine parameters held (``LINEARISED_HELD``)."""
     from toolkit.design.linearised import linearise
 
-    spec, mspec, _, ctx = _study(spec_path, model, rate_hz, turbulence)
+    spec, mspec, _, ctx = _study(key)
     trim = ctx.trims[spec.maneuvers[0].condition]
-    structure = _structure(spec_path, model, rate_hz, turbulence, measured)
+    structure = _structure(key, measured)
     m = structure.model
     if mspec.structure not in LINEARISED_HELD:
         raise InputError(f"plant.estimator 'linearised' does not know structure '{mspec.structure}'")
