@@ -458,6 +458,10 @@ def _check_cross(col: _Collector, doc: Mapping[str, Any], clean: dict[str, Any])
                     f"maneuver condition '{m['condition']}' is not defined; allowed values: {', '.join(conditions)}")
         design = m.get("design")
         raw = doc["maneuvers"][i]
+        if m.get("other_axes") == "wings_level" and m.get("surface") != "elevator":
+            col.add(("maneuvers", i, "other_axes"),
+                    f"other_axes = 'wings_level' holds the aileron and the rudder; maneuver '{m.get('name')}' moves "
+                    f"the {m.get('surface')} (use it with elevator maneuvers)")
         if design != "multistep" and "sequence" in raw:
             col.add(("maneuvers", i, "sequence"), f"'sequence' applies only to design 'multistep', not '{design}'")
         if design == "multistep" and not m.get("sequence"):

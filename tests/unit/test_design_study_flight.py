@@ -108,6 +108,8 @@ def test_plant_options_are_checked() -> None:
         _plant(other_axes="level")
     with pytest.raises(InputError, match=r"'lat_gust' cannot replace 'lon_nonlinear'.*surface 'elevator'"):
         _plant(structure="lat_gust")
+    with pytest.raises(InputError, match="'wings_level' holds the aileron and the rudder; model 'lateral'"):
+        _plant(model="lateral", other_axes="wings_level")
 
 
 @pytest.mark.jsbsim

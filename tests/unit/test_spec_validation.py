@@ -85,6 +85,11 @@ def test_other_axes_and_lon_gust() -> None:
     spec = validate_text(text, TRAINER)
     assert spec.maneuvers[0].other_axes == "wings_level" and spec.maneuvers[1].other_axes == "free"
     assert spec.models[0].structure == "lon_gust"
+    # the hold moves aileron and rudder: on an aileron maneuver it would fight the input
+    text, line = _edit(TRAINER.read_text(), 'surface = "aileron"', 'surface = "aileron"\nother_axes = "wings_level"')
+    with pytest.raises(SpecError, match=rf":{line + 1}: other_axes = 'wings_level' holds the aileron and the rudder; "
+                                         r"maneuver 'aileron_doublet' moves the aileron"):
+        validate_text(text, TRAINER)
 
 
 def test_unknown_table_and_missing_key() -> None:

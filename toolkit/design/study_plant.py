@@ -86,6 +86,9 @@ def _study(key: StudyKey) -> tuple[Any, Any, Any, Any]:
                              f"in {spec_path}: another axis (surface '{first.surface}')")
         mspec = dataclasses.replace(mspec, structure=key.structure)
     if key.other_axes:
+        if key.other_axes == "wings_level" and first.surface != "elevator":
+            raise InputError(f"plant.other_axes 'wings_level' holds the aileron and the rudder; model '{model}' in "
+                             f"{spec_path} is flown on the {first.surface}")
         first = dataclasses.replace(first, other_axes=key.other_axes)
     base = dataclasses.replace(first, name="mc", repeats=1, alternate_polarity=False, use="estimation")
     one = dataclasses.replace(spec, maneuvers=(base,), models=(dataclasses.replace(mspec, maneuvers=("mc",)),))
