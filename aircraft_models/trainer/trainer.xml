@@ -103,7 +103,8 @@
          maneuvers that ask for it (docs/study.md, "other_axes"). For Lda = 147 /s^2, Lp = -10 /s: bank loop
          omega_n = sqrt(Lda Kphi) = 24 rad/s, zeta = (-Lp + Lda Kp)/(2 omega_n) = 0.81; for Ndr = -25.6 /s^2,
          Nr = -1.45 /s: yaw loop omega_n = sqrt(-Ndr Kpsi_r) = 14 rad/s, zeta = (-Nr - Ndr Kr)/(2 omega_n) = 0.68
-         (plus the weathercock stiffness). Stiff on purpose, faster than the servos (25 /s, off by default): JSBSim's
+         (plus the weathercock stiffness), without the servos; through their 25 /s lag (the study turns them on)
+         bank 26 rad/s zeta 0.26, yaw 18 rad/s zeta 0.29: lightly damped, a retune is open. Stiff on purpose: JSBSim's
          rotary gusts are north-east-down (FGWinds), so a heading error psi turns the roll gust into a pitch gust
          (-sin psi xi_p) that no longitudinal model carries (aircraft_models/trainer/README.md). -->
     <property value="0">ap/wing-leveler</property>

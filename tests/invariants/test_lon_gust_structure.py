@@ -20,6 +20,7 @@ from toolkit import study_lon_gust as lg
 from toolkit.errors import InputError
 from toolkit.io.airdata import ned_from_body
 from toolkit.spec import load_study_spec
+from toolkit.study_stages import SERVO_PROPERTY
 
 ROOT = Path(__file__).resolve().parents[2]
 SEED = 7
@@ -36,15 +37,17 @@ TOL_QDOT_RMS = 0.08
 # 0.014-0.015 on three Monte Carlo records against 0.055-0.10); the white gust noise alone, were ζq to carry it,
 # would make this of order 1
 TOL_ZETA_RATE = 0.03
-# roll hold: bank rms in moderate turbulence over 8 s at most this fraction of the free flight's (measured 0.39 with
-# the first gains Kφ = 0.1, Kp = 0, Kψ = 1; 0.06 over 18 s with Kφ = 1, Kp = 0.1; 0.019 with the present ones of
-# aircraft_models/trainer/README.md)
-BANK_RATIO_MAX = 0.2
-# heading hold (rudder and bank): the largest heading excursion [rad] over the 8 s (measured 0.0072; 0.50 free; the
+# The hold flights run with the servo model on, as the study flies the trainer (study_stages.trim).
+# roll hold: bank rms in moderate turbulence over 8 s at most this fraction of the free flight's (measured 0.021 with
+# the present gains of aircraft_models/trainer/README.md; 0.06 over 18 s with Kφ = 1, Kp = 0.1, which this bound
+# rejects; 0.39 with the first gains Kφ = 0.1, Kp = 0, Kψ = 1)
+BANK_RATIO_MAX = 0.05
+# heading hold (rudder and bank): the largest heading excursion [rad] over the 8 s (measured 0.0078; 0.50 free; the
 # aileron-only hold before left 0.055 rad rms over 18 s, too much: docs/study.md, item 11)
 HEADING_MAX = 0.03
 TOL_CALM = 1e-9  # rad: the FULL trim leaves a roll residue that drifts φ by 1e-10 rad in 3 s; the hold answers it
 TOL_CALM_RUDDER = 5e-9  # rad: the yaw hold (gain 8) answers the trim's heading residue with 5.7e-10 rad in 3 s
+TOL_CALM_V = 1e-9  # m/s: the airspeed of the calm flights, with and without the hold (measured 6e-14)
 
 
 @pytest.fixture(scope="module")
@@ -55,10 +58,11 @@ def flights() -> dict:
     tp = trim("trainer", 17.9, 100.0, rate_hz=1000.0)
     turb = Turbulence(severity="moderate")
     out = {"trim": tp, "truth": truth(tp)}
-    for wl in (False, True):
-        out[wl] = simulate(tp, None, RECORD_S, turbulence=turb, seed=SEED, rate_hz=1000.0, record_hz=500.0,
-                           wings_level=wl)
-    out["calm"] = {wl: simulate(tp, None, 3.0, seed=SEED, rate_hz=1000.0, record_hz=500.0, wings_level=wl)
+    out[False] = simulate(tp, None, RECORD_S, turbulence=turb, seed=SEED, rate_hz=1000.0, record_hz=500.0)
+    servo = trim("trainer", 17.9, 100.0, rate_hz=1000.0, parameters={SERVO_PROPERTY: 1.0})
+    out["hold"] = {wl: simulate(servo, None, RECORD_S, turbulence=turb, seed=SEED, rate_hz=1000.0, record_hz=500.0,
+                                wings_level=wl) for wl in (False, True)}
+    out["calm"] = {wl: simulate(servo, None, 3.0, seed=SEED, rate_hz=1000.0, record_hz=500.0, wings_level=wl)
                    for wl in (False, True)}
     return out
 
@@ -104,15 +108,14 @@ def test_equations_reproduce_jsbsim_turbulence(flights: dict, monkeypatch: pytes
 
 @pytest.mark.jsbsim
 def test_roll_hold_keeps_the_wings_level(flights: dict) -> None:
-    free, held = flights[False], flights[True]
+    free, held = flights["hold"][False], flights["hold"][True]
     rms = {k: float(np.sqrt(np.mean(r["phi"] ** 2))) for k, r in (("free", free), ("held", held))}
     assert rms["held"] < BANK_RATIO_MAX * rms["free"], rms
     assert np.max(np.abs(np.angle(np.exp(1j * (held["psi"] - held["psi"][0]))))) < HEADING_MAX  # the heading hold
     for c in ("da", "dr"):  # the aileron and the rudder moved to do it
         assert np.ptp(held[c]) > 0.0, c
     calm = flights["calm"]  # in calm air from trim the hold has nothing to do (it answers the trim's 1e-12 residue)
-    for c in ("theta", "V", "da", "dr"):
-        tol = TOL_CALM_RUDDER if c == "dr" else TOL_CALM
+    for c, tol in (("theta", TOL_CALM), ("V", TOL_CALM_V), ("da", TOL_CALM), ("dr", TOL_CALM_RUDDER)):
         np.testing.assert_allclose(calm[True][c], calm[False][c], rtol=0, atol=tol, err_msg=c)
 
 

@@ -115,7 +115,7 @@ def test_plant_options_are_checked() -> None:
 @pytest.mark.jsbsim
 def test_structure_and_other_axes_overrides() -> None:
     """The comparison varies the study's structure and the maneuver's other_axes without a copy of the spec: the
-    rest of the spec (trim, sensors, models' priors) is the study's own."""
+    rest of the spec (conditions, sensors, the model and maneuver entries) is the study's own."""
     pytest.importorskip("jsbsim")
     base, over = _plant(), _plant(structure="lon_gust", other_axes="wings_level")
     (spec0, m0, man0, _), (spec1, m1, man1, _) = base._ctx(), over._ctx()
@@ -153,3 +153,19 @@ def test_linearised_estimator_runs_and_says_so() -> None:
 
     rec = fly(run_spec, ctx, run_seed(3, 0), plant.settings)
     assert rec.true.meta["rate_hz"] == 500.0 and rec.true.meta["integrators"] == {"rate/rotational": "ab2"}
+
+
+@pytest.mark.jsbsim
+def test_content_digest_follows_the_spec_file(tmp_path: Path) -> None:
+    """A finished Monte Carlo run is reused only under the same spec and aircraft files (the run parameters carry
+    the study plant's content digest): an edited spec gives another digest, an untouched one the same."""
+    pytest.importorskip("jsbsim")
+    from toolkit.design.study_plant import StudyPlant
+
+    copy = tmp_path / "trainer.toml"
+    copy.write_text(Path(SPEC).read_text())
+    plant = StudyPlant.from_mapping({"type": "study", "spec": str(copy), "model": "longitudinal"}, 0.01)
+    first = plant.content_digest()
+    assert plant.content_digest() == first and len(first) == 64
+    copy.write_text(Path(SPEC).read_text() + "\n# edited\n")
+    assert plant.content_digest() != first

@@ -339,8 +339,10 @@ def compare(cfg: CompareConfig, run_dir: str | Path | None = None, *, scheduler:
         if run_dir is None:
             raise InputError("a Monte Carlo comparison needs a run directory")
         cj = cfg.run_json()
+        digest = plant.content_digest() if hasattr(plant, "content_digest") else None
+        extra = {"content_sha256": digest} if digest else {}
         specs = [RunSpec(f"{cfg.normalization}/{p.design.name}/{k:04d}",
-                         {"config": cj, "design": i, "scale": p.scale}, k)
+                         {"config": cj, "design": i, "scale": p.scale, **extra}, k)
                  for i, p in enumerate(prepared) for k in range(cfg.runs)]
         summary = run_all(monte_carlo_task, specs, run_dir, cfg.seed, workers=cfg.workers if workers is None
                           else workers, scheduler=scheduler, progress=progress,

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import hashlib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -206,6 +207,21 @@ class StudyPlant:
 
     def _ctx(self) -> tuple[Any, Any, Any, Any]:
         return _study(self.key)
+
+    def content_digest(self) -> str:
+        """SHA-256 of what the runs read besides the comparison config: the study spec's bytes and every file of
+        the aircraft's own folder (aircraft_models/<name>/: the JSBSim XML, engines, settings). A finished run is
+        reused only under the same digest, so editing the spec or the aircraft recomputes (stock JSBSim models are
+        the installed package's, whose version the manifest records)."""
+        from toolkit.aircraft import find_aircraft
+
+        h = hashlib.sha256(Path(self.spec_path).read_bytes())
+        folder = find_aircraft(self._ctx()[0].aircraft).folder
+        if folder is not None:
+            for f in sorted(x for x in folder.rglob("*") if x.is_file() and "__pycache__" not in x.parts):
+                h.update(str(f.relative_to(folder)).encode())
+                h.update(f.read_bytes())
+        return h.hexdigest()
 
     def _trim(self) -> Any:
         spec, _, _, ctx = self._ctx()

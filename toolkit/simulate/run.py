@@ -77,7 +77,7 @@ _NAMED = {name: (idx, TURBULENCE_W20_KT[name]) for name, idx in (("light", 3), (
 _KT = KT  # (severity index, W20 in kt) above
 # The hold switch and the heading reference an aircraft's FCS provides for ``simulate(wings_level=True)``
 # (aircraft_models/trainer/trainer.xml, "Roll Hold").
-WINGS_LEVEL = ("ap/wing-leveler", "ap/heading-ref-rad")
+WINGS_LEVEL = ("ap/wing-leveler", "ap/heading-ref-rad", "ap/yaw-gain")
 
 
 @dataclass(frozen=True)
