@@ -169,3 +169,26 @@ def test_content_digest_follows_the_spec_file(tmp_path: Path) -> None:
     assert plant.content_digest() == first and len(first) == 64
     copy.write_text(Path(SPEC).read_text() + "\n# edited\n")
     assert plant.content_digest() != first
+
+
+@pytest.mark.jsbsim
+def test_the_plants_structure_carries_the_specs_priors(tmp_path: Path) -> None:
+    """A Monte Carlo run is a study run: the structure carries the model's [models.priors] as experiment.identify
+    applies them, and a structure override must know every prior's parameter."""
+    pytest.importorskip("jsbsim")
+    from toolkit.design.study_plant import StudyPlant
+
+    text = Path(SPEC).read_text()
+    line = 'Cmadot = { source = "prediction", rel_std = 0.3 }'
+    text = text.replace(line, line + '\nCmq = { source = "prediction", rel_std = 0.2 }')
+    copy = tmp_path / "trainer.toml"
+    copy.write_text(text)
+    plant = StudyPlant.from_mapping({"type": "study", "spec": str(copy), "model": "longitudinal"}, 0.01)
+    structure = plant._structure(plant._measured_names())
+    assert {"CLq", "CLadot", "Cmadot", "Cmq"} <= set(structure.prior_values(plant._ctx()[3].prediction))
+    lat = text.replace('structure = "lat_gust"', 'structure = "lat_linear"').replace(
+        "priors = {}", 'priors = { by_pdot = { source = "value", value = 0.0, std = 0.01 } }')
+    copy.write_text(lat)
+    with pytest.raises(InputError, match=r"the prior\(s\) by_pdot of model 'lateral'.*not parameters of 'lat_gust'"):
+        StudyPlant.from_mapping({"type": "study", "spec": str(copy), "model": "lateral", "structure": "lat_gust"},
+                                0.01)

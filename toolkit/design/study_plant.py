@@ -34,7 +34,7 @@ import numpy as np
 from toolkit.errors import InputError
 from toolkit.estimation import cramer_rao
 from toolkit.inputs import InputDesign
-from toolkit.spec import OTHER_AXES, STRUCTURE_PARAMETERS, STRUCTURE_SURFACES, STRUCTURES
+from toolkit.spec import OTHER_AXES, STRUCTURE_PARAMETERS, STRUCTURE_SURFACES, STRUCTURES, model_parameters
 
 CRB_STEP = 1e-6  # relative forward-difference step of the OE sensitivities (book Sec. 4.10 default)
 SURFACE_CHANNEL = {"elevator": "de", "aileron": "da", "rudder": "dr"}
@@ -85,6 +85,10 @@ def _study(key: StudyKey) -> tuple[Any, Any, Any, Any]:
                 STRUCTURE_PARAMETERS[key.structure] != STRUCTURE_PARAMETERS[mspec.structure]:
             raise InputError(f"plant.structure '{key.structure}' cannot replace '{mspec.structure}' of model '{model}' "
                              f"in {spec_path}: another axis (surface '{first.surface}')")
+        foreign = [p.name for p in mspec.priors or () if p.name not in model_parameters(key.structure)]
+        if foreign:
+            raise InputError(f"plant.structure '{key.structure}': the prior(s) {', '.join(foreign)} of model '{model}' "
+                             f"in {spec_path} are not parameters of '{key.structure}'")
         mspec = dataclasses.replace(mspec, structure=key.structure)
     if key.other_axes:
         if key.other_axes == "wings_level" and first.surface != "elevator":
@@ -368,7 +372,8 @@ def _structure(key: StudyKey, measured: tuple[str, ...]) -> Any:
     from toolkit.study_structures import STRUCTURES as BUILDERS
 
     spec, mspec, _, ctx = _study(key)
-    return BUILDERS[mspec.structure](ctx.trims[spec.maneuvers[0].condition], spec, measured)
+    # the model's [models.priors] as the study applies them (experiment.identify); None keeps the structure's
+    return BUILDERS[mspec.structure](ctx.trims[spec.maneuvers[0].condition], spec, measured).with_priors(mspec.priors)
 
 
 @functools.lru_cache(maxsize=8)
