@@ -106,9 +106,12 @@ def test_plant_options_are_checked() -> None:
         _plant(structure="lon_gusty")
     with pytest.raises(InputError, match="other_axes 'level' is not one of"):
         _plant(other_axes="level")
-    with pytest.raises(InputError, match=r"'lat_gust' cannot replace 'lon_nonlinear'.*surface 'elevator'"):
+    # the overrides are checked by the spec's own rules, on the overridden document
+    with pytest.raises(InputError, match=r"(?s)plant overrides \(structure = 'lat_gust'.*maneuver 'elevator_3211' "
+                                         r"moves the elevator; a lat_gust model takes maneuvers on: aileron, rudder"):
         _plant(structure="lat_gust")
-    with pytest.raises(InputError, match="'wings_level' holds the aileron and the rudder; model 'lateral'"):
+    with pytest.raises(InputError, match="other_axes = 'wings_level' holds the aileron and the rudder; maneuver "
+                                         "'aileron_doublet' moves the aileron"):
         _plant(model="lateral", other_axes="wings_level")
 
 
@@ -189,6 +192,6 @@ def test_the_plants_structure_carries_the_specs_priors(tmp_path: Path) -> None:
     lat = text.replace('structure = "lat_gust"', 'structure = "lat_linear"').replace(
         "priors = {}", 'priors = { by_pdot = { source = "value", value = 0.0, std = 0.01 } }')
     copy.write_text(lat)
-    with pytest.raises(InputError, match=r"the prior\(s\) by_pdot of model 'lateral'.*not parameters of 'lat_gust'"):
+    with pytest.raises(InputError, match=r"prior on 'by_pdot': not a parameter of a lat_gust model"):
         StudyPlant.from_mapping({"type": "study", "spec": str(copy), "model": "lateral", "structure": "lat_gust"},
                                 0.01)

@@ -34,7 +34,7 @@ import numpy as np
 from toolkit.errors import InputError
 from toolkit.estimation import cramer_rao
 from toolkit.inputs import InputDesign
-from toolkit.spec import OTHER_AXES, STRUCTURE_PARAMETERS, STRUCTURE_SURFACES, STRUCTURES, model_parameters
+from toolkit.spec import OTHER_AXES, STRUCTURES
 
 CRB_STEP = 1e-6  # relative forward-difference step of the OE sensitivities (book Sec. 4.10 default)
 SURFACE_CHANNEL = {"elevator": "de", "aileron": "da", "rudder": "dr"}
@@ -61,14 +61,41 @@ class StudyKey:
     other_axes: str | None = None
 
 
+def _load(key: StudyKey) -> Any:
+    """The study spec with the plant's structure and other_axes overrides written into its document, then validated
+    by the spec's own rules (surfaces of the model's maneuvers, its priors and primary parameters, other_axes)."""
+    from toolkit.errors import SpecError
+    from toolkit.spec import load_study_spec, validate_text
+
+    if not (key.structure or key.other_axes):
+        return load_study_spec(key.spec_path)
+    import tomlkit
+
+    load_study_spec(key.spec_path)  # the file as it stands first: its own errors name its own lines
+    doc = tomlkit.parse(Path(key.spec_path).read_text(encoding="utf-8"))
+    models = [m for m in doc.get("models", []) if m.get("name") == key.model]
+    if not models:
+        raise InputError(f"{key.spec_path}: no [[models]] named '{key.model}'")
+    if key.structure:
+        models[0]["structure"] = key.structure
+    if key.other_axes:
+        for m in doc.get("maneuvers", []):
+            if m.get("name") in models[0].get("maneuvers", []):
+                m["other_axes"] = key.other_axes
+    try:
+        return validate_text(tomlkit.dumps(doc), key.spec_path)
+    except SpecError as exc:
+        raise InputError(f"plant overrides (structure = {key.structure!r}, other_axes = {key.other_axes!r}) do not fit "
+                         f"the study: {exc}") from None
+
+
 @functools.lru_cache(maxsize=4)
 def _study(key: StudyKey) -> tuple[Any, Any, Any, Any]:
     """(spec with one placeholder maneuver, model spec, its first estimation maneuver, StudyContext), per process."""
     from toolkit import experiment as ex
-    from toolkit.spec import load_study_spec
 
     spec_path, model = key.spec_path, key.model
-    spec = load_study_spec(spec_path)
+    spec = _load(key)
     if key.rate_hz:
         spec = dataclasses.replace(spec, sensor_rate_hz=float(key.rate_hz))
     if key.turbulence:
@@ -80,21 +107,6 @@ def _study(key: StudyKey) -> tuple[Any, Any, Any, Any]:
     first = next((spec.maneuver(n) for n in mspec.maneuvers if spec.maneuver(n).use == "estimation"), None)
     if first is None:
         raise InputError(f"{spec_path}: model '{model}' has no estimation maneuver to take the surface from")
-    if key.structure and key.structure != mspec.structure:
-        if first.surface not in STRUCTURE_SURFACES[key.structure] or \
-                STRUCTURE_PARAMETERS[key.structure] != STRUCTURE_PARAMETERS[mspec.structure]:
-            raise InputError(f"plant.structure '{key.structure}' cannot replace '{mspec.structure}' of model '{model}' "
-                             f"in {spec_path}: another axis (surface '{first.surface}')")
-        foreign = [p.name for p in mspec.priors or () if p.name not in model_parameters(key.structure)]
-        if foreign:
-            raise InputError(f"plant.structure '{key.structure}': the prior(s) {', '.join(foreign)} of model '{model}' "
-                             f"in {spec_path} are not parameters of '{key.structure}'")
-        mspec = dataclasses.replace(mspec, structure=key.structure)
-    if key.other_axes:
-        if key.other_axes == "wings_level" and first.surface != "elevator":
-            raise InputError(f"plant.other_axes 'wings_level' holds the aileron and the rudder; model '{model}' in "
-                             f"{spec_path} is flown on the {first.surface}")
-        first = dataclasses.replace(first, other_axes=key.other_axes)
     base = dataclasses.replace(first, name="mc", repeats=1, alternate_polarity=False, use="estimation")
     one = dataclasses.replace(spec, maneuvers=(base,), models=(dataclasses.replace(mspec, maneuvers=("mc",)),))
     return one, mspec, base, ex.prepare(one)

@@ -35,6 +35,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -44,6 +45,9 @@ from toolkit.estimation.problem import Problem
 from toolkit.estimation.result import EstimationResult, make_result
 from toolkit.estimation.riccati import discretise, linearise
 from toolkit.estimation.simulate import filter_pass
+
+if TYPE_CHECKING:  # fem imports this module when it runs the exact pass
+    from toolkit.estimation.fem import FEMOptions
 
 # Converged when max_j |Δ_j| / σ_j of the last accepted step is below this: 1 % of a standard deviation moves no
 # Monte Carlo mean by a visible amount (the acceptance tests ask for biases below 0.3 σ).
@@ -230,7 +234,7 @@ def start_sigma(problem: Problem, first: EstimationResult, linearisation_step: f
     return np.sqrt(np.maximum(R - explained, START_G_FLOOR**2 * R))
 
 
-def exact_pass(problem: Problem, opt: object, first: EstimationResult,
+def exact_pass(problem: Problem, opt: FEMOptions, first: EstimationResult,
                progress: Callable[[int, float], None] | None = None) -> EstimationResult:
     """Refine ``first`` (a textbook filter-error result) by the exact likelihood with G estimated.
 
@@ -238,8 +242,8 @@ def exact_pass(problem: Problem, opt: object, first: EstimationResult,
     ``EXACT_MAX_ITERATIONS``). The result's iterations and history continue ``first``'s; its cost and history_cost
     are det of the full residual covariance (the textbook pass's entries: det of its diagonal R̂).
     """
-    step, dx = opt.step, opt.linearisation_step  # type: ignore[attr-defined]
-    max_it, max_halvings = EXACT_MAX_ITERATIONS, opt.max_halvings  # type: ignore[attr-defined]
+    step, dx = opt.step, opt.linearisation_step
+    max_it, max_halvings = EXACT_MAX_ITERATIONS, opt.max_halvings
     fe = ExactFilterError(problem, step, dx)
     idx = fe.idx
     base = np.asarray(first.values, float).copy()
@@ -297,7 +301,7 @@ def exact_pass(problem: Problem, opt: object, first: EstimationResult,
         info = 0.5 * (info + info.T)
     R = np.mean(np.concatenate(ev.E, axis=0) ** 2, axis=0)
     nidx = problem.noise_index
-    settings = {**asdict(opt), "measurement_noise_std": dict(  # type: ignore[call-overload]
+    settings = {**asdict(opt), "measurement_noise_std": dict(
         zip(problem.model.outputs, (float(s) for s in sigma), strict=True)),
         "innovation_covariance": [b.tolist() for b in ev.B], "negative_log_likelihood": float(ev.cost)}
     return make_result(problem, "fem", values, info, cost=ev.det, iterations=first.iterations + it,
