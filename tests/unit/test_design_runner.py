@@ -98,6 +98,35 @@ def test_kill_and_resume_recomputes_nothing_finished(tmp_path: Path) -> None:
     assert json.dumps(_table(resumed)) == json.dumps(_table(clean))
 
 
+def test_workers_end_with_a_study_killed_alone(tmp_path: Path) -> None:
+    """SIGKILL to the study's own pid (not its group, as the out-of-memory killer does it): its pool workers, their
+    forkserver and the resource tracker end too (they used to keep running, holding each other's pipes open)."""
+    proc = subprocess.Popen([sys.executable, "-c", KILL_SCRIPT.replace('"sleep_s": 0.25', '"sleep_s": 1.0'),
+                             str(tmp_path)], cwd=ROOT, start_new_session=True)
+    runs = tmp_path / "runs"
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and not list(runs.glob("*.json")):
+        time.sleep(0.05)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=10)
+    left = True
+    deadline = time.monotonic() + ORPHAN_GRACE_S
+    while left and time.monotonic() < deadline:
+        try:
+            os.killpg(proc.pid, 0)  # anything left of the study's process group?
+            time.sleep(0.1)
+        except ProcessLookupError:
+            left = False
+    if left:
+        os.killpg(proc.pid, signal.SIGKILL)
+    assert not left, f"processes of the killed study still ran {ORPHAN_GRACE_S} s later"
+
+
+# Time the workers get to notice their parent's death: the watch thread wakes at once (a closed pipe), a worker in
+# the middle of a 1 s task ends with it; the resource tracker then cleans up and exits. Measured: under 1 s.
+ORPHAN_GRACE_S = 15.0
+
+
 def test_same_runs_on_a_local_dask_cluster(tmp_path: Path) -> None:
     distributed = pytest.importorskip("distributed")
     local = run_all(noise_statistics, _specs(6), tmp_path / "local", MASTER, workers=2, progress=False)

@@ -4,7 +4,8 @@
   ``numpy.random.SeedSequence(master_seed, spawn_key=(seed_index,))``: it depends on the master seed and the
   run's seed index only, never on the worker count, the completion order or on which runs were resumed.
 - Runs execute in local worker processes (``concurrent.futures.ProcessPoolExecutor``, forkserver start) or,
-  given a scheduler address, on a Dask distributed cluster; ``workers=0`` runs them in this process.
+  given a scheduler address, on a Dask distributed cluster; ``workers=0`` runs them in this process. A local
+  worker ends when the study process dies, however it dies (``_exit_with_parent``).
 - Every finished run is written at once to ``<run_dir>/runs/<key>.json`` (atomically, by the coordinating
   process); a restarted study loads those files and computes only the missing runs. Results are always
   returned as loaded back from the JSON files, so a resumed study gives bit-identical numbers.
@@ -17,6 +18,7 @@ import multiprocessing
 import os
 import re
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -103,6 +105,21 @@ def _load(path: Path, spec: RunSpec, master_seed: int) -> dict[str, Any] | None:
     return rec
 
 
+def _exit_with_parent() -> None:
+    """Pool initializer: end this worker when the study process that started the pool dies. Killed on its own
+    (SIGKILL to its pid, the out-of-memory killer), a study left its forkserver workers and their forkserver
+    running for good: they hold each other's pipes open, so no end-of-file ever reaches a worker."""
+    parent = multiprocessing.parent_process()
+    if parent is None:  # pragma: no cover - a pool worker always has one
+        return
+
+    def watch() -> None:
+        parent.join()  # returns when the parent's sentinel closes, i.e. the parent has exited
+        os._exit(0)
+
+    threading.Thread(target=watch, name="toolkit-parent-watch", daemon=True).start()
+
+
 def _iter_local(task: Task, todo: Sequence[RunSpec], master_seed: int,
                 workers: int) -> Iterator[tuple[RunSpec, Any, BaseException | None]]:
     if workers <= 0:
@@ -115,7 +132,7 @@ def _iter_local(task: Task, todo: Sequence[RunSpec], master_seed: int,
     for var in _BLAS_THREADS:  # inherited by the forkserver and its workers: parallelism is across runs
         os.environ.setdefault(var, "1")
     ctx = multiprocessing.get_context("forkserver")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_exit_with_parent) as pool:
         pending: dict[Future, RunSpec] = {
             pool.submit(_execute, task, s.params, master_seed, s.seed_index): s for s in todo
         }
