@@ -49,6 +49,7 @@ from typing import Any
 
 import numpy as np
 
+from toolkit import milspec
 from toolkit.errors import InputError
 from toolkit.estimation import Model, pack, unpack
 from toolkit.spec import StudySpec, turbulence_w20_mps
@@ -76,24 +77,23 @@ X0_SAMPLES = 5
 
 
 def scale_lengths(height_m: float) -> tuple[float, float]:
-    """Dryden scale lengths (Lu, Lw) [m] of JSBSim's Milspec turbulence below 1000 ft: MIL-F-8785C, Sect. 3.7.2.3
-    and Fig. 10 (Lw = h, Lu = h/(0.177 + 0.000823 h)^1.2, h in ft, clipped at 10 ft; FGWinds.cpp). JSBSim takes the
-    height above sea level. Above 1000 ft the structure does not apply (``gust_noise``)."""
-    h = max(height_m / FT, 10.0)
-    return h / (0.177 + 0.000823 * h) ** 1.2 * FT, h * FT
+    """Dryden scale lengths (Lu, Lw) [m] of JSBSim's Milspec turbulence below 1000 ft (``toolkit.milspec``, the
+    forms of FGWinds.cpp). JSBSim takes the height above sea level. Above 1000 ft the structure does not apply
+    (``gust_noise``)."""
+    return milspec.low_altitude_scale_lengths(height_m)
 
 
 def gust_noise(spec: StudySpec, height_m: float, V: float, b_m: float) -> dict[str, float]:
     """White-noise intensities F [unit/√s] of JSBSim's Milspec gust states below 1000 ft for the spec's turbulence:
-    σu = σv = σw/(0.177 + 0.000823 h)^0.4, σw = 0.1·W20 (MIL-F-8785C, Sect. 3.7.2.3, Fig. 11; h in ft),
-    σp = 1.9 σw/√(Lw b) (Yeager 1998, Eq. 8); F = σ·√(2/τ) of a first-order process with time constant τ
-    (τu = Lu/V, τv = Lu/(2V), τw = Lw/(2V), τp = Lp/V: FGWinds.cpp, Yeager 1998 Eqs. 30-33)."""
+    σu = σv, σw of MIL-F-8785C (``toolkit.milspec``), σp = 1.9 σw/√(Lw b) (Yeager 1998, Eq. 8); F = σ·√(2/τ) of a
+    first-order process with time constant τ (τu = Lu/V, τv = Lu/(2V), τw = Lw/(2V), τp = Lp/V: FGWinds.cpp,
+    Yeager 1998 Eqs. 30-33)."""
     h_ft = height_m / FT
-    if h_ft > 1000.0:
+    if h_ft > milspec.LOW_ALTITUDE_FT:
         raise InputError(f"structure 'lon_gust' knows the low-altitude turbulence only (h ≤ 1000 ft), the trim is at "
                          f"{h_ft:.0f} ft: use 'lon_nonlinear'")
-    sw = 0.1 * turbulence_w20_mps(spec.turbulence_level, spec.windspeed_20ft_mps)
-    su = sw / (0.177 + 0.000823 * max(h_ft, 10.0)) ** 0.4
+    su, sw = milspec.low_altitude_sigmas(height_m, turbulence_w20_mps(spec.turbulence_level,
+                                                                       spec.windspeed_20ft_mps))
     lu, lw = scale_lengths(height_m)
     lp = roll_gust_time_constant(b_m, height_m, 1.0)
     sp = 1.9 * sw / math.sqrt(lw * b_m)

@@ -21,20 +21,19 @@ import math
 import numpy as np
 from scipy.linalg import expm, solve_discrete_lyapunov
 
+from toolkit import milspec
 from toolkit.errors import InputError
 from toolkit.units import FT
 
 
 def low_altitude_dryden(h_m: float, w20_mps: float) -> dict[str, float]:
-    """σu = σv, σw [m/s] and Lu = Lv, Lw [m] of MIL-F-8785C at altitude h (clipped to 10–1000 ft)."""
-    h_ft = float(np.clip(h_m / FT, 10.0, 1000.0))
-    if h_m / FT > 1000.0 + 1e-9:
+    """σu = σv, σw [m/s] and Lu = Lv, Lw [m] of MIL-F-8785C at altitude h (``toolkit.milspec``; h ≤ 1000 ft)."""
+    if h_m / FT > milspec.LOW_ALTITUDE_FT + 1e-9:
         raise InputError(f"numpy Dryden turbulence implements the low-altitude model only (h ≤ 1000 ft), "
                          f"got {h_m / FT:.0f} ft: use the JSBSim 'milspec' model above")
-    k = 0.177 + 0.000823 * h_ft
-    sw = 0.1 * w20_mps
-    return {"sigma_u": sw / k**0.4, "sigma_v": sw / k**0.4, "sigma_w": sw,
-            "L_u": h_ft / k**1.2 * FT, "L_v": h_ft / k**1.2 * FT, "L_w": h_ft * FT}
+    su, sw = milspec.low_altitude_sigmas(h_m, w20_mps)
+    lu, lw = milspec.low_altitude_scale_lengths(h_m)
+    return {"sigma_u": su, "sigma_v": su, "sigma_w": sw, "L_u": lu, "L_v": lu, "L_w": lw}
 
 
 def _discrete(A: np.ndarray, B: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
