@@ -42,8 +42,11 @@ STUDY = {
     "record_s": 30.0, "dt_s": 0.02, "reference_peak_deg": 3.0, "methods": ["fem"], "seed": 99,
 }
 
+# lon_nonlinear with the other axes free, as the figures of the earlier benches (the numba kernel covers it); the
+# study itself identifies lon_gust with the wings held
 _TRAINER_PLANT = {"type": "study", "spec": str(project_root() / "maneuvers" / "trainer.toml"),
-                  "model": "longitudinal", "turbulence": "moderate", **FAST_FLIGHT}
+                  "model": "longitudinal", "turbulence": "moderate", "structure": "lon_nonlinear",
+                  "other_axes": "free", **FAST_FLIGHT}
 TRAINER = {
     "plant": _TRAINER_PLANT,
     "designs": [{"name": "3211", "kind": "3211"}],

@@ -50,6 +50,11 @@ PLAUSIBLE_FACTOR = 5.0
 # Taken from the simulator when the suite does not measure them: thrust is a known input of the rehearsal (the
 # aerodynamic truth excludes propulsion; jsbsim.md section 6). Nothing else ever comes from the true record.
 KNOWN_INPUTS = ("thrust",)
+# Angles a sensor reports modulo 2π (the heading, 0-360°; JSBSim's psi-rad too): unwrapped before a model takes them.
+# A model input is interpolated between samples (RK4's ½(u_k + u_k+1)); a heading held at north whose noise
+# crosses 0 jumped between 0 and 2π (13 times in the trainer's 3-2-1-1 record), and the midpoint π turned the
+# north gust round for half a step in lon_gust's gust rotation. The log ingest unwraps ATT.Yaw the same way.
+CIRCULAR = ("psi",)
 # Start value of every free process-noise entry F_<state> (state units/√s): small, so that the filter error starts
 # next to the output-error solution and raises F as far as the data ask. From 0.05 the first Gauss-Newton steps of
 # the trainer's filter error went 50 % astray (lateral, no turbulence: Lp −54 % in one step, then "no improvement
@@ -138,6 +143,8 @@ class Structure:
 def _pick(record: Any, name: str) -> np.ndarray:
     """A channel from the measured record, else derived (rates' derivatives), else the simulator's own."""
     meas: TimeHistory = record.aligned if record.aligned is not None else record.measured
+    if name in CIRCULAR and name in meas:
+        return np.unwrap(meas[name])
     if name in meas:
         return meas[name]
     if name in ("pdot", "qdot", "rdot") and name[0] in meas:

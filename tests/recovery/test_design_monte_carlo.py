@@ -61,9 +61,9 @@ def test_trainer_moderate_turbulence_acceptance_4(tmp_path: Path) -> None:
 
 
 @pytest.mark.xfail(strict=True, reason="issue 4 line 4 open: lon_gust, wings and heading held, exact likelihood, "
-                   "100 runs (1140 s): FE 100 converged, bias 0.25/-0.72/-0.35/0.30 sigma_emp, sigma/CRB "
-                   "1.59/1.93/1.97/1.90 for CLalpha, Cmalpha, Cmq, Cmde (docs/study.md, Longitudinal model in "
-                   "turbulence, items 10-12)")
+                   "heading unwrapped, fti sensors, 100 runs (1304 s): FE 97 converged, bias 0.28/-1.05/-1.46/-0.64 "
+                   "sigma_emp, sigma/CRB 1.53/1.40/1.76/1.46 for CLalpha, Cmalpha, Cmq, Cmde (docs/study.md, "
+                   "Longitudinal model in turbulence, items 10-14)")
 def test_trainer_moderate_turbulence_lon_gust_acceptance_4(tmp_path: Path) -> None:
     """The same with the longitudinal model that carries JSBSim's gusts (``lon_gust``) and the wings held level."""
     pytest.importorskip("jsbsim")

@@ -5,9 +5,9 @@ The trainer study (maneuvers/trainer.toml: fti sensor suite at 100 Hz, light tur
 (seed 1). Every measured record is exported as a DataFlash log with every message at the record's 100 Hz,
 ingested with the trainer's servo calibration, time-aligned like the direct record (study_stages.align with
 the suite's known delays, as toolkit.experiment.fly does) and estimated again on the same code path
-(toolkit.experiment.identify): the longitudinal model (lon_nonlinear, elevator 3-2-1-1 and doublet) and the
-lateral-directional model (lat_linear, aileron and rudder doublets; derivatives, output biases and the process
-noise F_p, F_r are all free).
+(toolkit.experiment.identify): the longitudinal model (lon_gust, elevator 3-2-1-1 and doublet flown with the
+wings held) and the lateral-directional model (lat_gust, aileron and rudder doublets; derivatives, output biases
+and the process noise are all free).
 
 Log set-up: every message at 100 Hz. IMU, ATT and XKF1/XKF2 once per main loop at SCHED_LOOP_RATE = 100
 (LOG_BITMASK IMU + ATTITUDE_FULLRATE) is what an ArduPlane writes; the inputs (RCOU/AETR, 25 Hz in ArduPlane
@@ -17,10 +17,12 @@ path's resolution, not the logging rates (those are measured in docs/logs.md: te
 differs from the direct record is then only the sensor-channel quantization (0.01° attitude, XKF2 wind
 0.01 m/s inside β, float32).
 
-Measured largest |Δθ|/σ (σ: Cramér-Rao bound of the direct run), seeds 1, 2, 3: longitudinal 0.038, 0.024,
-1.47; lateral 0.071, 0.056, 0.016. Seed 3 longitudinal is the estimator's conditioning on that flight, not the
-log path: ±0.005° uniform noise on the direct record's angles, no log involved, moves it by 1.85σ (seed 1:
-0.02σ; `python -m benchmarks.bench_ingest --sensitivity 3`), hence the test's seed 1.
+Measured largest |Δθ|/σ (σ: Cramér-Rao bound of the direct run), seeds 1, 2, 3, with lon_nonlinear: longitudinal
+0.038, 0.024, 1.47; lateral 0.071, 0.056, 0.016. With lon_gust, seed 1: longitudinal 0.05 (before the heading was
+unwrapped in the direct record, 1.46: the log's ingest unwrapped ATT.Yaw, the direct record jumped 0 ↔ 2π).
+Seed 3 longitudinal (lon_nonlinear) is the estimator's conditioning on that flight, not the log path: ±0.005°
+uniform noise on the direct record's angles, no log involved, moves it by 1.85σ (seed 1: 0.02σ;
+`python -m benchmarks.bench_ingest --sensitivity 3`), hence the test's seed 1.
 
 With surfaces from RCOU (whole µs, 0.04°/µs) the input quantization acts as extra process noise: largest
 |Δθ|/σ 1.07 (CLde) longitudinal and 0.54 (F_p) lateral on seed 1. That is reported, not asserted here

@@ -77,7 +77,8 @@ def test_nonlinear_fe_with_compiled_passes_gives_the_numpy_estimates() -> None:
 
     spec = str(Path(__file__).resolve().parents[2] / "maneuvers" / "trainer.toml")
     plant = StudyPlant.from_mapping({"type": "study", "spec": spec, "model": "longitudinal", "integration_hz": 1000,
-                                     "integrators": {"rate/rotational": "ab2"}, "kernel": "numba"}, 0.01)
+                                     "integrators": {"rate/rotational": "ab2"}, "kernel": "numba",
+                                     "structure": "lon_nonlinear", "other_axes": "free"}, 0.01)
     u = np.zeros((1001, 1))
     u[100:125, 0], u[125:150, 0] = math.radians(3.0), -math.radians(3.0)
     fast = plant.run(u, run_seed(11, 0), ("fem",))["fem"]

@@ -120,14 +120,28 @@ def test_structure_and_other_axes_overrides() -> None:
     """The comparison varies the study's structure and the maneuver's other_axes without a copy of the spec: the
     rest of the spec (conditions, sensors, the model and maneuver entries) is the study's own."""
     pytest.importorskip("jsbsim")
-    base, over = _plant(), _plant(structure="lon_gust", other_axes="wings_level")
+    base, over = _plant(), _plant(structure="lon_nonlinear", other_axes="free")
     (spec0, m0, man0, _), (spec1, m1, man1, _) = base._ctx(), over._ctx()
-    assert (m0.structure, man0.other_axes) == ("lon_nonlinear", "free")  # the shipped trainer spec
-    assert (m1.structure, man1.other_axes) == ("lon_gust", "wings_level")
+    assert (m0.structure, man0.other_axes) == ("lon_gust", "wings_level")  # the shipped trainer spec
+    assert (m1.structure, man1.other_axes) == ("lon_nonlinear", "free")
     assert dataclasses.replace(m1, structure=m0.structure) == m0
     assert dataclasses.replace(man1, other_axes=man0.other_axes) == man0
     assert spec1.sensor_suite == spec0.sensor_suite and spec1.conditions == spec0.conditions
-    assert "zq" in over._structure(over._measured_names()).model.states
+    assert "zq" in base._structure(base._measured_names()).model.states
+    assert "zq" not in over._structure(over._measured_names()).model.states
+
+
+def test_sensor_suite_override() -> None:
+    """The comparison can fly the study with another sensor suite (e.g. fti_white: the estimator's own measurement
+    model); the key is the suite's name, checked by the spec's own rule with the spec file's line."""
+    pytest.importorskip("jsbsim")
+    assert _plant()._ctx()[0].sensor_suite == "fti"
+    over = _plant(sensors="fti_white")
+    assert over._ctx()[0].sensor_suite == "fti_white" and over.key != _plant().key
+    with pytest.raises(InputError, match=r"trainer.toml:\d+: 'sensors.suite' = 'fti_whyte' is not allowed"):
+        _plant(sensors="fti_whyte")
+    with pytest.raises(InputError, match=r"plant\.sensors must be the name of a sensor suite"):
+        _plant(sensors=3)
 
 
 @pytest.mark.jsbsim
@@ -138,7 +152,7 @@ def test_linearised_estimator_runs_and_says_so() -> None:
     from toolkit.design.runner import run_seed
 
     plant = _plant(turbulence="light", estimator="linearised", integration_hz=500,
-                   integrators={"rate/rotational": "ab2"})
+                   integrators={"rate/rotational": "ab2"}, structure="lon_nonlinear", other_axes="free")
     names = plant.parameter_names()
     assert {"CLalpha", "Cmalpha", "Cmq", "Cmde"} <= set(names)
     assert not {"CLadot", "Cmadot", "CDalpha2"} & set(names)

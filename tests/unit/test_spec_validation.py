@@ -76,15 +76,19 @@ def test_choice_error_lists_allowed_values() -> None:
 
 def test_other_axes_and_lon_gust() -> None:
     """The maneuver's other_axes (issue 4: the roll hold during pitch inputs) and the lon_gust structure."""
-    text, line = _edit(TRAINER.read_text(), 'use = "estimation"', 'use = "estimation"\nother_axes = "held"')
-    with pytest.raises(SpecError, match=rf":{line + 1}: 'maneuvers\[0\].other_axes' = 'held' is not allowed; "
+    text, line = _edit(TRAINER.read_text(), 'other_axes = "wings_level"', 'other_axes = "held"')
+    with pytest.raises(SpecError, match=rf":{line}: 'maneuvers\[0\].other_axes' = 'held' is not allowed; "
                                          r"allowed values: free, wings_level"):
         validate_text(text, TRAINER)
-    text, _ = _edit(TRAINER.read_text(), 'use = "estimation"', 'use = "estimation"\nother_axes = "wings_level"')
-    text = text.replace('structure = "lon_nonlinear"', 'structure = "lon_gust"')
-    spec = validate_text(text, TRAINER)
-    assert spec.maneuvers[0].other_axes == "wings_level" and spec.maneuvers[1].other_axes == "free"
+    # the shipped spec flies its elevator maneuvers with the wings held and identifies lon_gust; the default is free
+    spec = validate_text(TRAINER.read_text(), TRAINER)
+    assert [m.other_axes for m in spec.maneuvers if m.surface == "elevator"] == ["wings_level"] * 3
     assert spec.models[0].structure == "lon_gust"
+    text, _ = _edit(TRAINER.read_text(), 'other_axes = "wings_level"', "")
+    text = text.replace('structure = "lon_gust"', 'structure = "lon_nonlinear"')
+    spec = validate_text(text, TRAINER)
+    assert spec.maneuvers[0].other_axes == "free" and spec.maneuvers[1].other_axes == "wings_level"
+    assert spec.models[0].structure == "lon_nonlinear"
     # the hold moves aileron and rudder: on an aileron maneuver it would fight the input
     text, line = _edit(TRAINER.read_text(), 'surface = "aileron"', 'surface = "aileron"\nother_axes = "wings_level"')
     with pytest.raises(SpecError, match=rf":{line + 1}: other_axes = 'wings_level' holds the aileron and the rudder; "
@@ -142,8 +146,7 @@ def test_shipped_specs_state_the_structure_default_priors() -> None:
 
     for name in ("trainer", "c172p"):
         spec = load_study_spec(ROOT / "maneuvers" / f"{name}.toml")
-        by = {m.structure: m for m in spec.models}
-        lon = by["lon_nonlinear"].priors
+        lon = next(m for m in spec.models if m.name == "longitudinal").priors  # lon_gust (trainer), lon_nonlinear
         assert lon is not None and tuple(p.name for p in lon) == LON_PRIORS
         assert all(p.source == "prediction" and p.rel_std == PRIOR_REL_STD and p.std is None for p in lon)
         assert next(m for m in spec.models if m.name == "lateral").priors == ()
@@ -178,7 +181,7 @@ def test_prior_errors_name_the_parameter_and_the_line() -> None:
     with pytest.raises(SpecError) as info:
         validate_text(text, "maneuvers/bad.toml")
     msg = str(info.value)
-    assert (f"maneuvers/bad.toml:{l_name}: prior on 'Cmadott': not a parameter of a lon_nonlinear model "
+    assert (f"maneuvers/bad.toml:{l_name}: prior on 'Cmadott': not a parameter of a lon_gust model "
             "(did you mean 'Cmadot'?); allowed values: CD0,") in msg
     assert f"maneuvers/bad.toml:{l_both}: 'models[0].priors.CLadot' needs exactly one of 'std'" in msg
     assert f"maneuvers/bad.toml:{l_range}: 'models[0].priors.CLq.std' = -1.0 is out of range; allowed: 0 < x" in msg

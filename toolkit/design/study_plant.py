@@ -59,15 +59,17 @@ class StudyKey:
     turbulence: str | None = None
     structure: str | None = None
     other_axes: str | None = None
+    sensors: str | None = None
 
 
 def _load(key: StudyKey) -> Any:
-    """The study spec with the plant's structure and other_axes overrides written into its document, then validated
-    by the spec's own rules (surfaces of the model's maneuvers, its priors and primary parameters, other_axes)."""
+    """The study spec with the plant's structure, other_axes and sensor-suite overrides written into its document,
+    then validated by the spec's own rules (surfaces of the model's maneuvers, its priors and primary parameters,
+    other_axes, the suite's name)."""
     from toolkit.errors import SpecError
     from toolkit.spec import load_study_spec, validate_text
 
-    if not (key.structure or key.other_axes):
+    if not (key.structure or key.other_axes or key.sensors):
         return load_study_spec(key.spec_path)
     import tomlkit
 
@@ -82,11 +84,13 @@ def _load(key: StudyKey) -> Any:
         for m in doc.get("maneuvers", []):
             if m.get("name") in models[0].get("maneuvers", []):
                 m["other_axes"] = key.other_axes
+    if key.sensors:
+        doc.setdefault("sensors", tomlkit.table())["suite"] = key.sensors
     try:
         return validate_text(tomlkit.dumps(doc), key.spec_path)
     except SpecError as exc:
-        raise InputError(f"plant overrides (structure = {key.structure!r}, other_axes = {key.other_axes!r}) do not fit "
-                         f"the study: {exc}") from None
+        raise InputError(f"plant overrides (structure = {key.structure!r}, other_axes = {key.other_axes!r}, "
+                         f"sensors = {key.sensors!r}) do not fit the study: {exc}") from None
 
 
 @functools.lru_cache(maxsize=4)
@@ -123,6 +127,7 @@ class StudyPlant:
     turbulence: str | None = None  # override of the study's turbulence level (none, light, moderate, severe)
     structure: str | None = None  # override of the model's structure (same axis: lon_nonlinear | lon_gust, ...)
     other_axes: str | None = None  # override of the maneuver's other_axes (free | wings_level)
+    sensors: str | None = None  # override of the study's sensor suite (a name in toolkit/sensors/suites)
     linear: bool = False
     integration_hz: float | None = None  # JSBSim rate of the Monte Carlo flights (None: the study's)
     integrators: tuple[tuple[str, str], ...] = ()  # JSBSim integrators ((kind, method), ...)
@@ -156,6 +161,9 @@ class StudyPlant:
         other_axes = s.pop("other_axes", None)
         if other_axes is not None and other_axes not in OTHER_AXES:
             raise InputError(f"plant.other_axes '{other_axes}' is not one of {', '.join(OTHER_AXES)}")
+        sensors = s.pop("sensors", None)
+        if sensors is not None and not isinstance(sensors, str):
+            raise InputError(f"plant.sensors must be the name of a sensor suite, got {sensors!r}")
         integ = s.pop("integration_hz", None)
         if integ is not None and not (isinstance(integ, int | float) and integ > 0):
             raise InputError(f"plant.integration_hz must be a positive number, got {integ!r}")
@@ -182,10 +190,10 @@ class StudyPlant:
             raise InputError(f"plant.kernel '{kernel}' is not one of {', '.join(KERNELS)}")
         if s:
             raise InputError(f"plant: unknown key(s) {', '.join(sorted(s))} for type 'study' "
-                             f"(spec, model, rate_hz, turbulence, structure, other_axes, integration_hz, integrators, "
-                             f"estimator, held, oem_start, oem_start_factor, oem_iterations, kernel)")
+                             f"(spec, model, rate_hz, turbulence, structure, other_axes, sensors, integration_hz, "
+                             f"integrators, estimator, held, oem_start, oem_start_factor, oem_iterations, kernel)")
         plant = cls(str(p), model, float(dt), None if rate is None else float(rate), turb, structure, other_axes,
-                    integration_hz=None if integ is None else float(integ),
+                    sensors, integration_hz=None if integ is None else float(integ),
                     integrators=tuple(sorted((str(k), str(v)) for k, v in integrators.items())),
                     estimator=estimator, held=held, oem_start=oem_start, oem_start_factor=float(factor),
                     oem_iterations=its, kernel=kernel)
@@ -219,7 +227,8 @@ class StudyPlant:
 
     @property
     def key(self) -> StudyKey:
-        return StudyKey(self.spec_path, self.model, self.rate_hz, self.turbulence, self.structure, self.other_axes)
+        return StudyKey(self.spec_path, self.model, self.rate_hz, self.turbulence, self.structure, self.other_axes,
+                        self.sensors)
 
     def _ctx(self) -> tuple[Any, Any, Any, Any]:
         return _study(self.key)

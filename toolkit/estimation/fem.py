@@ -84,6 +84,33 @@ class FilterError:
         rows[np.arange(idx.size), idx] += d
         return rows, d
 
+    def _one_sided(self, values: np.ndarray, RI: np.ndarray, d: np.ndarray, Kc: list[np.ndarray],
+                   Cc: list[np.ndarray], Yp: list[np.ndarray]) -> tuple:
+        """Forward differences whose perturbed filter diverged (a point next to the stability edge of the gain) are
+        taken backwards instead; a parameter whose filter diverges both ways is a ConvergenceError naming it (it
+        used to reach the eigen-solver of the next step as NaN: "Eigenvalues did not converge")."""
+        ok = np.ones(d.size, bool)
+        for k in range(len(Yp)):
+            ok &= np.all(np.isfinite(Yp[k]), axis=(1, 2)) & np.all(np.isfinite(Kc[k]), axis=(1, 2))
+        if ok.all():
+            return d, Kc, Cc, Yp
+        bad = np.flatnonzero(~ok)
+        d = d.copy()
+        d[bad] = -d[bad]
+        rows = np.repeat(values[None, :], bad.size, axis=0)
+        rows[np.arange(bad.size), self.p.free_index[bad]] += d[bad]
+        KC = [self.gains(rows, RI, k) for k in range(len(self.p.maneuvers))]
+        Yb = self.outputs(rows, [kc[0] for kc in KC])
+        Kc, Cc, Yp = [x.copy() for x in Kc], [x.copy() for x in Cc], [x.copy() for x in Yp]
+        for k in range(len(Yp)):
+            Kc[k][bad], Cc[k][bad], Yp[k][bad] = KC[k][0], KC[k][1], Yb[k]
+        still = [self.p.free_names[j] for i, j in enumerate(bad)
+                 if not all(np.all(np.isfinite(Yb[k][i])) for k in range(len(Yb)))]
+        if still:
+            raise ConvergenceError(f"filter error: the filter diverges when {', '.join(still)} is perturbed either "
+                                   f"way (relative step {self.opt.step:g}): no sensitivity there")
+        return d, Kc, Cc, Yp
+
     def evaluate(self, values: np.ndarray, RI: np.ndarray | None, with_gradient: bool = False) -> _Eval:
         """One cost evaluation; RI None means K = 0 (the output-error pass for the initial R).
 
@@ -125,6 +152,7 @@ class FilterError:
             KC = [self.gains(rows, RI, k) for k in range(len(self.p.maneuvers))]
             Kc, Cc = [kc[0] for kc in KC], [kc[1] for kc in KC]
             Yp = self.outputs(rows, Kc)
+        d, Kc, Cc, Yp = self._one_sided(values, RI, d, Kc, Cc, Yp)
         gradKC, kc0 = [], []
         for k in range(len(self.p.maneuvers)):
             K, C = Kc[k], Cc[k]

@@ -39,6 +39,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from toolkit.errors import ConvergenceError
 from toolkit.estimation import stats
 from toolkit.estimation.oem import perturbations
 from toolkit.estimation.problem import Problem
@@ -147,15 +148,10 @@ class ExactFilterError:
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             return self._evaluate(v, base, with_gradient)
 
-    def _evaluate(self, v: np.ndarray, base: np.ndarray, with_gradient: bool) -> _Eval:
-        d = None
-        vv = v[None]
-        if with_gradient:
-            prow, d = self._perturbed(v)
-            vv = np.vstack([vv, prow])
+    def _rows(self, vv: np.ndarray, base: np.ndarray) -> list[tuple[np.ndarray, ...]]:
+        """Per maneuver (E, B, Y, K) of the constant-gain filter for the rows vv (B, p + ny)."""
         rows, sigma = self.full(vv, base)
-        E, B, Y, K, Ep, Bp = [], [], [], [], [], []
-        cost = 0.0
+        out = []
         for k, m in enumerate(self.p.maneuvers):
             theta, F, x0 = self.p.split(rows, k)
             assert F is not None
@@ -166,21 +162,54 @@ class ExactFilterError:
             Yk = filter_pass(self.p.model, m.time, m.u, m.z, x0, theta, Kk)
             Ek = m.z[None] - Yk
             Ek[bad] = np.nan
-            cost += _nll(Ek[0], Bk[0])
-            E.append(Ek[0])
-            B.append(Bk[0])
-            Y.append(Yk[0])
-            K.append(Kk[0])
-            Ep.append(Ek[1:])
-            Bp.append(Bk[1:])
-        if self.prior is not None:
-            cost += self.prior.penalty(v[: self.idx.size])
-        resid = np.concatenate(E, axis=0)
-        det = float(np.linalg.det(resid.T @ resid / resid.shape[0])) if np.isfinite(cost) else np.inf
-        ev = _Eval(cost, det, E, B, Y, K)
+            out.append((Ek, Bk, Yk, Kk))
+        return out
+
+    def _evaluate(self, v: np.ndarray, base: np.ndarray, with_gradient: bool) -> _Eval:
+        d = None
+        vv = v[None]
         if with_gradient:
-            ev.d, ev.Ep, ev.Bp = d, Ep, Bp
+            prow, d = self._perturbed(v)
+            vv = np.vstack([vv, prow])
+        per = self._rows(vv, base)
+        cost = sum(_nll(Ek[0], Bk[0]) for Ek, Bk, _, _ in per)
+        if with_gradient and np.isfinite(cost):
+            per, d = self._one_sided(v, base, per, d)
+        E = [p[0][0] for p in per]
+        ev = _Eval(cost, 0.0, E, [p[1][0] for p in per], [p[2][0] for p in per], [p[3][0] for p in per])
+        if self.prior is not None:
+            ev.cost += self.prior.penalty(v[: self.idx.size])
+        resid = np.concatenate(E, axis=0)
+        ev.det = float(np.linalg.det(resid.T @ resid / resid.shape[0])) if np.isfinite(ev.cost) else np.inf
+        if with_gradient:
+            ev.d, ev.Ep, ev.Bp = d, [p[0][1:] for p in per], [p[1][1:] for p in per]
         return ev
+
+    def _one_sided(self, v: np.ndarray, base: np.ndarray, per: list, d: np.ndarray) -> tuple[list, np.ndarray]:
+        """Perturbed rows whose filter diverged (next to the stability edge of the gain) are taken backwards; a
+        parameter whose filter diverges both ways is a ConvergenceError naming it (as ``fem.FilterError``)."""
+        ok = np.ones(d.size, bool)
+        for Ek, Bk, _, _ in per:
+            ok &= np.all(np.isfinite(Ek[1:]), axis=(1, 2)) & np.all(np.isfinite(Bk[1:]), axis=(1, 2))
+        if ok.all():
+            return per, d
+        bad = np.flatnonzero(~ok)
+        d = d.copy()
+        d[bad] = -d[bad]
+        rows = np.repeat(v[None], bad.size, axis=0)
+        rows[np.arange(bad.size), bad] += d[bad]
+        redo = self._rows(rows, base)
+        out = []
+        for (Ek, Bk, Yk, Kk), (Er, Br, _, _) in zip(per, redo, strict=True):
+            Ek, Bk = Ek.copy(), Bk.copy()
+            Ek[1 + bad], Bk[1 + bad] = Er, Br
+            out.append((Ek, Bk, Yk, Kk))
+        names = list(self.p.free_names) + [f"G_{o}" for o in self.p.model.outputs]
+        still = [names[j] for i, j in enumerate(bad) if not all(np.all(np.isfinite(r[0][i])) for r in redo)]
+        if still:
+            raise ConvergenceError(f"filter error (exact likelihood): the filter diverges when {', '.join(still)} "
+                                   f"is perturbed either way (relative step {self.step:g}): no sensitivity there")
+        return out, d
 
     def scoring(self, v: np.ndarray, ev: _Eval) -> tuple[np.ndarray, np.ndarray]:
         """Gradient ∇L and Fisher information M over v (module docstring), prior included."""

@@ -304,6 +304,10 @@ def _to_record(trim: TrimPoint, buf: np.ndarray, surfaces: dict, rec: float, rat
     for i, (c, _, f, unit) in enumerate(_STATE):
         ch[c] = buf[:, i] * f if f != 1.0 else buf[:, i].copy()
         units[c] = unit
+    # JSBSim's psi-rad is modulo 2π: a heading about north jumps between 0 and 2π, and every interpolation downstream
+    # (sensor latency, delay alignment, a model's inputs between samples) would make π of it. The record's heading
+    # is continuous (from the first sample's value).
+    ch["psi"] = np.unwrap(ch["psi"])
     mass = buf[:, ns + 3] * SLUG
     for j, c in enumerate(("ax", "ay", "az")):
         ch[c] = buf[:, ns + j] * LBF / mass
