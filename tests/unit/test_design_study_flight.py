@@ -186,6 +186,10 @@ def test_content_digest_follows_the_spec_file(tmp_path: Path) -> None:
     assert plant.content_digest() == first and len(first) == 64
     copy.write_text(Path(SPEC).read_text() + "\n# edited\n")
     assert plant.content_digest() != first
+    # the sensor suite's file is read too: the same spec with another suite is another digest
+    other = StudyPlant.from_mapping({"type": "study", "spec": str(copy), "model": "longitudinal",
+                                     "sensors": "fti_white"}, 0.01)
+    assert other.content_digest() != plant.content_digest()
 
 
 @pytest.mark.jsbsim

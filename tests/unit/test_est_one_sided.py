@@ -66,5 +66,7 @@ def test_exact_pass_takes_a_diverging_difference_backwards(model_sde, monkeypatc
     _g, M = fe.scoring(v, ev)
     assert np.all(np.isfinite(M)) and np.allclose(np.diag(M), np.diag(M0), rtol=1e-2)
     monkeypatch.setattr(ExactFilterError, "_rows", lambda self, vv, b: poisoned(self, vv, b, both=True))
+    ev = fe.evaluate(v, base, with_gradient=True)  # a trial point: no error (the halving may reject it)
+    assert ev.diverged == (prob.free_names[1],)
     with pytest.raises(ConvergenceError, match=prob.free_names[1]):
-        fe.evaluate(v, base, with_gradient=True)
+        fe.scoring(v, ev)

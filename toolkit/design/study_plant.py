@@ -3,11 +3,11 @@
 ``[compare.plant] type = "study"`` names a study spec (e.g. ``maneuvers/trainer.toml``) and one of its
 ``[[models]]``. The study's trim point, simulator truth, predicted modes, turbulence and sensor suite are used
 unchanged — but for the plant's overrides ``turbulence`` (level), ``structure`` (another structure of the same axis,
-e.g. ``lon_gust`` for ``lon_nonlinear``) and ``other_axes`` (of the maneuver flown), so that a comparison can vary
-them without a copy of the spec; each compared design replaces the study's maneuvers by one estimation maneuver on
-the model's surface, so a Monte Carlo run is exactly a study run with another seed and another input
-(``experiment.fly`` then ``experiment.identify``: equation-error start values, then filter error and output
-error).
+e.g. ``lon_nonlinear`` for ``lon_gust``), ``other_axes`` (of the maneuver flown) and ``sensors`` (the suite's
+name), so that a comparison can vary them without a copy of the spec; each compared design replaces the study's
+maneuvers by one estimation maneuver on the model's surface, so a Monte Carlo run is exactly a study run with
+another seed and another input (``experiment.fly`` then ``experiment.identify``: equation-error start values,
+then filter error and output error).
 
 CRB: the Fisher information of the model structure along the noise-free response (JSBSim without turbulence,
 the ideal sensor suite, the study's own pre-processing), with R the per-output variance of the study suite's
@@ -234,13 +234,17 @@ class StudyPlant:
         return _study(self.key)
 
     def content_digest(self) -> str:
-        """SHA-256 of what the runs read besides the comparison config: the study spec's bytes and every file of
-        the aircraft's own folder (aircraft_models/<name>/: the JSBSim XML, engines, settings). A finished run is
-        reused only under the same digest, so editing the spec or the aircraft recomputes (stock JSBSim models are
-        the installed package's, whose version the manifest records)."""
+        """SHA-256 of what the runs read besides the comparison config: the study spec's bytes, its sensor suite's
+        file and every file of the aircraft's own folder (aircraft_models/<name>/: the JSBSim XML, engines,
+        settings). A finished run is reused only under the same digest, so editing the spec, the suite or the
+        aircraft recomputes (stock JSBSim models are the installed package's, whose version the manifest records)."""
         from toolkit.aircraft import find_aircraft
+        from toolkit.sensors import SUITES_DIR
 
         h = hashlib.sha256(Path(self.spec_path).read_bytes())
+        suite = SUITES_DIR / f"{self._ctx()[0].sensor_suite}.toml"
+        if suite.is_file():
+            h.update(suite.read_bytes())
         folder = find_aircraft(self._ctx()[0].aircraft).folder
         if folder is not None:
             for f in sorted(x for x in folder.rglob("*") if x.is_file() and "__pycache__" not in x.parts):

@@ -78,6 +78,7 @@ class _Eval:
     d: np.ndarray | None = None
     Ep: list[np.ndarray] | None = None
     Bp: list[np.ndarray] | None = None
+    diverged: tuple[str, ...] = ()  # parameters whose perturbed filter diverges both ways (no sensitivity)
 
 
 def exact_gains(A: np.ndarray, C: np.ndarray, F: np.ndarray, sigma: np.ndarray,
@@ -173,8 +174,9 @@ class ExactFilterError:
             vv = np.vstack([vv, prow])
         per = self._rows(vv, base)
         cost = sum(_nll(Ek[0], Bk[0]) for Ek, Bk, _, _ in per)
+        diverged: tuple[str, ...] = ()
         if with_gradient and np.isfinite(cost):
-            per, d = self._one_sided(v, base, per, d)
+            per, d, diverged = self._one_sided(v, base, per, d)
         E = [p[0][0] for p in per]
         ev = _Eval(cost, 0.0, E, [p[1][0] for p in per], [p[2][0] for p in per], [p[3][0] for p in per])
         if self.prior is not None:
@@ -183,16 +185,19 @@ class ExactFilterError:
         ev.det = float(np.linalg.det(resid.T @ resid / resid.shape[0])) if np.isfinite(ev.cost) else np.inf
         if with_gradient:
             ev.d, ev.Ep, ev.Bp = d, [p[0][1:] for p in per], [p[1][1:] for p in per]
+            ev.diverged = diverged
         return ev
 
-    def _one_sided(self, v: np.ndarray, base: np.ndarray, per: list, d: np.ndarray) -> tuple[list, np.ndarray]:
-        """Perturbed rows whose filter diverged (next to the stability edge of the gain) are taken backwards; a
-        parameter whose filter diverges both ways is a ConvergenceError naming it (as ``fem.FilterError``)."""
+    def _one_sided(self, v: np.ndarray, base: np.ndarray, per: list,
+                   d: np.ndarray) -> tuple[list, np.ndarray, tuple[str, ...]]:
+        """Perturbed rows whose filter diverged (next to the stability edge of the gain) are taken backwards; the
+        parameters whose filter diverges both ways are returned (``scoring`` of an accepted point raises on them; a
+        trial point that the step halving rejects anyway does not)."""
         ok = np.ones(d.size, bool)
         for Ek, Bk, _, _ in per:
             ok &= np.all(np.isfinite(Ek[1:]), axis=(1, 2)) & np.all(np.isfinite(Bk[1:]), axis=(1, 2))
         if ok.all():
-            return per, d
+            return per, d, ()
         bad = np.flatnonzero(~ok)
         d = d.copy()
         d[bad] = -d[bad]
@@ -205,15 +210,16 @@ class ExactFilterError:
             Ek[1 + bad], Bk[1 + bad] = Er, Br
             out.append((Ek, Bk, Yk, Kk))
         names = list(self.p.free_names) + [f"G_{o}" for o in self.p.model.outputs]
-        still = [names[j] for i, j in enumerate(bad) if not all(np.all(np.isfinite(r[0][i])) for r in redo)]
-        if still:
-            raise ConvergenceError(f"filter error (exact likelihood): the filter diverges when {', '.join(still)} "
-                                   f"is perturbed either way (relative step {self.step:g}): no sensitivity there")
-        return out, d
+        still = tuple(names[j] for i, j in enumerate(bad) if not all(np.all(np.isfinite(r[0][i])) for r in redo))
+        return out, d, still
 
     def scoring(self, v: np.ndarray, ev: _Eval) -> tuple[np.ndarray, np.ndarray]:
         """Gradient ∇L and Fisher information M over v (module docstring), prior included."""
         assert ev.d is not None and ev.Ep is not None and ev.Bp is not None
+        if ev.diverged:
+            raise ConvergenceError(f"filter error (exact likelihood): the filter diverges when "
+                                   f"{', '.join(ev.diverged)} is perturbed either way (relative step {self.step:g}): "
+                                   "no sensitivity there")
         d = ev.d
         p = d.size
         grad = np.zeros(p)

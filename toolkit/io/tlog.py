@@ -16,6 +16,7 @@ RCIN ← RC_CHANNELS; parameters ← PARAM_VALUE; modes ← HEARTBEAT.custom_mod
 
 from __future__ import annotations
 
+import math
 import struct
 import warnings
 from collections.abc import Mapping
@@ -244,7 +245,8 @@ def tlog_bytes(th: TimeHistory, servos: ServoSet | None, rates: Mapping[str, flo
     ms = lambda i: int(tus[i] // 1000)  # noqa: E731
     for i in decimate(tus, r["ATTITUDE"]):
         emit(tus[i], 3, mav.MAVLink_attitude_message(ms(i), v["Roll"][i] * DEG, v["Pitch"][i] * DEG,
-                                                     float(th["psi"][i]), v["GyrX"][i], v["GyrY"][i], v["GyrZ"][i]))
+                                                     math.remainder(float(th["psi"][i]), 2 * math.pi),  # −π..π
+                                                     v["GyrX"][i], v["GyrY"][i], v["GyrZ"][i]))
         thr = _i(100 * fl.normalised["throttle"][i]) if "throttle" in fl.normalised else 0
         emit(tus[i], 4, mav.MAVLink_vfr_hud_message(v["EAS"][i], v["Spd"][i], _i(v["Yaw"][i]) % 360, thr,
                                                     v["AltAMSL"][i], -v["VD"][i]))
