@@ -19,6 +19,7 @@ from typing import Any
 
 from toolkit.errors import SpecError
 from toolkit.manifest import spec_hash
+from toolkit.sensors import available_suites
 from toolkit.spec_lines import KeyPath, key_lines, line_of
 from toolkit.units import deg_to_rad
 
@@ -63,7 +64,7 @@ def turbulence_w20_mps(level: str, override_mps: float | None = None) -> float:
     if override_mps is not None:
         return float(override_mps)
     return 0.0 if level == "none" else TURBULENCE_W20_KT[level] * KT
-SENSOR_SUITES = ("ideal", "hobby", "fti", "fti_white")
+SENSOR_SUITES = tuple(available_suites())  # the suite files in toolkit/sensors/suites
 LON_PARAMETERS = ("CL0", "CLalpha", "CLq", "CLadot", "CLde", "CD0", "CDalpha", "Cm0", "Cmalpha", "Cmq", "Cmadot",
                   "Cmde")
 LAT_PARAMETERS = ("Lp", "Lr", "Lda", "Ldr", "Lv", "Np", "Nr", "Nda", "Ndr", "Nv", "Yp", "Yr", "Yda", "Ydr", "Yv",

@@ -15,10 +15,10 @@ The structure (body axes at the c.g., x forward, z down; Etkin & Reid 1996, Eqs.
   exactly JSBSim's difference equation (Yeager Eq. 34) — so the one white noise of the vertical gust sits on wg
   alone (F_wg), the device of ``lat_gust``'s η.
 - gusts first-order Markov as JSBSim's Milspec: u̇g = −(V/Lu)·ug + w_u, ẇg = −(2V/Lw)·wg + w_w with the
-  MIL-F-8785C low-altitude scale lengths (``scale_lengths``). V in these time constants and in τq is the inertial
-  speed, as FGWinds takes it: against JSBSim's pitch gust ζ̇q = −ξq/τq holds to 1.1-1.5 % with it, 5.5-10 % with
-  the airspeed (ug moves the two apart by up to 15 %), and the Monte Carlo scatter followed that misfit
-  (docs/study.md, "Longitudinal model in turbulence", item 9).
+  MIL-F-8785C low-altitude scale lengths (``milspec.low_altitude_scale_lengths``). V in these time constants and in
+  τq is the inertial speed, as FGWinds takes it: against JSBSim's pitch gust ζ̇q = −ξq/τq holds to 1.1-1.5 % with
+  it, 5.5-10 % with the airspeed (ug moves the two apart by up to 15 %), and the Monte Carlo scatter followed that
+  misfit (docs/study.md, "Longitudinal model in turbulence", item 9).
 - the east gust, the roll gust and the yaw gust (``GUST_STATES`` vg, pg, zr) reach the longitudinal outputs only
   through sinφ and sinψ: as states their F is not identifiable (free it ran to 30-130 on 3 of 4 seeds) and the
   constant-gain filter pushed them 10 m/s astray; they are not carried (``LON_GUST_STATES``). With the wings and
@@ -76,13 +76,6 @@ LON_GUST_INPUTS = ("de", "thrust", "phi", "psi", "p", "r", "beta")
 X0_SAMPLES = 5
 
 
-def scale_lengths(height_m: float) -> tuple[float, float]:
-    """Dryden scale lengths (Lu, Lw) [m] of JSBSim's Milspec turbulence below 1000 ft (``toolkit.milspec``, the
-    forms of FGWinds.cpp). JSBSim takes the height above sea level. Above 1000 ft the structure does not apply
-    (``gust_noise``)."""
-    return milspec.low_altitude_scale_lengths(height_m)
-
-
 def gust_noise(spec: StudySpec, height_m: float, V: float, b_m: float) -> dict[str, float]:
     """White-noise intensities F [unit/√s] of JSBSim's Milspec gust states below 1000 ft for the spec's turbulence:
     σu = σv, σw of MIL-F-8785C (``toolkit.milspec``), σp = 1.9 σw/√(Lw b) (Yeager 1998, Eq. 8); F = σ·√(2/τ) of a
@@ -94,7 +87,7 @@ def gust_noise(spec: StudySpec, height_m: float, V: float, b_m: float) -> dict[s
                          f"{h_ft:.0f} ft: use 'lon_nonlinear'")
     su, sw = milspec.low_altitude_sigmas(height_m, turbulence_w20_mps(spec.turbulence_level,
                                                                        spec.windspeed_20ft_mps))
-    lu, lw = scale_lengths(height_m)
+    lu, lw = milspec.low_altitude_scale_lengths(height_m)
     lp = roll_gust_time_constant(b_m, height_m, 1.0)
     sp = 1.9 * sw / math.sqrt(lw * b_m)
     return {"ug": su * math.sqrt(2.0 * V / lu), "vg": su * math.sqrt(4.0 * V / lu), "wg": sw * math.sqrt(4.0 * V / lw),
@@ -116,7 +109,7 @@ def lon_gust(trim: Any, spec: StudySpec, measured: tuple[str, ...] = ()) -> Stru
     S, cbar, rho, b_span = trim.geometry["S_m2"], trim.geometry["cbar_m"], trim.rho_kgm3, trim.geometry["b_m"]
     sm, scy = S / m, S * cbar / iyy
     gusts = spec.turbulence_level != "none"
-    lu, lw = scale_lengths(trim.state["h"])
+    lu, lw = milspec.low_altitude_scale_lengths(trim.state["h"])
     k_q, k_r = math.pi / (4.0 * b_span), math.pi / (3.0 * b_span)  # 1/(V τq), 1/(V τr)
     lp = roll_gust_time_constant(b_span, trim.state["h"], 1.0)  # Lp [m]: τp·V
     gust_states = tuple(n for n in GUST_STATES if n in LON_GUST_STATES) if gusts else ()
@@ -212,4 +205,4 @@ def lon_gust(trim: Any, spec: StudySpec, measured: tuple[str, ...] = ()) -> Stru
                      fem_options={"riccati": "discrete", "formulation": "exact"} if gusts else {})
 
 
-__all__ = ["lon_gust", "scale_lengths"]
+__all__ = ["lon_gust"]

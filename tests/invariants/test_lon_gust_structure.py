@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from toolkit import milspec
 from toolkit import study_lon_gust as lg
 from toolkit.errors import InputError
 from toolkit.io.airdata import ned_from_body
@@ -133,7 +134,7 @@ def test_aircraft_without_roll_hold_is_an_error() -> None:
 def test_scale_lengths_and_gust_noise_follow_mil_f_8785c() -> None:
     """Lw = h and Lu = h/(0.177 + 0.000823 h)^1.2 (h in ft, MIL-F-8785C Fig. 10); F = σ√(2/τ) per gust."""
     h = 100.0
-    lu, lw = lg.scale_lengths(h)
+    lu, lw = milspec.low_altitude_scale_lengths(h)
     h_ft = h / 0.3048
     assert lw == pytest.approx(h)
     assert lu == pytest.approx(h_ft / (0.177 + 0.000823 * h_ft) ** 1.2 * 0.3048)

@@ -131,6 +131,7 @@ def test_structure_and_other_axes_overrides() -> None:
     assert "zq" not in over._structure(over._measured_names()).model.states
 
 
+@pytest.mark.jsbsim
 def test_sensor_suite_override() -> None:
     """The comparison can fly the study with another sensor suite (e.g. fti_white: the estimator's own measurement
     model); the key is the suite's name, checked by the spec's own rule with the spec file's line."""

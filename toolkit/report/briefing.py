@@ -57,7 +57,7 @@ def describe_input(m: ManeuverRecord, throw: float | None) -> list[str]:
         lines.append(f"Count: {' '.join(counts)} at {base:.2f} s per count (the step list, first run: "
                      + ", ".join(f"{deg(v):+.1f}° for {d:.2f} s" for d, v in runs[:8])
                      + ("…" if len(runs) > 8 else "") + ").")
-    if getattr(spec, "other_axes", "free") == "wings_level":
+    if spec.other_axes == "wings_level":
         lines.append("Hold the wings level and the heading with aileron and rudder throughout, elevator alone moves "
                      "(the rehearsal flew it with the wing leveller and heading hold: a wandering heading turns the "
                      "roll gust into a pitch gust).")
