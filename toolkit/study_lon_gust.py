@@ -16,9 +16,16 @@ The structure (body axes at the c.g., x forward, z down; Etkin & Reid 1996, Eqs.
   alone (F_wg), the device of ``lat_gust``'s η.
 - gusts first-order Markov as JSBSim's Milspec: u̇g = −(V/Lu)·ug + w_u, ẇg = −(2V/Lw)·wg + w_w with the
   MIL-F-8785C low-altitude scale lengths (``milspec.low_altitude_scale_lengths``). V in these time constants and in
-  τq is the inertial speed, as FGWinds takes it: against JSBSim's pitch gust ζ̇q = −ξq/τq holds to 1.1-1.5 % with
-  it, 5.5-10 % with the airspeed (ug moves the two apart by up to 15 %), and the Monte Carlo scatter followed that
-  misfit (docs/study.md, "Longitudinal model in turbulence", item 9).
+  τq is the inertial speed, as FGWinds takes it (its pitch-gust recursion, Yeager Eq. 34, solved frame by frame for
+  τq gives the inertial speed of the current frame to 1e-4 m/s; with the airspeed the Monte Carlo scatter followed
+  a 5-15 % misfit, docs/study.md, "Longitudinal model in turbulence", item 9).
+- the noise-driven gust states are the gusts *at the trim's speed* V0 (``SCALED_GUSTS``): ug = √(V/V0)·ĝu and so on,
+  V = √(u² + w²) of the inertial body velocities. The MIL-F-8785C spectra are spatial (frozen field), so in time the
+  white noise grows with √V: FGWinds draws σ·√(4Δt/τw) with τw = Lw/V (Yeager Eqs. 30-33). The scaled state has the
+  constant intensity F of the trim, ĝ̇ = −(V/L + ½V̇/V)·ĝ + F·w (factor 2 on V/L for v, w), which the constant-gain
+  filter needs. On 20 flights of the structure's own equations with JSBSim's √V noise the unscaled states gave
+  z = error/σ_CRB means −0.20/−0.61/−0.46 for Cmα, Cmq, Cmδe, the scaled states on the same draws +0.04/−0.03/−0.13
+  (item 16).
 - the east gust, the roll gust and the yaw gust (``GUST_STATES`` vg, pg, zr) reach the longitudinal outputs only
   through sinφ and sinψ: as states their F is not identifiable (free it ran to 30-130 on 3 of 4 seeds) and the
   constant-gain filter pushed them 10 m/s astray; they are not carried (``LON_GUST_STATES``). With the wings and
@@ -70,6 +77,7 @@ from toolkit.units import FT, G0
 # model equations take all six, the structure carries LON_GUST_STATES (the others are 0).
 GUST_STATES = ("ug", "vg", "wg", "pg", "zq", "zr")
 LON_GUST_STATES = ("ug", "wg", "zq")
+SCALED_GUSTS = ("ug", "vg", "wg", "pg")  # driven by white noise, so carried at the trim's speed (module docstring)
 LON_GUST_INPUTS = ("de", "thrust", "phi", "psi", "p", "r", "beta")
 # Samples averaged for the initial state: the record starts from calm air (the gust states are 0 there) but the
 # vertical gust grows at once — over 0.5 s the record's α mean already carried 0.5σw/V of gust.
@@ -106,6 +114,7 @@ def lon_gust(trim: Any, spec: StudySpec, measured: tuple[str, ...] = ()) -> Stru
     c_pr = (inertia["Izz"] - inertia["Ixx"]) / iyy
     c_p2 = inertia.get("Ixz", 0.0) / iyy
     alpha0 = trim.state["alpha"]
+    v0 = trim.state["V"]  # the trim's inertial speed (calm air at the trim)
     S, cbar, rho, b_span = trim.geometry["S_m2"], trim.geometry["cbar_m"], trim.rho_kgm3, trim.geometry["b_m"]
     sm, scy = S / m, S * cbar / iyy
     gusts = spec.turbulence_level != "none"
@@ -119,7 +128,10 @@ def lon_gust(trim: Any, spec: StudySpec, measured: tuple[str, ...] = ()) -> Stru
     def parts(x: np.ndarray, u: np.ndarray, th: np.ndarray) -> tuple:
         xs = dict(zip(states, unpack(x), strict=True))
         ui, wi, the, q = xs["u"], xs["w"], xs["theta"], xs["q"]
-        ug, vg, wg, xp, zq, zr = (xs.get(n, 0.0) for n in GUST_STATES)
+        # the noise-driven gust states are the gusts at the trim's speed (module docstring): physical = √(V/V0)·state
+        scale = np.sqrt(np.sqrt(ui * ui + wi * wi) / v0)
+        ug, vg, wg, xp = (scale * xs.get(n, 0.0) for n in SCALED_GUSTS)
+        zq, zr = xs.get("zq", 0.0), xs.get("zr", 0.0)
         de, T, phi, psi, p, r, beta = unpack(u)
         CD0, CDal, CDal2, CL0, CLal, CLq, CLad, CLde, Cm0, Cmal, Cmq, Cmad, Cmde = unpack(th)
         st, ct, sf, cf = np.sin(the), np.cos(the), np.sin(phi), np.cos(phi)
@@ -165,13 +177,18 @@ def lon_gust(trim: Any, spec: StudySpec, measured: tuple[str, ...] = ()) -> Stru
         qdot = scy * qbar * (Cm0 + Cmal * al + Cmq * qa * k + Cmad * aldot * k + Cmde * de) + c_pr * p * r \
             + c_p2 * (r * r - p * p)
         vin = np.sqrt(ui * ui + vi * vi + wi * wi)  # inertial speed: FGWinds' τ = L/V takes it (item 9, docs/study.md)
-        return V, al, the, q, ax, az, udot, wdot, qdot, q * cf - r * sf, (ug, vg, wg, xp, xq, xr), vin
+        return V, al, the, q, ax, az, udot, wdot, qdot, q * cf - r * sf, (xq, xr), vin
 
     def f(t: Any, x: np.ndarray, u: np.ndarray, th: np.ndarray) -> np.ndarray:
-        _, _, _, _, _, _, udot, wdot, qdot, thetadot, (ug, vg, wg, xp, xq, xr), V = parts(x, u, th)
-        # Milspec: u, v, w first-order with τu, τu/2, τw/2, p with τp; ζ̇q = −xq/τq, ζ̇r = −xr/τr
-        rates = {"ug": -V / lu * ug, "vg": -2.0 * V / lu * vg, "wg": -2.0 * V / lw * wg, "pg": -V / lp * xp,
-                 "zq": -k_q * V * xq, "zr": -k_r * V * xr}
+        _, _, _, _, _, _, udot, wdot, qdot, thetadot, (xq, xr), V = parts(x, u, th)
+        xs = dict(zip(states, unpack(x), strict=True))
+        ui, wi = xs["u"], xs["w"]
+        half_vdot = 0.5 * (ui * udot + wi * wdot) / (ui * ui + wi * wi)  # ½·V̇/V of the scale √(V/V0)
+        # Milspec: u, v, w first-order with τu, τu/2, τw/2, p with τp, each of the scaled states also −½(V̇/V)·itself;
+        # ζ̇q = −xq/τq, ζ̇r = −xr/τr
+        decay = {"ug": V / lu, "vg": 2.0 * V / lu, "wg": 2.0 * V / lw, "pg": V / lp}
+        rates = {n: -(decay[n] + half_vdot) * xs[n] for n in gust_states if n in decay}
+        rates.update({"zq": -k_q * V * xq, "zr": -k_r * V * xr})
         return pack(udot, wdot, thetadot, qdot, *(rates[n] for n in gust_states))
 
     def g(t: Any, x: np.ndarray, u: np.ndarray, th: np.ndarray) -> np.ndarray:

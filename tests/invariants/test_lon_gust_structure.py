@@ -85,6 +85,9 @@ def test_equations_reproduce_jsbsim_turbulence(flights: dict, monkeypatch: pytes
     b = tp.geometry["b_m"]
     full = {"u": t["u"] + t["ug"], "w": t["w"] + t["wg"], "theta": t["theta"], "q": t["q"], "ug": uN, "vg": vE,
             "wg": wD, "pg": xp, "zq": xq - math.pi / (4 * b) * wD, "zr": xr - math.pi / (3 * b) * vE}
+    # the noise-driven gust states are the gusts at the trim's speed (module docstring of study_lon_gust)
+    to_trim_speed = np.sqrt(tp.state["V"] / np.hypot(full["u"], full["w"]))
+    full.update({n: to_trim_speed * full[n] for n in lg.SCALED_GUSTS})
     assert model.states == ("u", "w", "theta", "q", *lg.GUST_STATES)
     X = np.column_stack([full[n] for n in model.states])
     U = np.column_stack([t[n] for n in model.inputs])

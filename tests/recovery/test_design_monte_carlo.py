@@ -43,7 +43,8 @@ def test_surrogate_fe_unbiased_oe_crb_optimistic(tmp_path: Path) -> None:
 
 # Monte Carlo flights at 1000 Hz with AB2 rotational rates: integration bias ≤ 0.3 % on the primaries, < 1/8 of the
 # 0.3σ budget in moderate turbulence (docs/inputs.md "Monte Carlo speed"); compiled filter passes when numba is there
-# (the same estimator, 15-25x faster per run).
+# (the same estimator, 15-25x faster per run). The lon_gust acceptance flies 4800 Hz instead (its config file):
+# JSBSim's one-frame-late α̇ costs 0.4-0.55 σ_CRB there at 1000 Hz (docs/study.md, item 15).
 FAST_PLANT = {"integration_hz": 1000.0, "integrators": {"rate/rotational": "ab2"}}
 
 
@@ -60,16 +61,16 @@ def test_trainer_moderate_turbulence_acceptance_4(tmp_path: Path) -> None:
     _assert_acceptance_4(compare(cfg, tmp_path, progress=False), cfg.primary)
 
 
-@pytest.mark.xfail(strict=True, reason="issue 4 line 4 open: lon_gust, wings and heading held, exact likelihood, "
-                   "heading unwrapped, fti sensors, 100 runs (1304 s): FE 97 converged, bias 0.28/-1.05/-1.46/-0.64 "
-                   "sigma_emp, sigma/CRB 1.53/1.40/1.76/1.46 for CLalpha, Cmalpha, Cmq, Cmde (docs/study.md, "
-                   "Longitudinal model in turbulence, items 10-14)")
+@pytest.mark.xfail(strict=True, reason="issue 4 line 4 open: lon_gust, wings and heading held, fti_white sensors, "
+                   "4800 Hz AB2 flights, gusts scaled with the speed, 100 runs (711 s): FE 100 converged, bias "
+                   "+0.21/-0.29/+0.07/+0.22 sigma_emp, sigma/CRB 1.16/1.15/1.53/1.37 for CLalpha, Cmalpha, Cmq, Cmde "
+                   "(Cmq's ratio above 1.5; docs/study.md, Longitudinal model in turbulence, items 14-16)")
 def test_trainer_moderate_turbulence_lon_gust_acceptance_4(tmp_path: Path) -> None:
-    """The same with the longitudinal model that carries JSBSim's gusts (``lon_gust``) and the wings held level."""
+    """The same with the longitudinal model that carries JSBSim's gusts (``lon_gust``), the wings held level, the
+    estimator's own measurement model (``fti_white``) and the study's JSBSim rate, all set in the config file."""
     pytest.importorskip("jsbsim")
     cfg = load_config(ROOT / "tests" / "cli" / "data" / "compare_trainer_lon_gust.toml")
-    plant = {**cfg.plant, "turbulence": "moderate", **FAST_PLANT, "oem_start": "truth"}
-    cfg = cfg.with_(runs=RUNS, designs=(cfg.designs[1],), plant=plant)
+    cfg = cfg.with_(runs=RUNS, designs=(cfg.designs[1],))
     _assert_acceptance_4(compare(cfg, tmp_path, progress=False), cfg.primary)
 
 

@@ -74,13 +74,11 @@ def test_monte_carlo_path_with_lon_gust(tmp_path: Path) -> None:
     from toolkit.design.compare import compare, load_config
 
     cfg = load_config(ROOT / "tests" / "cli" / "data" / "compare_trainer_lon_gust.toml")
-    plant = {**cfg.plant, "turbulence": "moderate", "integration_hz": 1000.0,
-             "integrators": {"rate/rotational": "ab2"}, "oem_start": "truth"}
-    res = compare(cfg.with_(runs=2, designs=(cfg.designs[1],), plant=plant), tmp_path, progress=False)
+    res = compare(cfg.with_(runs=2, designs=(cfg.designs[1],)), tmp_path, progress=False)
     d = res["designs"][0]
     for name in PRIMARY:
         p = d["parameters"][name]
         fe = p["fem"]
         assert fe["runs_used"] == 2 and np.isfinite(fe["mean"]) and fe["mean_crb"] > 0, (name, fe)
-        # moderate turbulence, 3-2-1-1: the 100-run scatter is 2.3-9.6 % of the truth; 2 runs stay within 30 %
+        # moderate turbulence, 3-2-1-1: the 100-run scatter is 0.5-1.3 % of the truth; 2 runs stay within 30 %
         assert abs(fe["mean"] / p["truth"] - 1.0) < 0.3, (name, p)
