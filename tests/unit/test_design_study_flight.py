@@ -106,6 +106,10 @@ def test_plant_options_are_checked() -> None:
         _plant(structure="lon_gusty")
     with pytest.raises(InputError, match="other_axes 'level' is not one of"):
         _plant(other_axes="level")
+    with pytest.raises(InputError, match="fem_formulation 'kalman' is not one of relaxation, exact, ekf"):
+        _plant(fem_formulation="kalman")
+    assert _plant(fem_formulation="ekf").estimation.fem_formulation == "ekf"
+    assert _plant().estimation.fem_formulation is None  # the structure's own
     # the overrides are checked by the spec's own rules, on the overridden document
     with pytest.raises(InputError, match=r"(?s)plant overrides \(structure = 'lat_gust'.*maneuver 'elevator_3211' "
                                          r"moves the elevator; a lat_gust model takes maneuvers on: aileron, rudder"):

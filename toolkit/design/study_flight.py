@@ -87,6 +87,7 @@ class EstimationSettings:
     oem_start_factor: float = 0.9
     oem_iterations: int | None = None
     kernel: str = "numpy"  # "numba": the nonlinear FE's filter passes compiled (toolkit.design.kernels)
+    fem_formulation: str | None = None  # None: the structure's; else FEMOptions.formulation (e.g. "ekf")
 
 
 def identify(spec: Any, ctx: Any, record: Any, methods: Sequence[str], structure: Any, model: Any = None,
@@ -137,8 +138,9 @@ def identify(spec: Any, ctx: Any, record: Any, methods: Sequence[str], structure
                     fe = filter_error if m.linear is None else filter_error_linear
                     if m.linear is None and opt.kernel == "numba":
                         from toolkit.design.kernels import filter_error_compiled as fe
+                    form = {"formulation": opt.fem_formulation} if opt.fem_formulation else {}
                     res = fe(problem, FEMOptions(max_iterations=e.max_iterations, tolerance=e.tolerance,
-                                                 **structure.fem_options))
+                                                 **{**structure.fem_options, **form}))
                 else:
                     problem = build_problem(m, est, table)
                     its = opt.oem_iterations if opt.oem_iterations is not None else max(e.max_iterations, 30)

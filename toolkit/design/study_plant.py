@@ -33,6 +33,7 @@ import numpy as np
 
 from toolkit.errors import InputError
 from toolkit.estimation import cramer_rao
+from toolkit.estimation.fem import FORMULATIONS
 from toolkit.inputs import InputDesign
 from toolkit.spec import OTHER_AXES, STRUCTURES
 
@@ -137,6 +138,7 @@ class StudyPlant:
     oem_start_factor: float = 0.9
     oem_iterations: int | None = None  # None: the study's max(max_iterations, 30)
     kernel: str = "numpy"  # "numba": compiled filter passes for the nonlinear FE (toolkit.design.kernels)
+    fem_formulation: str | None = None  # None: the structure's; "relaxation" | "exact" | "ekf" (FEMOptions)
 
     @classmethod
     def from_mapping(cls, spec: Mapping[str, Any], dt: float) -> StudyPlant:
@@ -188,15 +190,19 @@ class StudyPlant:
         kernel = str(s.pop("kernel", "numpy"))
         if kernel not in KERNELS:
             raise InputError(f"plant.kernel '{kernel}' is not one of {', '.join(KERNELS)}")
+        form = s.pop("fem_formulation", None)
+        if form is not None and form not in FORMULATIONS:
+            raise InputError(f"plant.fem_formulation {form!r} is not one of {', '.join(FORMULATIONS)}")
         if s:
             raise InputError(f"plant: unknown key(s) {', '.join(sorted(s))} for type 'study' "
                              f"(spec, model, rate_hz, turbulence, structure, other_axes, sensors, integration_hz, "
-                             f"integrators, estimator, held, oem_start, oem_start_factor, oem_iterations, kernel)")
+                             f"integrators, estimator, held, oem_start, oem_start_factor, oem_iterations, kernel, "
+                             f"fem_formulation)")
         plant = cls(str(p), model, float(dt), None if rate is None else float(rate), turb, structure, other_axes,
                     sensors, integration_hz=None if integ is None else float(integ),
                     integrators=tuple(sorted((str(k), str(v)) for k, v in integrators.items())),
                     estimator=estimator, held=held, oem_start=oem_start, oem_start_factor=float(factor),
-                    oem_iterations=its, kernel=kernel)
+                    oem_iterations=its, kernel=kernel, fem_formulation=form)
         want = 1.0 / plant._ctx()[0].sensor_rate_hz
         if abs(want - dt) > 1e-12:
             raise InputError(f"compare.dt_s = {dt:g} s must equal the study's sensor interval {want:g} s "
@@ -223,7 +229,8 @@ class StudyPlant:
     def estimation(self) -> Any:
         from toolkit.design.study_flight import EstimationSettings
 
-        return EstimationSettings(self.oem_start, self.oem_start_factor, self.oem_iterations, self.kernel)
+        return EstimationSettings(self.oem_start, self.oem_start_factor, self.oem_iterations, self.kernel,
+                                  self.fem_formulation)
 
     @property
     def key(self) -> StudyKey:

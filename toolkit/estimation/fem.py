@@ -25,6 +25,8 @@ from toolkit.estimation.result import EstimationResult, make_result
 from toolkit.estimation.riccati import linearise, steady_gain
 from toolkit.estimation.simulate import filter_pass
 
+FORMULATIONS = ("relaxation", "exact", "ekf")  # FEMOptions.formulation (its comment)
+
 
 @dataclass(frozen=True)
 class FEMOptions:
@@ -40,7 +42,8 @@ class FEMOptions:
     initial_R_std: tuple[float, ...] | None = None  # None: initial R from a run with K = 0
     constrain_kc: bool = True
     # "relaxation": the textbook iteration only; "exact": then the exact likelihood with the measurement noise G
-    # estimated and a full innovation covariance (``fem_exact``), started from the textbook result
+    # estimated and a full innovation covariance (``fem_exact``), started from the textbook result; "ekf": the same
+    # likelihood along the time-varying extended Kalman filter instead of the constant gain (``fem_ekf``)
     formulation: str = "relaxation"
 
 
@@ -198,8 +201,8 @@ def filter_error(problem: Problem, options: FEMOptions | None = None,
                  progress: Callable[[int, float], None] | None = None) -> EstimationResult:
     """Estimate the free parameters (system and F) by the nonlinear filter error method."""
     opt = options or FEMOptions()
-    if opt.formulation not in ("relaxation", "exact"):
-        raise InputError(f"FEMOptions.formulation '{opt.formulation}': use 'relaxation' or 'exact'")
+    if opt.formulation not in FORMULATIONS:
+        raise InputError(f"FEMOptions.formulation '{opt.formulation}': use one of {', '.join(FORMULATIONS)}")
     if opt.riccati in ("care", "discrete"):
         import scipy.linalg  # noqa: F401  (load scipy and its BLAS before limiting the BLAS threads)
     # a diverging trial step gives inf/nan, which the iteration detects and halves: numpy's warnings about it are noise
@@ -209,6 +212,11 @@ def filter_error(problem: Problem, options: FEMOptions | None = None,
             from toolkit.estimation.fem_exact import exact_pass
 
             res = exact_pass(problem, opt, res, progress)
+        elif opt.formulation == "ekf":
+            from toolkit.estimation.fem_ekf import EKFFilterError
+            from toolkit.estimation.fem_exact import exact_pass
+
+            res = exact_pass(problem, opt, res, progress, EKFFilterError)
         return res
 
 

@@ -42,7 +42,7 @@ import numpy as np
 from toolkit.errors import ConvergenceError
 from toolkit.estimation import stats
 from toolkit.estimation.oem import perturbations
-from toolkit.estimation.problem import Problem
+from toolkit.estimation.problem import Maneuver, Problem
 from toolkit.estimation.result import EstimationResult, make_result
 from toolkit.estimation.riccati import discretise, linearise
 from toolkit.estimation.simulate import filter_pass
@@ -150,21 +150,49 @@ class ExactFilterError:
             return self._evaluate(v, base, with_gradient)
 
     def _rows(self, vv: np.ndarray, base: np.ndarray) -> list[tuple[np.ndarray, ...]]:
-        """Per maneuver (E, B, Y, K) of the constant-gain filter for the rows vv (B, p + ny)."""
+        """Per maneuver (E, B, Y, K) of the filter for the rows vv (B, p + ny)."""
         rows, sigma = self.full(vv, base)
         out = []
         for k, m in enumerate(self.p.maneuvers):
             theta, F, x0 = self.p.split(rows, k)
             assert F is not None
-            A, C = linearise(self.p.model, x0, m.u[0], theta, float(m.time[0]), self.dx)
-            Kk, Bk = exact_gains(A, C, F, sigma, m.dt)
-            bad = ~np.all(np.isfinite(Kk), axis=(1, 2))
-            Kk[bad] = 0.0
-            Yk = filter_pass(self.p.model, m.time, m.u, m.z, x0, theta, Kk)
-            Ek = m.z[None] - Yk
-            Ek[bad] = np.nan
-            out.append((Ek, Bk, Yk, Kk))
+            out.append(self.filter(m, theta, F, x0, sigma))
         return out
+
+    def filter(self, m: Maneuver, theta: np.ndarray, F: np.ndarray, x0: np.ndarray,
+               sigma: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Innovations (B, N, ny), innovation covariance (B, ny, ny), outputs (B, N, ny) and gain (B, nx, ny) of the
+        constant-gain filter for the rows θ, F, x0, σ_G of one maneuver (NaN innovations where there is no gain)."""
+        A, C = linearise(self.p.model, x0, m.u[0], theta, float(m.time[0]), self.dx)
+        Kk, Bk = exact_gains(A, C, F, sigma, m.dt)
+        bad = ~np.all(np.isfinite(Kk), axis=(1, 2))
+        Kk[bad] = 0.0
+        Yk = filter_pass(self.p.model, m.time, m.u, m.z, x0, theta, Kk)
+        Ek = m.z[None] - Yk
+        Ek[bad] = np.nan
+        return Ek, Bk, Yk, Kk
+
+    @staticmethod
+    def nll(E: np.ndarray, B: np.ndarray) -> float:
+        """Negative log-likelihood of one maneuver's innovations E (N, ny) with covariance B."""
+        return _nll(E, B)
+
+    def terms(self, e: np.ndarray, B: np.ndarray, ep: np.ndarray, bp: np.ndarray,
+              d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """One maneuver's share of ∇L and M (module docstring): innovations e (N, ny), B (ny, ny), and those of the
+        perturbed rows ep (p, N, ny), bp (p, ny, ny) with their steps d (p,)."""
+        n = e.shape[0]
+        S = (ep - e[None]) / d[:, None, None]  # ∂e/∂v_j (p, N, ny)
+        dB = (bp - B[None]) / d[:, None, None]  # (p, ny, ny)
+        Bi = np.linalg.inv(B)
+        SB = S @ Bi  # (p, N, ny)
+        M = np.einsum("ika,jka->ij", SB, S)
+        grad = np.einsum("ika,ka->i", SB, e)
+        W = e.T @ e
+        BidB = Bi[None] @ dB  # B⁻¹ ∂B (p, ny, ny)
+        grad += 0.5 * np.einsum("iab,ba->i", BidB, n * np.eye(self.ny) - Bi @ W)
+        M += 0.5 * n * np.einsum("iab,jba->ij", BidB, BidB)
+        return grad, M
 
     def _evaluate(self, v: np.ndarray, base: np.ndarray, with_gradient: bool) -> _Eval:
         d = None
@@ -173,7 +201,7 @@ class ExactFilterError:
             prow, d = self._perturbed(v)
             vv = np.vstack([vv, prow])
         per = self._rows(vv, base)
-        cost = sum(_nll(Ek[0], Bk[0]) for Ek, Bk, _, _ in per)
+        cost = sum(self.nll(Ek[0], Bk[0]) for Ek, Bk, _, _ in per)
         diverged: tuple[str, ...] = ()
         if with_gradient and np.isfinite(cost):
             per, d, diverged = self._one_sided(v, base, per, d)
@@ -195,7 +223,7 @@ class ExactFilterError:
         trial point that the step halving rejects anyway does not)."""
         ok = np.ones(d.size, bool)
         for Ek, Bk, _, _ in per:
-            ok &= np.all(np.isfinite(Ek[1:]), axis=(1, 2)) & np.all(np.isfinite(Bk[1:]), axis=(1, 2))
+            ok &= np.all(np.isfinite(Ek[1:]), axis=(1, 2)) & np.all(np.isfinite(Bk[1:]), axis=tuple(range(1, Bk.ndim)))
         if ok.all():
             return per, d, ()
         bad = np.flatnonzero(~ok)
@@ -225,17 +253,9 @@ class ExactFilterError:
         grad = np.zeros(p)
         M = np.zeros((p, p))
         for e, B, ep, bp in zip(ev.E, ev.B, ev.Ep, ev.Bp, strict=True):
-            n = e.shape[0]
-            S = (ep - e[None]) / d[:, None, None]  # ∂e/∂v_j (p, N, ny)
-            dB = (bp - B[None]) / d[:, None, None]  # (p, ny, ny)
-            Bi = np.linalg.inv(B)
-            SB = S @ Bi  # (p, N, ny)
-            M += np.einsum("ika,jka->ij", SB, S)
-            grad += np.einsum("ika,ka->i", SB, e)
-            W = e.T @ e
-            BidB = Bi[None] @ dB  # B⁻¹ ∂B (p, ny, ny)
-            grad += 0.5 * np.einsum("iab,ba->i", BidB, n * np.eye(self.ny) - Bi @ W)
-            M += 0.5 * n * np.einsum("iab,jba->ij", BidB, BidB)
+            g_k, M_k = self.terms(e, B, ep, bp, d)
+            grad += g_k
+            M += M_k
         if self.prior is not None:
             nf = self.idx.size
             th = v[:nf]
@@ -270,7 +290,8 @@ def start_sigma(problem: Problem, first: EstimationResult, linearisation_step: f
 
 
 def exact_pass(problem: Problem, opt: FEMOptions, first: EstimationResult,
-               progress: Callable[[int, float], None] | None = None) -> EstimationResult:
+               progress: Callable[[int, float], None] | None = None,
+               evaluator: type[ExactFilterError] = ExactFilterError) -> EstimationResult:
     """Refine ``first`` (a textbook filter-error result) by the exact likelihood with G estimated.
 
     ``opt`` is the caller's ``FEMOptions`` (step, linearisation_step, max_halvings; the iteration limit is
@@ -279,7 +300,7 @@ def exact_pass(problem: Problem, opt: FEMOptions, first: EstimationResult,
     """
     step, dx = opt.step, opt.linearisation_step
     max_it, max_halvings = EXACT_MAX_ITERATIONS, opt.max_halvings
-    fe = ExactFilterError(problem, step, dx)
+    fe = evaluator(problem, step, dx)  # the constant-gain filter, or fem_ekf's time-varying one
     idx = fe.idx
     base = np.asarray(first.values, float).copy()
     v = np.concatenate([base[idx], start_sigma(problem, first, dx) ** 2])

@@ -1,0 +1,201 @@
+"""Filter error with a time-varying extended Kalman filter: the exact likelihood along the trajectory.
+
+``fem_exact`` evaluates the exact Gaussian likelihood with the *steady-state* gain of the model linearised at the
+first sample (the textbook's constant-gain filter, book Sec. 5.5). When the record leaves that point far behind —
+an 18 s record of a small aircraft in moderate turbulence swings its airspeed by ±20 % and its pitch attitude by
+10° through the phugoid — the constant gain is no longer the filter of the model, its innovations are neither white
+nor of covariance B, and the filter is not the best one: on data made by the trainer's ``lon_gust`` model itself
+(40 flights, 18 s, moderate turbulence) the constant gain's Cmq scattered 1.41 times its Cramér-Rao bound (1.11
+with the gusts halved), this filter's 0.79 — the scatter itself 43 % smaller (1.16 % → 0.67 % of the truth; Cmδe
+0.70 → 0.55 %) at about the same bound (docs/study.md, "Longitudinal model in turbulence", item 17). It costs
+3-4 times the constant-gain pass (a covariance step per sample and parameter row).
+
+Here the filter is the extended Kalman filter of the same model (Jazwinski, *Stochastic Processes and Filtering
+Theory*, Academic Press, 1970, Sec. 8.3; Jategaonkar, *Flight Vehicle System Identification*, 2nd ed., AIAA 2015,
+Sec. 7.2), run for every parameter vector:
+
+    y_k = g(x̃_k, u_k),  C_k = ∂g/∂x at x̃_k,  B_k = C_k P_k C_kᵀ + G Gᵀ,  K_k = P_k C_kᵀ B_k⁻¹,
+    x̂_k = x̃_k + K_k (z_k − y_k),  P̂_k = (I − K_k C_k) P_k (I − K_k C_k)ᵀ + K_k G Gᵀ K_kᵀ  (Joseph form),
+    A_k = ∂f/∂x at x̂_k, u_k,  Φ_k = e^{A_k Δt},  P_{k+1} = Φ_k P̂_k Φ_kᵀ + Qd_k,  x̃_{k+1} = RK4 from x̂_k,
+
+with P_1 the steady-state a-priori covariance at the first sample (``fem_exact.exact_gains``: the constant-gain
+filter's, so both filters agree at the start) and the negative log-likelihood L = ½ Σ_k (e_kᵀ B_k⁻¹ e_k + ln det
+B_k). The scoring, bounds, iteration and Cramér-Rao bounds are those of ``fem_exact`` with B_k per sample:
+
+    ∇_j = Σ_k e_kᵀ B_k⁻¹ ∂e_k/∂θ_j + ½ Σ_k tr(B_k⁻¹ ∂B_k/∂θ_j (I − B_k⁻¹ e_k e_kᵀ)),
+    M_ij = Σ_k ∂e_kᵀ/∂θ_i B_k⁻¹ ∂e_k/∂θ_j + ½ Σ_k tr(B_k⁻¹ ∂B_k/∂θ_i B_k⁻¹ ∂B_k/∂θ_j).
+
+The Jacobians are central differences with the linearisation step (``riccati.linearise``'s rule, at every
+sample). Φ_k is the 4th-order Taylor polynomial of e^{A_k Δt} (what RK4 does to ẋ = A x), Qd_k = ∫ e^{Aτ} Q e^{Aᵀτ} dτ
+by Simpson's rule over the step (positive semi-definite by construction, ``_transition``); both are exact to
+O((‖A‖Δt)⁴) relative, 10⁻⁴ at Δt = 0.01 s and a 10 rad/s short period. A row whose filter fails (no steady state
+at the start, a singular B_k, a non-finite value) gets NaN innovations: ``fem_exact`` takes such a trial point as
+a cost increase and such a difference backwards.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from toolkit.estimation.fem_exact import ExactFilterError
+from toolkit.estimation.model import Model, freeze
+from toolkit.estimation.problem import Maneuver
+from toolkit.estimation.riccati import discretise, linearise
+from toolkit.estimation.simulate import rk4_step
+
+
+def _stack(x: np.ndarray, dx: float) -> np.ndarray:
+    """x (B, nx) -> (B, 2 nx + 1, nx): x + dx e_i, x − dx e_i, x."""
+    nx = x.shape[1]
+    eye = np.eye(nx) * dx
+    return np.concatenate([x[:, None, :] + eye, x[:, None, :] - eye, x[:, None, :]], axis=1)
+
+
+def _taylor4(Ad: np.ndarray) -> np.ndarray:
+    """I + M + M²/2 + M³/6 + M⁴/24 for M (B, n, n): e^M to 4th order (what RK4 does to ẋ = A x)."""
+    eye = np.eye(Ad.shape[-1])
+    return eye + Ad @ (eye + Ad @ (eye + Ad @ (eye + Ad / 4.0) / 3.0) / 2.0)
+
+
+def _transition(A: np.ndarray, FF: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Φ = e^{AΔt} and Qd = ∫0^Δt e^{Aτ} Q e^{Aᵀτ} dτ by Simpson's rule, for A (B, n, n), diag Q = FF (B, n).
+
+    Simpson's weights are positive, so Qd is positive semi-definite by construction (a truncated Taylor series of
+    the integral is not: with Q on the gust states only, its Δt² cross terms made Qd indefinite by 10⁻⁷ against
+    Q Δt ≈ 10⁻², and the covariance lost its positive definiteness within 300 samples); its error is O(Δt⁵)."""
+    half = _taylor4(A * (0.5 * dt))
+    phi = half @ half
+    Q = FF[:, :, None] * np.eye(A.shape[-1])
+    mid = half @ Q @ np.swapaxes(half, 1, 2)
+    end = phi @ Q @ np.swapaxes(phi, 1, 2)
+    qd = (dt / 6.0) * (Q + 4.0 * mid + end)
+    return phi, 0.5 * (qd + np.swapaxes(qd, 1, 2))
+
+
+def ekf_pass(model: Model, time: np.ndarray, u: np.ndarray, z: np.ndarray, x0: np.ndarray, theta: np.ndarray,
+             F: np.ndarray, sigma: np.ndarray, dx: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Outputs (B, N, ny), innovations (B, N, ny), their covariances (B, N, ny, ny) and the time-mean gain
+    (B, nx, ny) of the extended Kalman filter (module docstring) for parameter rows θ (B, np), process-noise σ
+    F (B, nx), measurement-noise σ (B, ny). A row whose filter fails (no steady state at the start, a covariance
+    that is not positive definite, a non-finite value) has NaN innovations."""
+    n, nx, ny = time.size, model.nx, model.ny
+    dt = float((time[-1] - time[0]) / (n - 1))
+    nb = theta.shape[0]
+    x = np.array(np.broadcast_to(x0, (nb, nx)), float)
+    A0, C0 = linearise(model, x, u[0], theta, float(time[0]), dx)
+    P = _steady_p(A0, C0, F, sigma, dt)
+    bad = ~np.all(np.isfinite(P), axis=(1, 2))
+    P[bad] = np.eye(nx)
+    R = sigma**2  # (B, ny)
+    FF = F * F
+    th = freeze(theta)
+    th3 = theta[:, None, :]
+    Y = np.empty((nb, n, ny))
+    E = np.empty((nb, n, ny))
+    Bs = np.empty((nb, n, ny, ny))
+    Ksum = np.zeros((nb, nx, ny))
+    u3 = u[:, None, :]
+    uavg = 0.5 * (u3[:-1] + u3[1:])
+    eye_y = np.eye(ny)
+    eye_x = np.eye(nx)
+    for k in range(n):
+        t = float(time[k])
+        uk = u[k][None, None, :]
+        gd = model.g(t, _stack(x, dx), uk, th3)  # (B, 2nx+1, ny)
+        y = gd[:, -1]
+        C = np.swapaxes((gd[:, :nx] - gd[:, nx:2 * nx]) / (2 * dx), 1, 2)  # (B, ny, nx)
+        PCt = P @ np.swapaxes(C, 1, 2)  # (B, nx, ny)
+        Bk = C @ PCt + R[:, :, None] * eye_y
+        Bk = 0.5 * (Bk + np.swapaxes(Bk, 1, 2))
+        e = z[k][None] - y
+        Y[:, k], E[:, k], Bs[:, k] = y, e, Bk
+        if k == n - 1:
+            break
+        K = _gain(PCt, Bk, bad)
+        Ksum += K
+        xh = x + np.einsum("bij,bj->bi", K, e)
+        IKC = eye_x - K @ C  # Joseph form: P̂ stays positive definite where P − K B Kᵀ loses it to rounding
+        Ph = IKC @ P @ np.swapaxes(IKC, 1, 2) + (K * R[:, None, :]) @ np.swapaxes(K, 1, 2)
+        fd = model.f(t, _stack(xh, dx), uk, th3)  # (B, 2nx+1, nx)
+        A = np.swapaxes((fd[:, :nx] - fd[:, nx:2 * nx]) / (2 * dx), 1, 2)
+        phi, qd = _transition(A, FF, dt)
+        P = phi @ Ph @ np.swapaxes(phi, 1, 2) + qd
+        P = 0.5 * (P + np.swapaxes(P, 1, 2))
+        P[bad] = np.eye(nx)
+        x = rk4_step(model, t, xh, dt, u3[k], uavg[k], u3[k + 1], th)
+    E[bad] = np.nan
+    return Y, E, Bs, Ksum / max(n - 1, 1)
+
+
+def _gain(PCt: np.ndarray, Bk: np.ndarray, bad: np.ndarray) -> np.ndarray:
+    """K = P Cᵀ B⁻¹ (B, nx, ny); a row whose B is singular or not finite is marked in ``bad`` (in place) and gets
+    K = 0 and B = I from there on (its innovations are discarded)."""
+    fin = np.all(np.isfinite(Bk), axis=(1, 2)) & np.all(np.isfinite(PCt), axis=(1, 2))
+    bad |= ~fin
+    Bk[bad] = np.eye(Bk.shape[1])
+    PCt[bad] = 0.0
+    try:
+        return np.swapaxes(np.linalg.solve(Bk, np.swapaxes(PCt, 1, 2)), 1, 2)
+    except np.linalg.LinAlgError:
+        K = np.zeros_like(PCt)
+        for b in range(Bk.shape[0]):
+            try:
+                K[b] = np.linalg.solve(Bk[b], PCt[b].T).T
+            except np.linalg.LinAlgError:
+                bad[b] = True
+        return K
+
+
+def _steady_p(A: np.ndarray, C: np.ndarray, F: np.ndarray, sigma: np.ndarray, dt: float) -> np.ndarray:
+    """The a-priori steady-state covariance of ``exact_gains`` (B, nx, nx); NaN where it has none."""
+    import scipy.linalg
+
+    nb, _, nx = C.shape
+    P = np.full((nb, nx, nx), np.nan)
+    for b in range(nb):
+        try:
+            phi, qd = discretise(A[b], F[b], dt)
+            P[b] = scipy.linalg.solve_discrete_are(phi.T, C[b].T, qd, np.diag(sigma[b] ** 2))
+        except (np.linalg.LinAlgError, ValueError):
+            continue
+    return P
+
+
+def _nll_tv(E: np.ndarray, B: np.ndarray) -> float:
+    """½ Σ_k (e_kᵀ B_k⁻¹ e_k + ln det B_k) of one maneuver; inf for an invalid B_k or non-finite innovations."""
+    if not (np.all(np.isfinite(B)) and np.all(np.isfinite(E))):
+        return np.inf
+    try:
+        L = np.linalg.cholesky(B)
+    except np.linalg.LinAlgError:
+        return np.inf
+    W = np.linalg.solve(L, E[:, :, None])[:, :, 0]
+    return 0.5 * float(np.sum(W * W)) + float(np.sum(np.log(np.diagonal(L, axis1=1, axis2=2))))
+
+
+class EKFFilterError(ExactFilterError):
+    """``ExactFilterError`` with the time-varying extended Kalman filter (module docstring)."""
+
+    def filter(self, m: Maneuver, theta: np.ndarray, F: np.ndarray, x0: np.ndarray,
+               sigma: np.ndarray) -> tuple[np.ndarray, ...]:
+        Y, E, B, K = ekf_pass(self.p.model, m.time, m.u, m.z, x0, theta, F, sigma, self.dx)
+        return E, B, Y, K
+
+    @staticmethod
+    def nll(E: np.ndarray, B: np.ndarray) -> float:
+        return _nll_tv(E, B)
+
+    def terms(self, e: np.ndarray, B: np.ndarray, ep: np.ndarray, bp: np.ndarray,
+              d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """One maneuver's share of ∇L and M with B_k per sample: B (N, ny, ny), bp (p, N, ny, ny)."""
+        S = (ep - e[None]) / d[:, None, None]  # ∂e_k/∂v_j (p, N, ny)
+        dB = (bp - B[None]) / d[:, None, None, None]  # (p, N, ny, ny)
+        Bi = np.linalg.inv(B)  # (N, ny, ny)
+        SB = np.einsum("ika,kab->ikb", S, Bi)
+        M = np.einsum("ikb,jkb->ij", SB, S)
+        w = np.einsum("kab,kb->ka", Bi, e)  # B_k⁻¹ e_k
+        BidB = np.einsum("kab,ikbc->ikac", Bi, dB)  # (p, N, ny, ny)
+        grad = np.einsum("ikb,kb->i", SB, e)
+        grad += 0.5 * (np.einsum("ikaa->i", BidB) - np.einsum("ka,ikab,kb->i", w, dB, w))
+        M += 0.5 * np.einsum("ikab,jkba->ij", BidB, BidB)
+        return grad, M
