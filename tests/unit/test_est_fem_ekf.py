@@ -12,7 +12,7 @@ import warnings
 from collections.abc import Callable
 
 import numpy as np
-from test_est_fem_exact import F_W, SP_NOISE, SP_TRUE, _sp_data, _sp_problem
+from test_est_fem_exact import F_W, SP_NOISE, SP_TRUE, _sp_data, _sp_problem, check_scoring_gradient
 
 from toolkit.estimation import FEMOptions, filter_error
 from toolkit.estimation.fem_ekf import EKFFilterError
@@ -22,8 +22,6 @@ from toolkit.estimation.fem_exact import ExactFilterError
 # whose steady state the constant gain uses: measured innovations 3.6e-6 of their rms, B 3.3e-7, cost 1e-6
 # (relative); the bound leaves room for models with ‖A‖Δt up to ≈ 0.5
 TOL_LTI = 1e-4
-# forward-difference sensitivities against central differences of the likelihood (as test_est_fem_exact)
-TOL_GRADIENT = 2e-3
 
 
 def test_linear_model_gives_the_constant_gain_filter(model_sde: Callable[..., np.ndarray]) -> None:
@@ -41,21 +39,7 @@ def test_linear_model_gives_the_constant_gain_filter(model_sde: Callable[..., np
 
 
 def test_scoring_gradient_is_the_likelihood_gradient(model_sde: Callable[..., np.ndarray]) -> None:
-    prob = _sp_problem(_sp_data(model_sde, 0))
-    fe = EKFFilterError(prob, 1e-4, 1e-4)
-    base = prob.values
-    v = np.concatenate([base[fe.idx], SP_NOISE**2 * 1.3])
-    ev = fe.evaluate(v, base, with_gradient=True)
-    grad, M = fe.scoring(v, ev)
-    num = np.empty_like(grad)
-    for j in range(v.size):
-        h = 1e-5 * max(abs(v[j]), 1e-3)
-        up, dn = v.copy(), v.copy()
-        up[j] += h
-        dn[j] -= h
-        num[j] = (fe.evaluate(up, base, False).cost - fe.evaluate(dn, base, False).cost) / (2 * h)
-    assert np.max(np.abs(grad - num) / (np.abs(num) + np.sqrt(np.diag(M)))) < TOL_GRADIENT
-    assert np.all(np.linalg.eigvalsh(M) > 0)
+    check_scoring_gradient(EKFFilterError, model_sde)
 
 
 def test_single_record_recovers_derivatives_and_process_noise(model_sde: Callable[..., np.ndarray]) -> None:

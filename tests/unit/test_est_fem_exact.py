@@ -104,8 +104,13 @@ def _estimate(man: Maneuver):
 
 
 def test_scoring_gradient_is_the_likelihood_gradient(model_sde: Callable[..., np.ndarray]) -> None:
+    check_scoring_gradient(ExactFilterError, model_sde)
+
+
+def check_scoring_gradient(evaluator: type[ExactFilterError], model_sde: Callable[..., np.ndarray]) -> None:
+    """The evaluator's scoring gradient against central differences of its own likelihood (also fem_ekf's)."""
     prob = _sp_problem(_sp_data(model_sde, 0))
-    fe = ExactFilterError(prob, 1e-4, 1e-4)
+    fe = evaluator(prob, 1e-4, 1e-4)
     base = prob.values
     v = np.concatenate([base[fe.idx], SP_NOISE**2 * 1.3])
     ev = fe.evaluate(v, base, with_gradient=True)

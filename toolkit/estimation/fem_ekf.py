@@ -161,18 +161,6 @@ def _steady_p(A: np.ndarray, C: np.ndarray, F: np.ndarray, sigma: np.ndarray, dt
     return P
 
 
-def _nll_tv(E: np.ndarray, B: np.ndarray) -> float:
-    """½ Σ_k (e_kᵀ B_k⁻¹ e_k + ln det B_k) of one maneuver; inf for an invalid B_k or non-finite innovations."""
-    if not (np.all(np.isfinite(B)) and np.all(np.isfinite(E))):
-        return np.inf
-    try:
-        L = np.linalg.cholesky(B)
-    except np.linalg.LinAlgError:
-        return np.inf
-    W = np.linalg.solve(L, E[:, :, None])[:, :, 0]
-    return 0.5 * float(np.sum(W * W)) + float(np.sum(np.log(np.diagonal(L, axis1=1, axis2=2))))
-
-
 class EKFFilterError(ExactFilterError):
     """``ExactFilterError`` with the time-varying extended Kalman filter (module docstring)."""
 
@@ -180,10 +168,6 @@ class EKFFilterError(ExactFilterError):
                sigma: np.ndarray) -> tuple[np.ndarray, ...]:
         Y, E, B, K = ekf_pass(self.p.model, m.time, m.u, m.z, x0, theta, F, sigma, self.dx)
         return E, B, Y, K
-
-    @staticmethod
-    def nll(E: np.ndarray, B: np.ndarray) -> float:
-        return _nll_tv(E, B)
 
     def terms(self, e: np.ndarray, B: np.ndarray, ep: np.ndarray, bp: np.ndarray,
               d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -108,15 +108,21 @@ def exact_gains(A: np.ndarray, C: np.ndarray, F: np.ndarray, sigma: np.ndarray,
 
 
 def _nll(E: np.ndarray, B: np.ndarray) -> float:
-    """½ Σ eᵀ B⁻¹ e + ½ N ln det B of one maneuver (inf for an invalid B or non-finite innovations)."""
+    """½ Σ eᵀ B⁻¹ e + ½ N ln det B of one maneuver, or ½ Σ_k (e_kᵀ B_k⁻¹ e_k + ln det B_k) with one B_k per sample
+    (B of shape (N, ny, ny): ``fem_ekf``); inf for an invalid B or non-finite innovations."""
     if not (np.all(np.isfinite(B)) and np.all(np.isfinite(E))):
         return np.inf
     try:
         L = np.linalg.cholesky(B)
     except np.linalg.LinAlgError:
         return np.inf
-    W = np.linalg.solve(L, E.T)
-    return 0.5 * float(np.sum(W * W)) + E.shape[0] * float(np.sum(np.log(np.diag(L))))
+    if B.ndim == 3:
+        W = np.linalg.solve(L, E[:, :, None])[:, :, 0]
+        logdet = float(np.sum(np.log(np.diagonal(L, axis1=1, axis2=2))))
+    else:
+        W = np.linalg.solve(L, E.T)
+        logdet = E.shape[0] * float(np.sum(np.log(np.diag(L))))
+    return 0.5 * float(np.sum(W * W)) + logdet
 
 
 class ExactFilterError:
