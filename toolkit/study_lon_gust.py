@@ -10,7 +10,8 @@ turbulence") has the measurements behind every choice below.
 
 The structure (body axes at the c.g., x forward, z down; Etkin & Reid 1996, Eqs. 4.5,4 and 4.7,1-4.7,3):
 - states (u, w, θ, q, ug, wg, zq): u, w the inertial body velocities [m/s]; ug, wg the gust velocities north and
-  down [m/s], rotated into body axes by the measured φ, θ, ψ; zq = ξq − (π/4b)·wg with ξq JSBSim's pitch gust
+  down [m/s] at the trim's speed (next items), rotated into body axes by the measured φ, θ, ψ; zq = ξq − (π/4b)·wg
+  (the physical wg) with ξq JSBSim's pitch gust
   (north-east-down components: FGWinds applies vTurbPQR = Tl2b·(ξp, ξq, ξr)). zq carries no noise — ζ̇q = −ξq/τq,
   exactly JSBSim's difference equation (Yeager Eq. 34) — so the one white noise of the vertical gust sits on wg
   alone (F_wg), the device of ``lat_gust``'s η.
@@ -19,13 +20,14 @@ The structure (body axes at the c.g., x forward, z down; Etkin & Reid 1996, Eqs.
   τq is the inertial speed, as FGWinds takes it (its pitch-gust recursion, Yeager Eq. 34, solved frame by frame for
   τq gives the inertial speed of the current frame to 1e-4 m/s; with the airspeed the Monte Carlo scatter followed
   a 5-15 % misfit, docs/study.md, "Longitudinal model in turbulence", item 9).
-- the noise-driven gust states are the gusts *at the trim's speed* V0 (``SCALED_GUSTS``): ug = √(V/V0)·ĝu and so on,
-  V = √(u² + w²) of the inertial body velocities. The MIL-F-8785C spectra are spatial (frozen field), so in time the
-  white noise grows with √V: FGWinds draws σ·√(4Δt/τw) with τw = Lw/V (Yeager Eqs. 30-33). The scaled state has the
-  constant intensity F of the trim, ĝ̇ = −(V/L + ½V̇/V)·ĝ + F·w (factor 2 on V/L for v, w), which the constant-gain
-  filter needs. On 20 flights of the structure's own equations with JSBSim's √V noise the unscaled states gave
-  z = error/σ_CRB means −0.20/−0.61/−0.46 for Cmα, Cmq, Cmδe, the scaled states on the same draws +0.04/−0.03/−0.13
-  (item 16).
+- the noise-driven gust states (``SCALED_GUSTS``) are the gusts *at the trim's speed* V0: the physical gust is
+  √(V/V0) times the state, V = √(u² + w²) of the inertial body velocities (the side velocity, β ≤ 0.01 rad with the
+  wings held, is left out of the scale to keep it free of the gusts it scales; the decay rates take the full speed).
+  The MIL-F-8785C spectra are spatial (frozen field), so in time the white noise grows with √V: FGWinds draws
+  σ·√(4Δt/τw) with τw = Lw/V (Yeager Eqs. 30-33). The scaled state has the constant intensity F of the trim,
+  ĝ̇ = −(V/L + ½V̇/V)·ĝ + F·w (factor 2 on V/L for v, w), which the constant-gain filter needs. On 20 flights (0-19
+  of item 16's 40) of the structure's own equations with JSBSim's √V noise the unscaled states gave z = error/σ_CRB
+  means −0.20/−0.61/−0.46 for Cmα, Cmq, Cmδe, the scaled states on the same draws +0.04/−0.03/−0.13 (item 16).
 - the east gust, the roll gust and the yaw gust (``GUST_STATES`` vg, pg, zr) reach the longitudinal outputs only
   through sinφ and sinψ: as states their F is not identifiable (free it ran to 30-130 on 3 of 4 seeds) and the
   constant-gain filter pushed them 10 m/s astray; they are not carried (``LON_GUST_STATES``). With the wings and

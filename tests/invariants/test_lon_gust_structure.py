@@ -108,6 +108,15 @@ def test_equations_reproduce_jsbsim_turbulence(flights: dict, monkeypatch: pytes
     assert err < TOL_ZETA_RATE
     # and the model's own ζ̇q is that equation, with the inertial speed of its states
     np.testing.assert_allclose(Fx[:, model.states.index("zq")], -math.pi * v_in / (4 * b) * xq, rtol=1e-9, atol=1e-12)
+    # the scaled gusts: the physical gust s·ĝ (s = √(V/V0)) decays as JSBSim's Milspec, d(s·ĝ)/dt = −(V/Lu)·s·ĝ for
+    # the north gust and −(2V/Lw)·s·ĝ for the vertical one, V̇ from the model's own accelerations
+    s_ = np.sqrt(np.hypot(full["u"], full["w"]) / tp.state["V"])
+    ud, wd = Fx[:, model.states.index("u")], Fx[:, model.states.index("w")]
+    half_vdot = 0.5 * (full["u"] * ud + full["w"] * wd) / (full["u"] ** 2 + full["w"] ** 2)
+    lu, lw = milspec.low_altitude_scale_lengths(tp.state["h"])
+    for n, decay in (("ug", v_in / lu), ("wg", 2.0 * v_in / lw)):
+        rate = s_ * (Fx[:, model.states.index(n)] + half_vdot * full[n])
+        np.testing.assert_allclose(rate, -decay * s_ * full[n], rtol=1e-9, atol=1e-12)
 
 
 @pytest.mark.jsbsim

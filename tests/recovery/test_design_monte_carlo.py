@@ -41,10 +41,10 @@ def test_surrogate_fe_unbiased_oe_crb_optimistic(tmp_path: Path) -> None:
         assert fe["rmse"] < oe["rmse"], name
 
 
-# Monte Carlo flights at 1000 Hz with AB2 rotational rates: integration bias ≤ 0.3 % on the primaries, < 1/8 of the
-# 0.3σ budget in moderate turbulence (docs/inputs.md "Monte Carlo speed"); compiled filter passes when numba is there
-# (the same estimator, 15-25x faster per run). The lon_gust acceptance flies 4800 Hz instead (its config file):
-# JSBSim's one-frame-late α̇ costs 0.4-0.55 σ_CRB there at 1000 Hz (docs/study.md, item 15).
+# Monte Carlo flights at 1000 Hz with AB2 rotational rates: integration bias ≤ 0.3 % on the primaries in calm air
+# (docs/inputs.md "Monte Carlo speed"); compiled filter passes when numba is there (the same estimator, 15-25x
+# faster per run). In turbulence JSBSim's one-frame-late α̇ adds to it — 0.4-0.55 σ_CRB on lon_gust's Cmα, Cmq,
+# Cmδe at 1000 Hz (docs/study.md, item 15) — so the lon_gust acceptance flies 4800 Hz (its config file).
 FAST_PLANT = {"integration_hz": 1000.0, "integrators": {"rate/rotational": "ab2"}}
 
 

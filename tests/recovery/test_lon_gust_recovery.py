@@ -80,5 +80,6 @@ def test_monte_carlo_path_with_lon_gust(tmp_path: Path) -> None:
         p = d["parameters"][name]
         fe = p["fem"]
         assert fe["runs_used"] == 2 and np.isfinite(fe["mean"]) and fe["mean_crb"] > 0, (name, fe)
-        # moderate turbulence, 3-2-1-1: the 100-run scatter is 0.5-1.3 % of the truth; 2 runs stay within 30 %
-        assert abs(fe["mean"] / p["truth"] - 1.0) < 0.3, (name, p)
+        # moderate turbulence, 3-2-1-1: the 100-run scatter is 0.5-1.3 % of the truth (bias ≤ 0.3 % of it); the mean
+        # of 2 runs stays within 5 % (≥ 5 σ of the scatter of a 2-run mean)
+        assert abs(fe["mean"] / p["truth"] - 1.0) < 0.05, (name, p)

@@ -108,6 +108,8 @@ def test_plant_options_are_checked() -> None:
         _plant(other_axes="level")
     with pytest.raises(InputError, match="fem_formulation 'kalman' is not one of relaxation, exact, ekf"):
         _plant(fem_formulation="kalman")
+    with pytest.raises(InputError, match="fem_formulation 'ekf' applies to the nonlinear numpy filter error only"):
+        _plant(fem_formulation="ekf", estimator="linearised")
     assert _plant(fem_formulation="ekf").estimation.fem_formulation == "ekf"
     assert _plant().estimation.fem_formulation is None  # the structure's own
     # the overrides are checked by the spec's own rules, on the overridden document

@@ -193,6 +193,9 @@ class StudyPlant:
         form = s.pop("fem_formulation", None)
         if form is not None and form not in FORMULATIONS:
             raise InputError(f"plant.fem_formulation {form!r} is not one of {', '.join(FORMULATIONS)}")
+        if form is not None and (kernel == "numba" or estimator == "linearised"):
+            raise InputError(f"plant.fem_formulation {form!r} applies to the nonlinear numpy filter error only "
+                             f"(kernel = {kernel!r}, estimator = {estimator!r} run their own)")
         if s:
             raise InputError(f"plant: unknown key(s) {', '.join(sorted(s))} for type 'study' "
                              f"(spec, model, rate_hz, turbulence, structure, other_axes, sensors, integration_hz, "
@@ -383,7 +386,8 @@ class StudyPlant:
                       "std": {n: float(v) for n, v, k in zip(r.names, r.std, r.kinds, strict=True) if k != "x0"},
                       "converged": bool(r.converged), "iterations": int(r.iterations), "warnings": 0,
                       "estimator": r.method + (" (numba passes)" if m == "fem" and self.kernel == "numba"
-                                               and self.estimator == "nonlinear" else "")}
+                                               and self.estimator == "nonlinear" else "")
+                      + (f" ({self.fem_formulation})" if m == "fem" and self.fem_formulation else "")}
         return out
 
 

@@ -26,11 +26,11 @@ B_k). The scoring, bounds, iteration and Cramér-Rao bounds are those of ``fem_e
     M_ij = Σ_k ∂e_kᵀ/∂θ_i B_k⁻¹ ∂e_k/∂θ_j + ½ Σ_k tr(B_k⁻¹ ∂B_k/∂θ_i B_k⁻¹ ∂B_k/∂θ_j).
 
 The Jacobians are central differences with the linearisation step (``riccati.linearise``'s rule, at every
-sample). Φ_k is the 4th-order Taylor polynomial of e^{A_k Δt} (what RK4 does to ẋ = A x), Qd_k = ∫ e^{Aτ} Q e^{Aᵀτ} dτ
-by Simpson's rule over the step (positive semi-definite by construction, ``_transition``); both are exact to
-O((‖A‖Δt)⁴) relative, 10⁻⁴ at Δt = 0.01 s and a 10 rad/s short period. A row whose filter fails (no steady state
-at the start, a singular B_k, a non-finite value) gets NaN innovations: ``fem_exact`` takes such a trial point as
-a cost increase and such a difference backwards.
+sample). Φ_k is the square of the 4th-order Taylor polynomial of e^{A_k Δt/2}, Qd_k = ∫ e^{Aτ} Q e^{Aᵀτ} dτ by
+Simpson's rule over the step with those half-step factors (positive semi-definite by construction, ``_transition``);
+both are exact to O((‖A‖Δt)⁴) relative or better. A row whose filter fails (no steady state at the start, a
+singular or non-finite B_k) gets NaN innovations: ``fem_exact`` takes such a trial point as a cost increase and
+such a difference backwards; an indefinite B_k of the evaluated point makes its likelihood infinite (Cholesky).
 """
 
 from __future__ import annotations

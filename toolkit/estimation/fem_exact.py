@@ -71,10 +71,11 @@ class _Eval:
     cost: float  # negative log-likelihood + prior penalty
     det: float  # det of the full residual covariance (the number the textbook reports)
     E: list[np.ndarray]  # innovations per maneuver (N, ny)
-    B: list[np.ndarray]  # innovation covariance per maneuver (ny, ny)
+    B: list[np.ndarray]  # innovation covariance per maneuver (ny, ny); fem_ekf: one per sample (N, ny, ny)
     Y: list[np.ndarray]
-    K: list[np.ndarray]
-    # perturbed rows (when asked): their steps (p,), innovations (p, N, ny) and B (p, ny, ny) per maneuver
+    K: list[np.ndarray]  # the gain; fem_ekf: its time mean
+    # perturbed rows (when asked): their steps (p,), innovations (p, N, ny) and B (p, ny, ny) per maneuver (fem_ekf:
+    # (p, N, ny, ny))
     d: np.ndarray | None = None
     Ep: list[np.ndarray] | None = None
     Bp: list[np.ndarray] | None = None
@@ -363,11 +364,16 @@ def exact_pass(problem: Problem, opt: FEMOptions, first: EstimationResult,
         info = 0.5 * (info + info.T)
     R = np.mean(np.concatenate(ev.E, axis=0) ** 2, axis=0)
     nidx = problem.noise_index
+    tv = ev.B[0].ndim == 3  # fem_ekf: B per sample, K its time mean
     settings = {**asdict(opt), "measurement_noise_std": dict(
         zip(problem.model.outputs, (float(s) for s in sigma), strict=True)),
-        "innovation_covariance": [b.tolist() for b in ev.B], "negative_log_likelihood": float(ev.cost)}
+        "innovation_covariance": [(b.mean(axis=0) if tv else b).tolist() for b in ev.B],
+        "negative_log_likelihood": float(ev.cost)}
+    if tv:
+        settings["innovation_covariance_note"] = "time mean of the extended Kalman filter's B_k; K is its mean gain"
+    kind = "time-varying EKF" if tv else "exact likelihood"
     return make_result(problem, "fem", values, info, cost=ev.det, iterations=first.iterations + it,
-                       converged=converged, stop_reason=f"{reason} (exact likelihood, G estimated)",
+                       converged=converged, stop_reason=f"{reason} ({kind}, G estimated)",
                        history_values=list(first.history_values) + hist_v,
                        history_cost=list(first.history_cost) + hist_c,
                        outputs=ev.Y, R=R, F=None if nidx is None else values[nidx], K=ev.K, settings=settings)
