@@ -18,7 +18,7 @@ Sec. 7.2), run for every parameter vector:
     x̂_k = x̃_k + K_k (z_k − y_k),  P̂_k = (I − K_k C_k) P_k (I − K_k C_k)ᵀ + K_k G Gᵀ K_kᵀ  (Joseph form),
     A_k = ∂f/∂x at x̂_k, u_k,  Φ_k = e^{A_k Δt},  P_{k+1} = Φ_k P̂_k Φ_kᵀ + Qd_k,  x̃_{k+1} = RK4 from x̂_k,
 
-with P_1 the steady-state a-priori covariance at the first sample (``fem_exact.exact_gains``: the constant-gain
+with P_1 the steady-state a-priori covariance at the first sample (``fem_exact.steady_covariance``: the constant-gain
 filter's, so both filters agree at the start) and the negative log-likelihood L = ½ Σ_k (e_kᵀ B_k⁻¹ e_k + ln det
 B_k). The scoring, bounds, iteration and Cramér-Rao bounds are those of ``fem_exact`` with B_k per sample:
 
@@ -37,10 +37,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from toolkit.estimation.fem_exact import ExactFilterError
+from toolkit.estimation.fem_exact import ExactFilterError, steady_covariance
 from toolkit.estimation.model import Model, freeze
 from toolkit.estimation.problem import Maneuver
-from toolkit.estimation.riccati import discretise, linearise
+from toolkit.estimation.riccati import linearise
 from toolkit.estimation.simulate import rk4_step
 
 
@@ -76,14 +76,14 @@ def ekf_pass(model: Model, time: np.ndarray, u: np.ndarray, z: np.ndarray, x0: n
              F: np.ndarray, sigma: np.ndarray, dx: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Outputs (B, N, ny), innovations (B, N, ny), their covariances (B, N, ny, ny) and the time-mean gain
     (B, nx, ny) of the extended Kalman filter (module docstring) for parameter rows θ (B, np), process-noise σ
-    F (B, nx), measurement-noise σ (B, ny). A row whose filter fails (no steady state at the start, a covariance
-    that is not positive definite, a non-finite value) has NaN innovations."""
+    F (B, nx), measurement-noise σ (B, ny). A row whose filter fails (no steady state at the start, a singular or
+    non-finite B_k) has NaN innovations."""
     n, nx, ny = time.size, model.nx, model.ny
     dt = float((time[-1] - time[0]) / (n - 1))
     nb = theta.shape[0]
     x = np.array(np.broadcast_to(x0, (nb, nx)), float)
     A0, C0 = linearise(model, x, u[0], theta, float(time[0]), dx)
-    P = _steady_p(A0, C0, F, sigma, dt)
+    P = steady_covariance(A0, C0, F, sigma, dt)
     bad = ~np.all(np.isfinite(P), axis=(1, 2))
     P[bad] = np.eye(nx)
     R = sigma**2  # (B, ny)
@@ -144,21 +144,6 @@ def _gain(PCt: np.ndarray, Bk: np.ndarray, bad: np.ndarray) -> np.ndarray:
             except np.linalg.LinAlgError:
                 bad[b] = True
         return K
-
-
-def _steady_p(A: np.ndarray, C: np.ndarray, F: np.ndarray, sigma: np.ndarray, dt: float) -> np.ndarray:
-    """The a-priori steady-state covariance of ``exact_gains`` (B, nx, nx); NaN where it has none."""
-    import scipy.linalg
-
-    nb, _, nx = C.shape
-    P = np.full((nb, nx, nx), np.nan)
-    for b in range(nb):
-        try:
-            phi, qd = discretise(A[b], F[b], dt)
-            P[b] = scipy.linalg.solve_discrete_are(phi.T, C[b].T, qd, np.diag(sigma[b] ** 2))
-        except (np.linalg.LinAlgError, ValueError):
-            continue
-    return P
 
 
 class EKFFilterError(ExactFilterError):

@@ -82,6 +82,22 @@ class _Eval:
     diverged: tuple[str, ...] = ()  # parameters whose perturbed filter diverges both ways (no sensitivity)
 
 
+def steady_covariance(A: np.ndarray, C: np.ndarray, F: np.ndarray, sigma: np.ndarray, dt: float) -> np.ndarray:
+    """A-priori steady-state covariance P (B, nx, nx) of the discrete Kalman filter (scipy's DARE with Φ, Qd of
+    ``riccati.discretise``); arguments as ``exact_gains``. NaN rows where there is no stabilising solution."""
+    import scipy.linalg
+
+    nb, _, nx = C.shape
+    P = np.full((nb, nx, nx), np.nan)
+    for b in range(nb):
+        try:
+            phi, qd = discretise(A[b], F[b], dt)
+            P[b] = scipy.linalg.solve_discrete_are(phi.T, C[b].T, qd, np.diag(sigma[b] ** 2))
+        except (np.linalg.LinAlgError, ValueError):
+            continue
+    return P
+
+
 def exact_gains(A: np.ndarray, C: np.ndarray, F: np.ndarray, sigma: np.ndarray,
                 dt: float) -> tuple[np.ndarray, np.ndarray]:
     """Steady-state gains K (B, nx, ny) and innovation covariances (B, ny, ny) of the discrete Kalman filter.
@@ -89,22 +105,13 @@ def exact_gains(A: np.ndarray, C: np.ndarray, F: np.ndarray, sigma: np.ndarray,
     A (B, nx, nx), C (B, ny, nx), F (B, nx) process-noise σ (continuous, unit white noise), sigma (B, ny)
     measurement-noise σ. A row without a stabilising Riccati solution is NaN (the caller's cost is then infinite).
     """
-    import scipy.linalg
-
-    nb, ny, nx = C.shape
-    K = np.full((nb, nx, ny), np.nan)
-    Bm = np.full((nb, ny, ny), np.nan)
-    for b in range(nb):
-        Rm = np.diag(sigma[b] ** 2)
-        try:
-            phi, qd = discretise(A[b], F[b], dt)
-            P = scipy.linalg.solve_discrete_are(phi.T, C[b].T, qd, Rm)
-        except (np.linalg.LinAlgError, ValueError):
-            continue
-        Bk = C[b] @ P @ C[b].T + Rm
-        Bk = 0.5 * (Bk + Bk.T)
-        Bm[b] = Bk
-        K[b] = np.linalg.solve(Bk, C[b] @ P).T  # P Cᵀ B⁻¹ (P, B symmetric)
+    P = steady_covariance(A, C, F, sigma, dt)
+    Bm = C @ P @ np.swapaxes(C, 1, 2) + (sigma**2)[:, :, None] * np.eye(C.shape[1])
+    Bm = 0.5 * (Bm + np.swapaxes(Bm, 1, 2))
+    K = np.full((C.shape[0], C.shape[2], C.shape[1]), np.nan)
+    ok = np.all(np.isfinite(P), axis=(1, 2))
+    if ok.any():
+        K[ok] = np.swapaxes(np.linalg.solve(Bm[ok], C[ok] @ P[ok]), 1, 2)  # P Cᵀ B⁻¹ (P, B symmetric)
     return K, Bm
 
 
@@ -179,11 +186,6 @@ class ExactFilterError:
         Ek[bad] = np.nan
         return Ek, Bk, Yk, Kk
 
-    @staticmethod
-    def nll(E: np.ndarray, B: np.ndarray) -> float:
-        """Negative log-likelihood of one maneuver's innovations E (N, ny) with covariance B."""
-        return _nll(E, B)
-
     def terms(self, e: np.ndarray, B: np.ndarray, ep: np.ndarray, bp: np.ndarray,
               d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """One maneuver's share of ∇L and M (module docstring): innovations e (N, ny), B (ny, ny), and those of the
@@ -208,7 +210,7 @@ class ExactFilterError:
             prow, d = self._perturbed(v)
             vv = np.vstack([vv, prow])
         per = self._rows(vv, base)
-        cost = sum(self.nll(Ek[0], Bk[0]) for Ek, Bk, _, _ in per)
+        cost = sum(_nll(Ek[0], Bk[0]) for Ek, Bk, _, _ in per)
         diverged: tuple[str, ...] = ()
         if with_gradient and np.isfinite(cost):
             per, d, diverged = self._one_sided(v, base, per, d)
