@@ -37,7 +37,8 @@ The structure (body axes at the c.g., x forward, z down; Etkin & Reid 1996, Eqs.
   docs/study.md item 11), and in free flight the heading wanders by up to 150° in 18 s: no longitudinal model
   fits that. Carried as states they do not help either: the constant gain is linearised where ψ ≈ 0.
 - air-relative velocity (u − Wx, VUW·tanβ, w − Wz); V and α from it; the aerodynamics sees q − qg.
-- u̇ = X/m − g sinθ + r v − q w,  ẇ = Z/m + g cosθ cosφ + q u − p v,  θ̇ = q cosφ − r sinφ,
+- u̇ = X/m − g sinθ + r v − q w,  ẇ = Z/m + g cosθ cosφ + q u − p v,  θ̇ = q cosφ − r sinφ (g the trim's
+  apparent gravity, ``study_structures.local_gravity``),
   q̇ = M/Iyy + ((Izz − Ixx) p r + Ixz (r² − p²))/Iyy, with the measured p, r, φ, ψ, β as inputs.
 - α̇ of the CLα̇, Cmα̇ terms is JSBSim's: (u_a·ẇ − w_a·u̇)/(u_a² + w_a²) with the inertial accelerations (the air's
   own acceleration is not in it), solved for in closed form as in ``lon_nonlinear``.
@@ -70,10 +71,11 @@ from toolkit.study_structures import (
     LON_PRIORS,
     Structure,
     _pick,
+    local_gravity,
     lon_nonlinear,
     roll_gust_time_constant,
 )
-from toolkit.units import FT, G0
+from toolkit.units import FT
 
 # JSBSim's gusts in model order: north, east, down [m/s], roll [rad/s], ζq, ζr [rad/s] (module docstring); the
 # model equations take all six, the structure carries LON_GUST_STATES (the others are 0).
@@ -117,6 +119,7 @@ def lon_gust(trim: Any, spec: StudySpec, measured: tuple[str, ...] = ()) -> Stru
     c_p2 = inertia.get("Ixz", 0.0) / iyy
     alpha0 = trim.state["alpha"]
     v0 = trim.state["V"]  # the trim's inertial speed (calm air at the trim)
+    g0 = local_gravity(trim)  # the trim's apparent gravity (study_structures.local_gravity)
     S, cbar, rho, b_span = trim.geometry["S_m2"], trim.geometry["cbar_m"], trim.rho_kgm3, trim.geometry["b_m"]
     sm, scy = S / m, S * cbar / iyy
     gusts = spec.turbulence_level != "none"
@@ -167,15 +170,15 @@ def lon_gust(trim: Any, spec: StudySpec, measured: tuple[str, ...] = ()) -> Stru
         X0 = sm * qbar * (CL_rest * sa - CD * ca) + T / m
         Z0 = sm * qbar * (-CL_rest * ca - CD * sa)
         vi = va + wy  # inertial side velocity
-        udot0 = X0 - G0 * st + r * vi - q * wi
-        wdot0 = Z0 + G0 * ct * cf + q * ui - p * vi
+        udot0 = X0 - g0 * st + r * vi - q * wi
+        wdot0 = Z0 + g0 * ct * cf + q * ui - p * vi
         a0 = (ua * wdot0 - wa * udot0) / vuw2
         aldot = a0 / (1.0 + sm * qbar * CLad * k / vuw)
         CL = CL_rest + CLad * aldot * k
         ax = sm * qbar * (CL * sa - CD * ca) + T / m
         az = sm * qbar * (-CL * ca - CD * sa)
-        udot = ax - G0 * st + r * vi - q * wi
-        wdot = az + G0 * ct * cf + q * ui - p * vi
+        udot = ax - g0 * st + r * vi - q * wi
+        wdot = az + g0 * ct * cf + q * ui - p * vi
         qdot = scy * qbar * (Cm0 + Cmal * al + Cmq * qa * k + Cmad * aldot * k + Cmde * de) + c_pr * p * r \
             + c_p2 * (r * r - p * p)
         vin = np.sqrt(ui * ui + vi * vi + wi * wi)  # inertial speed: FGWinds' τ = L/V takes it (item 9, docs/study.md)
@@ -200,7 +203,8 @@ def lon_gust(trim: Any, spec: StudySpec, measured: tuple[str, ...] = ()) -> Stru
 
     model = Model(name=f"{spec.aircraft}_lon", states=states, inputs=LON_GUST_INPUTS, outputs=outputs,
                   parameters=LON_PARAMETERS, f=f, g=g,
-                  constants={"m": m, "Iyy": iyy, "S": S, "cbar": cbar, "rho": rho, "alpha0": alpha0, "b": b_span},
+                  constants={"m": m, "Iyy": iyy, "S": S, "cbar": cbar, "rho": rho, "alpha0": alpha0, "b": b_span,
+                             "g": g0},
                   description="longitudinal, body axes, gusts (ug, wg) and the pitch gust as states")
 
     def x0(rec: Any) -> np.ndarray:

@@ -171,8 +171,19 @@ def _quiet_mean(record: Any, name: str, seconds: float = 0.5, values: np.ndarray
     return float(np.mean(v[:n]))
 
 
+def local_gravity(trim: Any) -> float:
+    """The g [m/s²] of the flat-Earth structures: the trim's apparent gravity (``TrimPoint.gravity_mps2``, JSBSim's
+    gravitation less its rotating Earth's centrifugal part: 9.764 on the equator, 0.43 % under standard gravity —
+    with G0 the trim is not an equilibrium of the model: the 0.04 m/s² left in ẇ biased lon_gust's CLα, Cmα, Cmq by
+    +0.28, −0.26, +0.26 σ_CRB on the 100 acceptance Monte Carlo flights, docs/study.md item 18); standard gravity for
+    a trim that does not carry it."""
+    g = getattr(trim, "gravity_mps2", None)
+    return float(g) if g else G0
+
+
 def lon_nonlinear(trim: Any, spec: StudySpec, measured: tuple[str, ...] = ()) -> Structure:
     m, iyy = trim.mass_kg, trim.inertia_kgm2["Iyy"]
+    g0 = local_gravity(trim)
     alpha0 = trim.state["alpha"]
     S, cbar, rho = trim.geometry["S_m2"], trim.geometry["cbar_m"], trim.rho_kgm3
     sm, scy = S / m, S * cbar / iyy
@@ -193,7 +204,7 @@ def lon_nonlinear(trim: Any, spec: StudySpec, measured: tuple[str, ...] = ()) ->
         CD = CD0 + CDal * al + CDal2 * dal * dal
         CL_rest = CL0 + CLal * al + CLq * q * k + CLde * de
         # α̇ enters CL: α̇ = a0 − (S/m)·q̄·CLα̇·k·α̇/V, solved for α̇ (no iteration)
-        a0 = (-sm * qbar * CL_rest - T * np.sin(al) / m + G0 * np.cos(al - the)) / V + q
+        a0 = (-sm * qbar * CL_rest - T * np.sin(al) / m + g0 * np.cos(al - the)) / V + q
         aldot = a0 / (1.0 + sm * qbar * CLad * k / V)
         CL = CL_rest + CLad * aldot * k
         qdot = scy * qbar * (Cm0 + Cmal * al + Cmq * q * k + Cmad * aldot * k + Cmde * de)
@@ -202,7 +213,7 @@ def lon_nonlinear(trim: Any, spec: StudySpec, measured: tuple[str, ...] = ()) ->
     def f(t: Any, x: np.ndarray, u: np.ndarray, th: np.ndarray) -> np.ndarray:
         _, al, q, T, qbar, CD, _, qdot, aldot = coefficients(x, u, th)
         the = x[..., 2]
-        Vdot = -sm * qbar * CD + T * np.cos(al) / m + G0 * np.sin(al - the)
+        Vdot = -sm * qbar * CD + T * np.cos(al) / m + g0 * np.sin(al - the)
         return pack(Vdot, aldot, q, qdot)
 
     def g(t: Any, x: np.ndarray, u: np.ndarray, th: np.ndarray) -> np.ndarray:
@@ -214,7 +225,7 @@ def lon_nonlinear(trim: Any, spec: StudySpec, measured: tuple[str, ...] = ()) ->
         return pack(*(every[n] for n in outputs))
     model = Model(name=f"{spec.aircraft}_lon", states=("V", "alpha", "theta", "q"), inputs=("de", "thrust"),
                   outputs=outputs, parameters=LON_PARAMETERS, f=f, g=g,
-                  constants={"m": m, "Iyy": iyy, "S": S, "cbar": cbar, "rho": rho, "alpha0": alpha0},
+                  constants={"m": m, "Iyy": iyy, "S": S, "cbar": cbar, "rho": rho, "alpha0": alpha0, "g": g0},
                   description="longitudinal point-mass model, stability axes (HFB-320 form)")
 
     def x0(rec: Any) -> np.ndarray:
@@ -386,6 +397,7 @@ def lat_gust(trim: Any, spec: StudySpec, measured: tuple[str, ...] = ()) -> Stru
         raise InputError(f"structure 'lat_gust' needs the measured channel(s) {', '.join(missing)}")
     V0 = trim.state["V"]
     beta0 = trim.state.get("beta", 0.0)
+    g0 = local_gravity(trim)
     cpq, cqr, dpq, dqr = inertia_coupling(trim.inertia_kgm2)
     gusts = spec.turbulence_level != "none"
     b_span = trim.geometry["b_m"]
@@ -413,7 +425,7 @@ def lat_gust(trim: Any, spec: StudySpec, measured: tuple[str, ...] = ()) -> Stru
         rdot = k1 * (Np * pa + Nr * ra + Nv * v) + k2 * (Nda * da + Ndr * dr) + dpq * p * q + dqr * q * r
         ay = k1 * (Yp * pa + Yr * ra + Yv * v) + k2 * (Yda * da + Ydr * dr)
         cb = np.sqrt(1.0 - sb * sb)
-        vdot = ay + G0 * np.cos(theta) * np.sin(phi) - V * cb * (r * np.cos(alpha) - p * np.sin(alpha))
+        vdot = ay + g0 * np.cos(theta) * np.sin(phi) - V * cb * (r * np.cos(alpha) - p * np.sin(alpha))
         return p, r, pg, rg, beta, pdot + bxp, rdot + bxr, ay, vdot - V * rg, (bb, bay, bp, br)
 
     def f(t: Any, x: np.ndarray, u: np.ndarray, th: np.ndarray) -> np.ndarray:
@@ -428,7 +440,7 @@ def lat_gust(trim: Any, spec: StudySpec, measured: tuple[str, ...] = ()) -> Stru
 
     model = Model(name=f"{spec.aircraft}_lat", states=states, inputs=LAT_GUST_INPUTS,
                   outputs=("beta", "ay", "p", "r"), parameters=LAT_DERIVATIVES + LAT_GUST_BIASES, f=f, g=g,
-                  constants={"V0": V0}, description="lateral-directional, sideslip and rotary gusts as states")
+                  constants={"V0": V0, "g": g0}, description="lateral-directional, sideslip and rotary gusts as states")
     trims = {"da": trim.controls.get("da", 0.0), "dr": trim.controls.get("dr", 0.0)}
     smooth = _noisy_surfaces(spec)
 

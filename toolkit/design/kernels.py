@@ -131,7 +131,8 @@ def check_lon_model(model: Any) -> tuple[np.ndarray, np.ndarray]:
         raise InputError(f"kernel 'numba' describes the lon_nonlinear structure only ({', '.join(LON_STATES)}; "
                          f"inputs {', '.join(LON_INPUTS)}); model '{model.name}' differs")
     c = model.constants
-    cs = np.array([c["S"] / c["m"], c["S"] * c["cbar"] / c["Iyy"], c["m"], c["cbar"], c["rho"], c["alpha0"], G0])
+    cs = np.array([c["S"] / c["m"], c["S"] * c["cbar"] / c["Iyy"], c["m"], c["cbar"], c["rho"], c["alpha0"],
+                   c.get("g", G0)])
     return cs, np.array([LON_OUTPUTS.index(n) for n in model.outputs], dtype=np.int64)
 
 

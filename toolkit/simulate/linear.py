@@ -23,8 +23,6 @@ import numpy as np
 from toolkit.simulate.trim import TrimPoint, trimmed_fdm
 from toolkit.simulate.truth import Truth
 
-G0 = 9.80665
-
 
 @dataclass(frozen=True)
 class Mode:
@@ -47,16 +45,17 @@ def truth_matrices(t: Truth) -> tuple[np.ndarray, np.ndarray]:
     d = t.dimensional
     U0, W0 = t.trim_state["u"], t.trim_state["w"]
     th = t.trim_state["theta"]
+    g = t.gravity_mps2  # JSBSim's rotating Earth: the trim's apparent gravity, not G0 (study_structures.local_gravity)
     den = 1.0 - d["Zwdot"]
-    zu, zw, zq, zth = d["Zu"] / den, d["Zw"] / den, (d["Zq"] + U0) / den, -G0 * math.sin(th) / den
+    zu, zw, zq, zth = d["Zu"] / den, d["Zw"] / den, (d["Zq"] + U0) / den, -g * math.sin(th) / den
     lon = np.array([
-        [d["Xu"], d["Xw"], d["Xq"] - W0, -G0 * math.cos(th)],
+        [d["Xu"], d["Xw"], d["Xq"] - W0, -g * math.cos(th)],
         [zu, zw, zq, zth],
         [d["Mu"] + d["Mwdot"] * zu, d["Mw"] + d["Mwdot"] * zw, d["Mq"] + d["Mwdot"] * zq, d["Mwdot"] * zth],
         [0.0, 0.0, 1.0, 0.0],
     ])
     lat = np.array([
-        [d["Yv"], d["Yp"] + W0, d["Yr"] - U0, G0 * math.cos(th)],
+        [d["Yv"], d["Yp"] + W0, d["Yr"] - U0, g * math.cos(th)],
         [d["Lv"], d["Lp"], d["Lr"], 0.0],
         [d["Nv"], d["Np"], d["Nr"], 0.0],
         [0.0, 1.0, math.tan(th), 0.0],

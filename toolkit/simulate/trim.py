@@ -20,7 +20,7 @@ import jsbsim
 from toolkit.aircraft import Aircraft, find_aircraft
 from toolkit.errors import InputError, TrimError
 from toolkit.simulate.fdm import Props, apply_parameters, captured_log, jsbsim_version, new_fdm, surface_map
-from toolkit.units import DEG, FT, KT, LBF, PSF, SLUG, SLUG_FT2
+from toolkit.units import DEG, FT, G0, KT, LBF, PSF, SLUG, SLUG_FT2
 
 # FGTrim tolerances: 1e-3 ft/s^2 on translational, 1e-4 rad/s^2 on angular accelerations (FGTrim.cpp).
 _AXES: tuple[tuple[str, str, float], ...] = (
@@ -54,6 +54,10 @@ class TrimPoint:
     geometry: dict[str, float]  # S_m2, b_m, cbar_m
     rho_kgm3: float
     residuals: dict[str, float]  # trim accelerations at the solution (JSBSim units)
+    # apparent gravity at the trim [m/s²]: the specific force of the unaccelerated trimmed flight, i.e. JSBSim's
+    # gravitation less the rotating Earth's centrifugal part (and the Coriolis part of the trim's velocity);
+    # 9.764 on the equator at 100 m where standard gravity is 9.807 (docs/study.md, item 18)
+    gravity_mps2: float = G0
     versions: dict[str, str] = field(default_factory=dict)
 
     def condition(self) -> dict[str, Any]:
@@ -235,8 +239,19 @@ def trim(
         },
         rho_kgm3=g("atmosphere/rho-slugs_ft3") * SLUG / FT**3,
         residuals={p.split("/")[-1]: g(p) for p, _, _ in _AXES},
+        gravity_mps2=trim_gravity(props),
         versions=_versions(),
     )
+
+
+def trim_gravity(props: Props) -> float:
+    """Apparent gravity [m/s²] of a trimmed FDM: |total non-gravitational force| / mass. In the unaccelerated trim it
+    balances the gravitation less the centrifugal acceleration of JSBSim's rotating Earth (and the Coriolis term of
+    the trim's velocity): the g of a flat-Earth model of the same flight. With ``simulation/gravity-model = 0`` at
+    the equator and 100 m: GM/r² − Ω²r = 9.798 − 0.034 = 9.764 m/s² (WGS-84 GM and Ω, NIMA TR8350.2, 3rd ed.,
+    Table 3.1/3.4)."""
+    f = math.hypot(*(props.get(p) for p in ("forces/fbx-total-lbs", "forces/fby-total-lbs", "forces/fbz-total-lbs")))
+    return f * LBF / (props.get("inertia/mass-slugs") * SLUG)
 
 
 def _versions() -> dict[str, str]:

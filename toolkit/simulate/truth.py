@@ -26,7 +26,7 @@ import numpy as np
 
 from toolkit.errors import InputError
 from toolkit.simulate.trim import TrimPoint, surface_map_cached, trimmed_fdm
-from toolkit.units import FT, LBF, SLUG, SLUG_FT2
+from toolkit.units import FT, G0, LBF, SLUG, SLUG_FT2
 
 _FORCES = ("forces/fbx-aero-lbs", "forces/fby-aero-lbs", "forces/fbz-aero-lbs",
            "moments/l-aero-lbsft", "moments/m-aero-lbsft", "moments/n-aero-lbsft")
@@ -51,6 +51,7 @@ class Truth:
     trim_controls: dict[str, float]
     step: float
     notes: list[str] = field(default_factory=list)
+    gravity_mps2: float = G0  # the trim's apparent gravity (TrimPoint.gravity_mps2), for the linear model's g terms
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -58,6 +59,7 @@ class Truth:
             "nondimensional": self.nondimensional, "dimensional": self.dimensional, "mass_kg": self.mass_kg,
             "inertia_kgm2": self.inertia_kgm2, "geometry": self.geometry, "trim_state": self.trim_state,
             "trim_controls": self.trim_controls, "step": self.step, "notes": self.notes,
+            "gravity_mps2": self.gravity_mps2,
         }
 
 
@@ -247,6 +249,7 @@ def truth(trim: TrimPoint, *, step: float | None = None) -> Truth:
                       "Ixz": -Ixz_js * SLUG_FT2},
         geometry={"S_m2": S * FT**2, "b_m": b * FT, "cbar_m": c * FT},
         trim_state=dict(trim.state), trim_controls=dict(trim.controls), step=h, notes=notes,
+        gravity_mps2=trim.gravity_mps2,
     )
 
 
