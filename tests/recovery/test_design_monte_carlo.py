@@ -61,13 +61,12 @@ def test_trainer_moderate_turbulence_acceptance_4(tmp_path: Path) -> None:
     _assert_acceptance_4(compare(cfg, tmp_path, progress=False), cfg.primary)
 
 
-@pytest.mark.xfail(strict=True, reason="issue 4 line 4 open: lon_gust, wings and heading held, fti_white sensors, "
-                   "4800 Hz AB2 flights, gusts scaled with the speed, 100 runs (711 s): FE 100 converged, bias "
-                   "+0.21/-0.29/+0.07/+0.22 sigma_emp, sigma/CRB 1.16/1.15/1.53/1.37 for CLalpha, Cmalpha, Cmq, Cmde "
-                   "(Cmq's ratio above 1.5; docs/study.md, Longitudinal model in turbulence, items 14-16)")
 def test_trainer_moderate_turbulence_lon_gust_acceptance_4(tmp_path: Path) -> None:
     """The same with the longitudinal model that carries JSBSim's gusts (``lon_gust``), the wings held level, the
-    estimator's own measurement model (``fti_white``) and the study's JSBSim rate, all set in the config file."""
+    estimator's own measurement model (``fti_white``), the study's JSBSim rate, 22 m/s (clear of the stall break in
+    moderate turbulence) and the filter error along the time-varying EKF, all set in the config file. Measured
+    (100 runs, 1272 s on 2 workers, all converged): FE bias −0.28/+0.17/−0.18/+0.24 σ_emp, σ/CRB 0.88/1.04/0.95/1.15
+    for CLα, Cmα, Cmq, Cmδe; OE (96 converged) off by +76/−60/−19/−46 % (docs/study.md, item 18)."""
     pytest.importorskip("jsbsim")
     cfg = load_config(ROOT / "tests" / "cli" / "data" / "compare_trainer_lon_gust.toml")
     cfg = cfg.with_(runs=RUNS, designs=(cfg.designs[1],))

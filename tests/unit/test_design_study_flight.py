@@ -152,6 +152,25 @@ def test_sensor_suite_override() -> None:
 
 
 @pytest.mark.jsbsim
+def test_airspeed_override() -> None:
+    """The comparison can fly the study's condition at another airspeed (e.g. faster in moderate turbulence, for the
+    stall margin): the trim, truth and prediction are those of the new speed, the rest of the spec is the study's."""
+    pytest.importorskip("jsbsim")
+    base, over = _plant(), _plant(airspeed_mps=22.0)
+    (spec0, _, _, ctx0), (spec1, _, _, ctx1) = base._ctx(), over._ctx()
+    assert spec0.conditions[0].airspeed_mps == pytest.approx(17.9) and spec1.conditions[0].airspeed_mps == 22.0
+    assert dataclasses.replace(spec1.conditions[0], airspeed_mps=17.9) == spec0.conditions[0]
+    assert over.key != base.key and spec1.maneuvers == spec0.maneuvers
+    # the trim at the faster speed: less α (CL ∝ 1/V² at the same weight) — 3.1° → 1.2° for the trainer
+    a0, a1 = base._trim().state["alpha"], over._trim().state["alpha"]
+    assert a1 < a0 and over._trim().state["V"] == pytest.approx(22.0, abs=1e-6)
+    assert ctx1.truth["CLalpha"] == pytest.approx(ctx0.truth["CLalpha"], rel=0.01)  # the same linear aerodynamics
+    for bad in (-1.0, 0, "fast", True):
+        with pytest.raises(InputError, match=r"plant\.airspeed_mps must be a positive number"):
+            _plant(airspeed_mps=bad)
+
+
+@pytest.mark.jsbsim
 def test_linearised_estimator_runs_and_says_so() -> None:
     """The fast option: JSBSim at 500 Hz (AB2), the structure linearised about the trim, linear filter error; the
     run reports the estimator, the held α̇ derivatives are not estimated."""

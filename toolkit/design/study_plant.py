@@ -3,8 +3,9 @@
 ``[compare.plant] type = "study"`` names a study spec (e.g. ``maneuvers/trainer.toml``) and one of its
 ``[[models]]``. The study's trim point, simulator truth, predicted modes, turbulence and sensor suite are used
 unchanged — but for the plant's overrides ``turbulence`` (level), ``structure`` (another structure of the same axis,
-e.g. ``lon_nonlinear`` for ``lon_gust``), ``other_axes`` (of the maneuver flown) and ``sensors`` (the suite's
-name), so that a comparison can vary them without a copy of the spec; each compared design replaces the study's
+e.g. ``lon_nonlinear`` for ``lon_gust``), ``other_axes`` (of the maneuver flown), ``sensors`` (the suite's
+name) and ``airspeed_mps`` (of the condition the model's maneuvers fly: the trim, truth and prediction follow), so
+that a comparison can vary them without a copy of the spec; each compared design replaces the study's
 maneuvers by one estimation maneuver on the model's surface, so a Monte Carlo run is exactly a study run with
 another seed and another input (``experiment.fly`` then ``experiment.identify``: equation-error start values,
 then filter error and output error).
@@ -24,6 +25,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import hashlib
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -61,16 +63,17 @@ class StudyKey:
     structure: str | None = None
     other_axes: str | None = None
     sensors: str | None = None
+    airspeed_mps: float | None = None
 
 
 def _load(key: StudyKey) -> Any:
-    """The study spec with the plant's structure, other_axes and sensor-suite overrides written into its document,
-    then validated by the spec's own rules (surfaces of the model's maneuvers, its priors and primary parameters,
-    other_axes, the suite's name)."""
+    """The study spec with the plant's structure, other_axes, sensor-suite and airspeed overrides written into its
+    document, then validated by the spec's own rules (surfaces of the model's maneuvers, its priors and primary
+    parameters, other_axes, the suite's name, the airspeed's type)."""
     from toolkit.errors import SpecError
     from toolkit.spec import load_study_spec, validate_text
 
-    if not (key.structure or key.other_axes or key.sensors):
+    if not (key.structure or key.other_axes or key.sensors or key.airspeed_mps):
         return load_study_spec(key.spec_path)
     import tomlkit
 
@@ -87,11 +90,18 @@ def _load(key: StudyKey) -> Any:
                 m["other_axes"] = key.other_axes
     if key.sensors:
         doc.setdefault("sensors", tomlkit.table())["suite"] = key.sensors
+    if key.airspeed_mps:  # the condition the model's maneuvers fly (empty: the first)
+        flown = {m.get("condition") or None for m in doc.get("maneuvers", [])
+                 if m.get("name") in models[0].get("maneuvers", [])}
+        for i, c in enumerate(doc.get("conditions", [])):
+            if c.get("name") in flown or (None in flown and i == 0):
+                c["airspeed_mps"] = float(key.airspeed_mps)
     try:
         return validate_text(tomlkit.dumps(doc), key.spec_path)
     except SpecError as exc:
         raise InputError(f"plant overrides (structure = {key.structure!r}, other_axes = {key.other_axes!r}, "
-                         f"sensors = {key.sensors!r}) do not fit the study: {exc}") from None
+                         f"sensors = {key.sensors!r}, airspeed_mps = {key.airspeed_mps!r}) do not fit the study: "
+                         f"{exc}") from None
 
 
 @functools.lru_cache(maxsize=4)
@@ -139,6 +149,7 @@ class StudyPlant:
     oem_iterations: int | None = None  # None: the study's max(max_iterations, 30)
     kernel: str = "numpy"  # "numba": compiled filter passes for the nonlinear FE (toolkit.design.kernels)
     fem_formulation: str | None = None  # None: the structure's; "relaxation" | "exact" | "ekf" (FEMOptions)
+    airspeed_mps: float | None = None  # override of the airspeed of the condition the model's maneuvers fly
 
     @classmethod
     def from_mapping(cls, spec: Mapping[str, Any], dt: float) -> StudyPlant:
@@ -196,16 +207,21 @@ class StudyPlant:
         if form is not None and (kernel == "numba" or estimator == "linearised"):
             raise InputError(f"plant.fem_formulation {form!r} applies to the nonlinear numpy filter error only "
                              f"(kernel = {kernel!r}, estimator = {estimator!r} run their own)")
+        airspeed = s.pop("airspeed_mps", None)
+        if airspeed is not None and not (isinstance(airspeed, int | float) and not isinstance(airspeed, bool)
+                                         and math.isfinite(airspeed) and airspeed > 0):
+            raise InputError(f"plant.airspeed_mps must be a positive number [m/s], got {airspeed!r}")
         if s:
             raise InputError(f"plant: unknown key(s) {', '.join(sorted(s))} for type 'study' "
                              f"(spec, model, rate_hz, turbulence, structure, other_axes, sensors, integration_hz, "
                              f"integrators, estimator, held, oem_start, oem_start_factor, oem_iterations, kernel, "
-                             f"fem_formulation)")
+                             f"fem_formulation, airspeed_mps)")
         plant = cls(str(p), model, float(dt), None if rate is None else float(rate), turb, structure, other_axes,
                     sensors, integration_hz=None if integ is None else float(integ),
                     integrators=tuple(sorted((str(k), str(v)) for k, v in integrators.items())),
                     estimator=estimator, held=held, oem_start=oem_start, oem_start_factor=float(factor),
-                    oem_iterations=its, kernel=kernel, fem_formulation=form)
+                    oem_iterations=its, kernel=kernel, fem_formulation=form,
+                    airspeed_mps=None if airspeed is None else float(airspeed))
         want = 1.0 / plant._ctx()[0].sensor_rate_hz
         if abs(want - dt) > 1e-12:
             raise InputError(f"compare.dt_s = {dt:g} s must equal the study's sensor interval {want:g} s "
@@ -238,7 +254,7 @@ class StudyPlant:
     @property
     def key(self) -> StudyKey:
         return StudyKey(self.spec_path, self.model, self.rate_hz, self.turbulence, self.structure, self.other_axes,
-                        self.sensors)
+                        self.sensors, self.airspeed_mps)
 
     def _ctx(self) -> tuple[Any, Any, Any, Any]:
         return _study(self.key)
