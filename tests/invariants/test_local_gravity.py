@@ -24,7 +24,7 @@ from toolkit.study_structures import STRUCTURES, local_gravity
 from toolkit.units import FT, G0
 
 ROOT = Path(__file__).resolve().parents[2]
-# WGS-84 (NIMA TR8350.2, 3rd ed., Tables 3.1 and 3.4): GM [m³/s²] and the Earth's rotation rate [rad/s]
+# WGS-84 (NIMA TR8350.2, 3rd ed., Table 3.1): GM [m³/s²] and the Earth's rotation rate [rad/s]
 GM_WGS84 = 3.986004418e14
 OMEGA_EARTH = 7.292115e-5
 # JSBSim's own constants (in ft) and the trim's residual accelerations (FGTrim's tolerance): measured 3.7e-5 m/s²

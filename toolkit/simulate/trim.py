@@ -248,8 +248,8 @@ def trim_gravity(props: Props) -> float:
     """Apparent gravity [m/s²] of a trimmed FDM: |total non-gravitational force| / mass. In the unaccelerated trim it
     balances the gravitation less the centrifugal acceleration of JSBSim's rotating Earth (and the Coriolis term of
     the trim's velocity): the g of a flat-Earth model of the same flight. With ``simulation/gravity-model = 0`` at
-    the equator and 100 m: GM/r² − Ω²r = 9.798 − 0.034 = 9.764 m/s² (WGS-84 GM and Ω, NIMA TR8350.2, 3rd ed.,
-    Table 3.1/3.4)."""
+    the equator and 100 m: GM/r² − Ω²r = 9.798 − 0.034 = 9.764 m/s² (WGS-84 GM and Ω: NIMA TR8350.2, 3rd ed.,
+    Table 3.1)."""
     f = math.hypot(*(props.get(p) for p in ("forces/fbx-total-lbs", "forces/fby-total-lbs", "forces/fbz-total-lbs")))
     return f * LBF / (props.get("inertia/mass-slugs") * SLUG)
 
