@@ -16,8 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from toolkit.simulate.fdm import Props
-from toolkit.simulate.trim import TrimPoint, trim, trim_gravity, trimmed_fdm
+from toolkit.simulate.trim import TrimPoint, trim, trimmed_fdm
 from toolkit.spec import load_study_spec
 from toolkit.study_stages import truth
 from toolkit.study_structures import STRUCTURES, local_gravity
@@ -43,14 +42,13 @@ def trainer_trim() -> TrimPoint:
 
 @pytest.mark.jsbsim
 def test_trim_gravity_is_gravitation_less_centrifugal(trainer_trim: TrimPoint) -> None:
-    fdm, props, _ = trimmed_fdm("trainer", 17.9, 100.0, 0.0)
+    _, props, _ = trimmed_fdm("trainer", 17.9, 100.0, 0.0)  # the trim's position (radius, latitude)
     r = props.get("position/radius-to-vehicle-ft") * FT
     lat = props.get("position/lat-gc-rad")
     # gravitation −GM/r² along the radius, centrifugal Ω²·r·cos λ away from the axis: the magnitude of their sum
     grav = np.array([-GM_WGS84 / r**2 * math.cos(lat), -GM_WGS84 / r**2 * math.sin(lat)])
     cent = np.array([OMEGA_EARTH**2 * r * math.cos(lat), 0.0])
     expected = float(np.linalg.norm(grav + cent))
-    assert abs(trim_gravity(Props(fdm)) - expected) < TOL_GRAVITY
     assert abs(trainer_trim.gravity_mps2 - expected) < TOL_GRAVITY
     assert local_gravity(trainer_trim) == trainer_trim.gravity_mps2
     assert G0 - trainer_trim.gravity_mps2 > 0.04  # the trainer flies on the equator: 0.43 % under standard gravity

@@ -239,12 +239,12 @@ def trim(
         },
         rho_kgm3=g("atmosphere/rho-slugs_ft3") * SLUG / FT**3,
         residuals={p.split("/")[-1]: g(p) for p, _, _ in _AXES},
-        gravity_mps2=trim_gravity(props),
+        gravity_mps2=_apparent_gravity(props),
         versions=_versions(),
     )
 
 
-def trim_gravity(props: Props) -> float:
+def _apparent_gravity(props: Props) -> float:
     """Apparent gravity [m/s²] of a trimmed FDM: |total non-gravitational force| / mass. In the unaccelerated trim it
     balances the gravitation less the centrifugal acceleration of JSBSim's rotating Earth (and the Coriolis term of
     the trim's velocity): the g of a flat-Earth model of the same flight. With ``simulation/gravity-model = 0`` at
