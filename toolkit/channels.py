@@ -45,6 +45,9 @@ CHANNELS: dict[str, tuple[str, str]] = {
     "rg": ("rad/s", "rotary turbulence (gust) yaw rate, body axes (aerodynamic rate = r - rg)"),
 }
 
+# The channel of each control surface the study designs inputs for.
+SURFACE_CHANNELS: dict[str, str] = {"elevator": "de", "aileron": "da", "rudder": "dr"}
+
 
 def unit_of(name: str) -> str:
     """SI unit of a canonical channel (KeyError for names outside the table)."""

@@ -151,3 +151,20 @@ def test_bad_card_settings_are_refused() -> None:
         build_card_script(**{**kw, "surface": "flap"})
     with pytest.raises(InputError, match="has no input"):
         build_card_script(**{**kw, "signal": np.zeros(10)})
+
+
+def test_every_card_of_a_study_gets_its_script(tmp_path: Path) -> None:
+    """card_scripts on a real study report: one script per maneuver card, valid Lua, ids in card order, the
+    wings-level maneuvers flown in FBWA (the roll loop holds the wings while the script moves the elevator)."""
+    from test_report_fixture import build_report
+
+    from toolkit.report.lua_script import card_scripts
+
+    rep = build_report()
+    scripts = card_scripts(rep, servos_for("trainer").by_channel())
+    assert list(scripts) == [f"TR-{i:02d}.lua" for i in range(1, len(rep.maneuvers) + 1)]
+    for (name, cs), m in zip(scripts.items(), rep.maneuvers, strict=True):
+        assert cs.maneuver_id == int(name[3:5])
+        assert cs.control_mode == ("FBWA" if m.spec.other_axes == "wings_level" else rep.spec.briefing.control_mode)
+        path = write_lua(cs, tmp_path / name)
+        subprocess.run([LUAC, "-p", str(path)], check=True, capture_output=True, timeout=30)

@@ -21,7 +21,8 @@ import numpy as np
 import pytest
 from test_report_fixture import TRUTH, build_report
 
-from toolkit.report.briefing import input_steps, write_briefing
+from toolkit.report.briefing import write_briefing
+from toolkit.report.cards import input_runs
 from toolkit.report.content import Mode
 from toolkit.report.html import render_html, write_html
 from toolkit.report.pdf import report_pages, write_pdf
@@ -115,21 +116,64 @@ def test_report_pdf_converts_to_non_empty_pages(report, tmp_path: Path) -> None:
     assert all(_pixels_vary(p.read_bytes()) for p in pages)
 
 
-def test_briefing_has_one_card_per_maneuver(report, tmp_path: Path) -> None:
+def _word_boxes(pdf: Path) -> list[tuple[int, float, float, str]]:
+    """(page, width, height, text) of every word, from ``pdftotext -bbox`` (points)."""
+    xml = subprocess.run([_tool("pdftotext"), "-bbox", str(pdf), "-"], capture_output=True, text=True,
+                         check=True).stdout
+    out, page = [], 0
+    for line in xml.splitlines():
+        if "<page " in line:
+            page += 1
+        m = re.search(r'xMin="([\d.]+)" yMin="([\d.]+)" xMax="([\d.]+)" yMax="([\d.]+)">([^<]*)<', line)
+        if m:
+            x0, y0, x1, y1 = (float(m.group(k)) for k in range(1, 5))
+            out.append((page, x1 - x0, y1 - y0, m.group(5)))
+    return out
+
+
+def _height_of_a_word_at(size_pt: float, tmp_path: Path) -> float:
+    """The bbox height pdftotext gives a word set at ``size_pt`` by the same renderer and font (calibration)."""
+    from matplotlib.backends.backend_pdf import PdfPages
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(3, 1))
+    fig.text(0.1, 0.5, "Calibration", fontsize=size_pt)
+    path = tmp_path / "calibration.pdf"
+    with PdfPages(path) as pdf:
+        pdf.savefig(fig)
+    (_, _, h, _), = _word_boxes(path)
+    return h
+
+
+def test_briefing_cards_are_legible_and_say_stick_directions(report, tmp_path: Path) -> None:
+    """Issue 24, acceptance 3: every text on every card >= 11 pt (word boxes of the PDF against an 11 pt word of
+    the same font), each maneuver card names PUSH/PULL or LEFT/RIGHT, a set-up and a line-up card exist."""
+    from toolkit.report.briefing import BODY_PT, card_count
+
     pdf = write_briefing(report, tmp_path / "briefing.pdf")
     pages = _pdf_pages_to_png(pdf, tmp_path)
-    assert len(pages) == len(report.maneuvers)
-    assert all(_pixels_vary(p.read_bytes()) for p in pages)
-    text = subprocess.run([_tool("pdftotext"), str(pdf), "-"], capture_output=True, text=True).stdout
-    for block in ("Test condition", "Environment limits", "Set-up and logging", "Input sequence",
-                  "Predicted response", "Knock-it-off", "data-quality", "Record"):
-        assert text.count(block) == len(report.maneuvers), block
-    assert "% of throw" in text and "LOG_BITMASK" in text
+    assert len(pages) >= card_count(report) and all(_pixels_vary(p.read_bytes()) for p in pages)
+    h11 = _height_of_a_word_at(BODY_PT, tmp_path)
+    h10 = _height_of_a_word_at(BODY_PT - 1, tmp_path)
+    assert h10 < h11  # the calibration resolves one point
+    words = _word_boxes(pdf)
+    small = [(pg, t, round(h, 2)) for pg, _, h, t in words if h < h11 * (1 - 1e-3)]
+    assert small == [], f"text below {BODY_PT} pt: {small[:10]}"
+    text = subprocess.run([_tool("pdftotext"), str(pdf), "-"], capture_output=True, text=True).stdout.split("\f")
+    assert "SET-UP" in text[0] and "LOG_BITMASK" in text[0]
+    lineup = next(t for t in text if "LINE-UP" in t)
+    for m in report.maneuvers:
+        assert m.spec.name in lineup
+    cards = [t for t in text if "KNOCK-IT-OFF: RELEASE" in t]
+    assert len(cards) == len(report.maneuvers)
+    for t, m in zip(cards, report.maneuvers, strict=True):
+        assert ("PUSH" in t and "PULL" in t) if m.spec.surface == "elevator" else ("LEFT" in t and "RIGHT" in t)
+        assert "build-up 50 %" in t and "% of throw" in t and "α (AoA)" in t and "β (sideslip)" in t
 
 
 def test_input_steps_recover_the_3211_counts(report) -> None:
     m = report.maneuver("elevator_3211")
-    runs = input_steps(m)
+    runs = input_runs(m)
     counts = [round(d / m.step_s) * int(np.sign(v)) for d, v in runs]
     assert counts == [3, -2, 1, -1]
     assert all(abs(abs(v) - m.spec.amplitude_rad) < 1e-12 for _, v in runs)
@@ -236,7 +280,7 @@ def test_checks_section_in_pdf(report, identified, tmp_path: Path) -> None:
     assert "Ljung-Box Q" in text and vrep.verdict().split(":")[0] in text
     for w in vrep.whiteness:  # one row per output, as in report.html
         assert f"{w.q:.1f}" in text
-    assert "identified ωn [rad/s]" in text and "short period" in text
+    assert "identified ωn | λ" in text and "short period" in text
     assert len(report_pages(rep)) == len(report_pages(report)) + 1
     assert head not in _pdf_text(write_pdf(report, tmp_path / "plain.pdf"))
 

@@ -146,6 +146,29 @@ def test_modes_of_known_matrices() -> None:
     assert lat["roll"].eigenvalue == pytest.approx(-4.0) and lat["spiral"].eigenvalue == pytest.approx(-0.02)
 
 
+def test_shaping_filter_poles_are_not_aircraft_modes() -> None:
+    """A gust filter that drives the aircraft (block-triangular A) keeps its poles out of the aircraft modes, even
+    when it is faster than the roll subsidence and its right eigenvector has a large p component."""
+    def pair(wn: float, z: float) -> np.ndarray:
+        return np.array([[0.0, 1.0], [-wn * wn, -2 * z * wn]])
+
+    A = np.zeros((6, 6))  # (v, r, p, phi, pg, rg)
+    A[:2, :2] = pair(2.0, 0.1)
+    A[2, 2], A[3, 3] = -4.0, -0.02
+    A[3, 2] = 1.0  # phi' = p
+    A[4, 4], A[5, 5] = -11.9, -11.9 * 0.8  # rotary-gust filters pi V/(3b) style
+    A[2, 4], A[1, 5], A[0, 5] = 40.0, 2.0, -3.0  # the gusts drive p, r and v
+    modes = {m.name: m for m in name_modes(A, ["v", "r", "p", "phi", "pg", "rg"])}
+    assert set(modes) == {"dutch_roll", "roll", "spiral"}
+    assert modes["roll"].eigenvalue == pytest.approx(-4.0)
+    assert modes["spiral"].eigenvalue == pytest.approx(-0.02)
+    assert modes["dutch_roll"].omega_n == pytest.approx(2.0)
+    # the same filter poles named by the right eigenvector alone would have made the −11.9 pole the "roll"
+    lam, vec = np.linalg.eig(A)
+    k = int(np.argmin(np.abs(lam + 11.9)))
+    assert np.sum(np.abs(vec[:4, k]) ** 2) > np.sum(np.abs(vec[4:, k]) ** 2)
+
+
 def test_sign_table_and_a_bad_table(tmp_path) -> None:
     table = expected_signs()
     assert table["Cmalpha"][0] == "-" and table["Cnbeta"][0] == "+"

@@ -1,215 +1,257 @@
-"""``briefing.pdf``: one kneeboard card (5.5 × 8.5 in) per maneuver, the nine blocks of the test-card template.
+"""``briefing.pdf``: kneeboard cards (5.5 × 8.5 in) a pilot can read at arm's length.
 
-Header and objective; test condition and trim; environment limits; set-up and logging (ArduPilot); the input
-as a timing diagram (surface degrees and % of servo throw) with counted timing, hold time and repeats;
-predicted excursions from the rehearsal; knock-it-off limits with recovery actions; post-maneuver data-quality
-checks; a record block. Template: ../shared/notes/input_design.md §5.
+Page 1 is the set-up card (what every card shares: condition, scripts and switch, logging, knock-it-off actions,
+rationale), page 2 the line-up card (order, passes, time, battery), then one card per maneuver with only what is
+specific to it (``toolkit.report.cards``): set-up in key numbers, the input in stick terms with counts, the passes
+drawn (build-up, full, reversed), knock-it-off limits beside the rehearsal's predictions, the run in plan, a record
+line. Body text is 11 pt, key numbers 14 pt, titles 16 pt: every text on a card, ticks included, is ≥ 11 pt
+(legibility at arm's length in a cockpit; the 6 pt of the earlier cards was about 60 % of it). Template:
+../shared/notes/input_design.md §5.
 """
 
 from __future__ import annotations
 
-import math
 import textwrap
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 from matplotlib.backends.backend_pdf import PdfPages
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Circle, FancyArrow
 
 from toolkit.atomic import atomic_path
-from toolkit.report.content import ManeuverRecord, StudyReport
+from toolkit.io.advice import logging_advice
+from toolkit.report.cards import (
+    ManeuverCard,
+    input_runs,
+    lineup_rows,
+    maneuver_cards,
+    pass_time_s,
+    setup_lines,
+    stick_words,
+)
+from toolkit.report.content import StudyReport
 from toolkit.report.display import deg
 
-CARD = (5.5, 8.5)  # kneeboard, inches
-FONT = 6.2
-LINE = 0.0118  # figure fraction per text line at FONT
-WRAP = 100
+CARD_IN = (5.5, 8.5)  # kneeboard card, inches
+BODY_PT = 11.0  # smallest text anywhere on a card
+KEY_PT = 14.0  # key numbers
+TITLE_PT = 16.0
+MARGIN_IN = 0.3
+LEAD = 1.28  # line pitch / font size
+DIAGRAM_IN = 1.45  # height of the input diagram
+CHAR_EM = 0.56  # mean advance of DejaVu Sans, in em: wrap width from the text width
 
 
-def input_steps(m: ManeuverRecord) -> list[tuple[float, float]]:
-    """The input as (duration [s], deflection [rad]) runs of constant value, from the first non-zero sample."""
-    s = np.asarray(m.signal)
-    nz = np.flatnonzero(np.abs(s) > 1e-12)
-    if nz.size == 0:
-        return []
-    dt = float(np.median(np.diff(m.time)))
-    runs: list[tuple[float, float]] = []
-    start = nz[0]
-    for k in range(nz[0] + 1, nz[-1] + 2):
-        if k > nz[-1] or not math.isclose(s[k], s[start], rel_tol=1e-9, abs_tol=1e-12):
-            runs.append(((k - start) * dt, float(s[start])))
-            start = k
-    return runs
+class _Page:
+    """A card page written top-down in inches; starts a continuation page when full."""
+
+    def __init__(self, pdf_pages: list[Figure], title: str) -> None:
+        self.pages, self.title, self.count = pdf_pages, title, 0
+        self._new()
+
+    def _new(self) -> None:
+        self.fig = Figure(figsize=CARD_IN)
+        self.pages.append(self.fig)
+        self.count += 1
+        self.y = MARGIN_IN
+        self.text(self.title + (" (cont.)" if self.count > 1 else ""), TITLE_PT, bold=True)
+        self.y += 0.04
+
+    def room(self, inches: float) -> None:
+        if self.y + inches > CARD_IN[1] - MARGIN_IN:
+            self._new()
+
+    def _xy(self, x_in: float) -> tuple[float, float]:
+        return x_in / CARD_IN[0], 1.0 - self.y / CARD_IN[1]
+
+    def text(self, s: str, size: float = BODY_PT, bold: bool = False, x_in: float = MARGIN_IN,
+             width_in: float | None = None, advance: bool = True) -> int:
+        width = (width_in or CARD_IN[0] - x_in - MARGIN_IN) * 72.0
+        parts = textwrap.wrap(s, max(8, int(width / (CHAR_EM * size)))) or [""]
+        y0 = self.y
+        for part in parts:
+            self.room(size * LEAD / 72.0)
+            self.fig.text(*self._xy(x_in), part, fontsize=size, weight="bold" if bold else "normal", va="top")
+            self.y += size * LEAD / 72.0
+        if not advance:
+            self.y = y0
+        return len(parts)
+
+    def head(self, s: str) -> None:
+        self.room(0.5)
+        self.y += 0.05
+        self.fig.add_artist(Line2D([MARGIN_IN / CARD_IN[0], 1 - MARGIN_IN / CARD_IN[0]], [self._xy(0)[1]] * 2,
+                                   lw=0.8, color="0.3"))
+        self.y += 0.03
+        self.text(s, BODY_PT, bold=True)
+
+    def table(self, rows: Sequence[Sequence[str]], cols_in: Sequence[float], bold_first: bool = False,
+              x_in: float = MARGIN_IN) -> None:
+        for k, row in enumerate(rows):
+            self.room(BODY_PT * LEAD / 72.0)
+            x, n = x_in, 1
+            y0 = self.y
+            for cell, w in zip(row, cols_in, strict=True):
+                self.y = y0
+                n = max(n, self.text(cell, BODY_PT, bold=bold_first and k == 0, x_in=x, width_in=w - 0.05,
+                                     advance=False))
+                x += w
+            self.y = y0 + n * BODY_PT * LEAD / 72.0
+
+    def axes(self, height_in: float, x_in: float = MARGIN_IN + 0.55, width_in: float | None = None):
+        self.room(height_in)
+        w = width_in or CARD_IN[0] - x_in - MARGIN_IN - 0.1
+        ax = self.fig.add_axes((x_in / CARD_IN[0], 1 - (self.y + height_in) / CARD_IN[1], w / CARD_IN[0],
+                                height_in / CARD_IN[1]))
+        ax.tick_params(labelsize=BODY_PT)
+        return ax
 
 
-def describe_input(m: ManeuverRecord, throw: float | None) -> list[str]:
-    spec = m.spec
-    amp = deg(spec.amplitude_rad)
-    pct = f" = {100 * spec.amplitude_rad / throw:.0f} % of throw" if throw else ""
-    lines = [f"Axis {spec.surface}; {spec.design} input, peak ±{amp:.1f}°{pct}; timing: {m.timing_rule}."]
-    runs = input_steps(m)
-    if spec.design in ("sweep", "schroeder", "multisine"):
-        lines.append(f"Continuous signal for {m.input_end_s:.1f} s: fly it from the autopilot (SystemID or a "
-                     "script), not by hand.")
-    elif runs and len(runs) <= 12:
-        base = m.step_s or min(d for d, _ in runs)
-        counts = [f"{'+' if v > 0 else '−' if v < 0 else '0'}{abs(round(d / base)):d}" for d, v in runs]
-        lines.append(f"Count: {' '.join(counts)} at {base:.2f} s per count (the step list, first run: "
-                     + ", ".join(f"{deg(v):+.1f}° for {d:.2f} s" for d, v in runs[:8])
-                     + ("…" if len(runs) > 8 else "") + ").")
-    if spec.other_axes == "wings_level":
-        lines.append("Hold the wings level and the heading with aileron and rudder throughout, elevator alone moves "
-                     "(the rehearsal flew it with the wing leveller and heading hold: a wandering heading turns the "
-                     "roll gust into a pitch gust).")
-    lines.append(f"Then hands off / stick fixed for ≥ {spec.free_response_s:.0f} s (free response), recover, "
-                 f"re-trim. Repeats: {spec.repeats}" + (", alternate polarity." if spec.alternate_polarity
-                                                         and spec.repeats > 1 else "."))
-    return lines
-
-
-class _Writer:
-    def __init__(self, fig: Figure) -> None:
-        self.fig, self.y = fig, 0.975
-
-    def head(self, text: str) -> None:
-        self.y -= 0.004
-        self.fig.text(0.05, self.y, text, fontsize=FONT + 1.6, weight="bold", va="top")
-        self.fig.add_artist(_rule(self.y - 0.015))
-        self.y -= 0.0185
-
-    def line(self, text: str, bold: bool = False, indent: float = 0.06) -> None:
-        for part in textwrap.wrap(text, WRAP) or [""]:
-            self.fig.text(indent, self.y, part, fontsize=FONT, va="top", weight="bold" if bold else "normal")
-            self.y -= LINE
-
-    def columns(self, rows: list[tuple[str, str]], split: float = 0.42) -> None:
-        for a, b in rows:
-            self.fig.text(0.06, self.y, a, fontsize=FONT, va="top")
-            parts = textwrap.wrap(b, int(WRAP * (1 - split))) or [""]
-            for part in parts:
-                self.fig.text(split, self.y, part, fontsize=FONT, va="top")
-                self.y -= LINE
-
-
-def _rule(y: float):
-    from matplotlib.lines import Line2D
-
-    return Line2D([0.05, 0.95], [y, y], lw=0.5, color="0.4")
-
-
-def _objective(rep: StudyReport, m: ManeuverRecord) -> str:
-    models = [x for x in rep.spec.models if m.spec.name in x.maneuvers]
-    prim = sorted({p for x in models for p in x.primary})
-    mode = m.spec.target_mode.replace("_", " ")
-    what = "estimation" if m.spec.use == "estimation" else "validation (not used for estimation)"
-    return f"{what}: {', '.join(prim) or 'derivatives'}; {mode} mode ({', '.join(x.name for x in models)})"
-
-
-def card_figure(rep: StudyReport, m: ManeuverRecord, number: int) -> Figure:
-    spec, br = rep.spec, rep.spec.briefing
-    cond = spec.condition(m.spec.condition)
-    throw = br.surface_throw_rad.get(m.spec.surface)
-    fig = Figure(figsize=CARD)
-    w = _Writer(fig)
-    card_id = f"{br.card_prefix}-{number:02d}"
-    fig.text(0.05, w.y, f"{card_id}  rev A   {m.spec.name}", fontsize=10, weight="bold", va="top")
-    fig.text(0.95, w.y, f"{spec.aircraft} · {'EST' if m.spec.use == 'estimation' else 'VAL'}", fontsize=8,
-             ha="right", va="top")
-    w.y -= 0.022
-    w.line(f"Objective — {_objective(rep, m)}")
-    ex = m.excursions
-    big = (ex.get("bank_rad", 0) > 0.5 * br.bank_max_rad or ex.get("nz_max", 1) > 0.5 * (br.load_factor_max + 1))
-    w.line(f"Priority {'1' if m.spec.use == 'estimation' else '2'} · risk {'MEDIUM' if big else 'LOW'} · design "
-           f"hash {spec.sha256[:12]} · run {rep.run_id}")
-    w.line("Date ________  RC pilot ____________  safety pilot ____________  GCS ____________")
-    w.head("1  Test condition")
-    trim = rep.trim
-    thr = f"{100 * trim['throttle']:.0f} %" if "throttle" in trim else "as trimmed"
-    w.columns([
-        ("height AGL / airspeed", f"{cond.height_agl_m:.0f} ± 10 m  /  {cond.airspeed_mps:.1f} ± 1 m/s "
-                                  f"({3.6 * cond.airspeed_mps:.0f} km/h)"),
-        ("configuration / throttle", f"{cond.configuration} / {thr}"),
-        ("trim (rehearsal)", ", ".join(f"{k} {deg(trim[k]):.1f}°" for k in ("alpha", "theta", "de") if k in trim)),
-        ("control mode", f"{br.control_mode} during the input; wings level, 1 g, steady ≥ 5 s before the mark"),
-    ])
-    w.head("2  Environment limits")
-    w.line(f"Wind ≤ {br.wind_max_mps:.0f} m/s; turbulence ≤ {br.turbulence_max}; no thermals (fly early or late); "
-           f"VLOS ≤ {br.vlos_range_m:.0f} m; stay inside the geofence box; battery ≥ {br.battery_min_pct:.0f} % "
-           "at the start of each run.")
-    w.head("3  Set-up and logging (ArduPilot)")
-    from toolkit.io.advice import logging_advice  # the ArduPlane logging facts live with the log reader
-
-    for text in logging_advice(spec, compact=True):
-        w.line(text)
-    w.line("Event marker on the trigger.")
-    w.line(f"Trigger: {br.trigger}. First run at {br.first_run_amplitude_pct:.0f} % amplitude "
-           f"(±{deg(m.spec.amplitude_rad) * br.first_run_amplitude_pct / 100:.1f}°).")
-    w.head("4  Input sequence")
-    for text in describe_input(m, throw):
-        w.line(text)
-    h = 0.17
-    ax = fig.add_axes((0.12, w.y - h, 0.74, h - 0.02))
-    ax.step(m.time, [deg(v) for v in m.signal], where="post", color="tab:blue", lw=1.2)
-    ax.axhline(0, color="0.5", lw=0.5)
-    ax.set_xlabel("time from the mark [s]", fontsize=FONT)
-    ax.set_ylabel(f"{m.spec.surface} [deg]", fontsize=FONT)
-    ax.tick_params(labelsize=FONT - 0.5)
+def _input_diagram(page: _Page, c: ManeuverCard, throw: float | None) -> None:
+    """The passes drawn: stick position in % of throw (or degrees) against time from the press."""
+    m = c.maneuver
+    runs = input_runs(m)
+    if not runs:
+        return
+    page.y += 0.22  # room for the axis title
+    ax = page.axes(DIAGRAM_IN, width_in=CARD_IN[0] - 2 * MARGIN_IN - 0.55 - 1.05)
+    scale = (100.0 / throw) if throw else deg(1.0)
+    t, v = [0.0], [0.0]
+    for d, val in runs:
+        t += [t[-1], t[-1] + d]
+        v += [val * scale, val * scale]
+    t += [t[-1], t[-1] + 0.4]
+    v += [0.0, 0.0]
+    styles = {0: ("tab:orange", "--", 1.6), 1: ("tab:blue", "-", 2.2), 2: ("tab:red", ":", 2.2)}
+    for k, p in enumerate(c.passes[:3]):
+        col, ls, lw = styles[min(k, 2)]
+        ax.plot(t, np.asarray(v) * p.factor, color=col, ls=ls, lw=lw, label=f"pass {p.label}")
+    ax.axhline(0, color="0.5", lw=0.6)
+    top = 1.15 * max(abs(x) for x in v)
+    ax.set_ylim(-top, top)
+    ax.set_yticks([-round(max(abs(x) for x in v)), 0, round(max(abs(x) for x in v))])
+    plus, minus = stick_words(m.spec.surface, 1.0), stick_words(m.spec.surface, -1.0)
+    ax.set_title(f"{'% of throw' if throw else 'deflection, deg'} from trim", fontsize=BODY_PT, loc="left", pad=2)
+    ax.text(0.01, 0.97, plus, transform=ax.transAxes, fontsize=BODY_PT, va="top", weight="bold")
+    ax.text(0.01, 0.03, minus, transform=ax.transAxes, fontsize=BODY_PT, va="bottom", weight="bold")
+    ax.set_xlabel("s from the press", fontsize=BODY_PT, labelpad=1)
+    ax.set_xticks(np.round(np.linspace(0, t[-2], 3), 2))
+    ax.legend(fontsize=BODY_PT, loc="center left", bbox_to_anchor=(1.0, 0.5), frameon=False, handlelength=1.4,
+              borderaxespad=0.2)
     ax.grid(True, alpha=0.3)
-    end = m.input_end_s
-    ax.axvspan(end, end + m.spec.free_response_s, color="tab:green", alpha=0.12, lw=0)
-    ax.text(end + 0.1, 0.92, "hands off", transform=ax.get_xaxis_transform(), fontsize=FONT, va="top")
-    if throw:
-        lo, hi = ax.get_ylim()
-        ax2 = ax.twinx()
-        ax2.set_ylim(100 * lo / deg(throw), 100 * hi / deg(throw))
-        ax2.set_ylabel("% of servo throw", fontsize=FONT)
-        ax2.tick_params(labelsize=FONT - 0.5)
-    w.y -= h + 0.045
-    w.head("5  Predicted response (rehearsal, full amplitude)")
-    nz = f"{ex['nz_min']:.2f} … {ex['nz_max']:.2f} g" if "nz_min" in ex else "—"
-    w.line(f"peak bank {deg(ex.get('bank_rad', 0.0)):.1f}°, pitch change {deg(ex.get('pitch_rad', 0.0)):.1f}°, "
-           f"α change {deg(ex.get('alpha_rad', 0.0)):.1f}°, β {deg(ex.get('beta_rad', 0.0)):.1f}°, load factor {nz}, "
-           f"airspeed change {ex.get('dV_mps', 0.0):.1f} m/s; rates p/q/r {deg(ex.get('p_radps', 0.0)):.0f}/"
-           f"{deg(ex.get('q_radps', 0.0)):.0f}/{deg(ex.get('r_radps', 0.0)):.0f} °/s.")
-    w.head("6  Knock-it-off (call KIO, release the switch, then the action)")
-    w.columns(_kio_rows(rep), split=0.45)
-    w.head("7  After the maneuver: data-quality checks")
-    w.line("Input as planned (timing, amplitude, no clipping at the servo limit); trim steady ≥ 5 s before the mark; "
-           "excursions within the predicted values ×1.5 (linear range); IMU, ATT, RCOU, CTUN, ARSP present in the "
-           "log; repeat agrees with the first; note turbulence and pilot comments; GO / NO-GO for the next run.")
-    w.head("8  Record")
-    for row in ("time ________  height AGL ______ m  airspeed ______ m/s  temperature ______ °C",
-                "battery ______ %  weight ______ kg  wind ______ m/s from ______°  turbulence ______",
-                "run numbers / log file ______________________________  GO / NO-GO ______",
-                "remarks ____________________________________________________________"):
-        w.y -= 0.004
-        w.line(row)
-    return fig
+    page.y += DIAGRAM_IN + 0.42
 
 
-def _kio_rows(rep: StudyReport) -> list[tuple[str, str]]:
+def _plan_view(page: _Page, c: ManeuverCard, x_in: float, y_in: float, size_in: float) -> None:
+    """The run in plan: pilot at the centre of the line-of-sight circle, the run across the field into the wind,
+    the rehearsal's ground track from the start point."""
+    g = c.geometry
+    fig = page.fig
+    ax = fig.add_axes((x_in / CARD_IN[0], 1 - (y_in + size_in) / CARD_IN[1], size_in / CARD_IN[0],
+                       size_in / CARD_IN[1]))
+    r = g.vlos_m
+    ax.add_patch(Circle((0, 0), r, fill=False, ls="--", lw=1.0, color="0.4"))
+    off = 0.45 * r
+    start = -0.5 * g.run_m
+    if g.track_xy_m:
+        xs = np.array([p[0] for p in g.track_xy_m])
+        ys = np.array([p[1] for p in g.track_xy_m])
+        ax.plot(off + ys, start + xs, color="tab:blue", lw=2.0)
+    else:
+        ax.plot([off, off], [start, start + g.run_m], color="tab:blue", lw=2.0)
+    ax.plot([off], [start], "o", color="tab:green", ms=6)
+    ax.plot([0], [0], "k^", ms=6)
+    ax.add_artist(FancyArrow(-0.75 * r, -0.95 * r, 0, 0.35 * r, width=0.03 * r, color="0.3"))
+    ax.text(-0.7 * r, -0.55 * r, "wind", fontsize=BODY_PT, va="bottom")
+    ax.set_xlim(-1.05 * r, 1.05 * r)
+    ax.set_ylim(-1.05 * r, 1.05 * r)
+    ax.set_aspect("equal")
+    ax.axis("off")
+    fig.text((x_in + 0.02) / CARD_IN[0], 1 - (y_in + size_in + 0.02) / CARD_IN[1],
+             f"{g.run_m:.0f} m run · ○ {r:.0f} m", fontsize=BODY_PT, va="top")
+
+
+def card_pages(rep: StudyReport, c: ManeuverCard) -> list[Figure]:
     br = rep.spec.briefing
+    throw = br.surface_throw_rad.get(c.maneuver.spec.surface)
+    pages: list[Figure] = []
+    p = _Page(pages, f"{c.card_id}  {c.title}")
+    p.fig.text(1 - MARGIN_IN / CARD_IN[0], 1 - MARGIN_IN / CARD_IN[1], f"{c.use} {c.number}/{c.total}",
+               fontsize=KEY_PT, weight="bold", ha="right", va="top")
+    p.text(c.objective)
+    p.head("SET")
+    p.text(c.setup_key, KEY_PT, bold=True)
+    for s in c.setup_lines:
+        p.text(s)
+    p.head("INPUT")
+    p.text(c.input_key, KEY_PT, bold=True)
+    for s in c.input_lines:
+        p.text(s)
+    _input_diagram(p, c, throw)
+    for ps in c.passes:
+        p.text(f"{ps.label}  {ps.text}")
+    p.head("KNOCK-IT-OFF: RELEASE → " + br.recovery_mode)
+    top = p.y
+    rows = [["", "predicted", "limit"]] + [[r.quantity, r.predicted, r.limit + (" ⚠" if r.close else "")]
+                                          for r in c.limits]
+    p.table(rows, (1.25, 1.05, 1.0), bold_first=True)
+    _plan_view(p, c, x_in=CARD_IN[0] - MARGIN_IN - 1.55, y_in=top, size_in=1.5)
+    p.head("RECORD")
+    p.text("pass ___  run ___  log ________  GO / NO-GO ___")
+    return pages
+
+
+def setup_pages(rep: StudyReport) -> list[Figure]:
+    br = rep.spec.briefing
+    pages: list[Figure] = []
+    p = _Page(pages, f"{br.card_prefix}-00  SET-UP (all cards)")
+    p.text(f"{rep.spec.title}. Run {rep.run_id}; design {rep.spec.sha256[:12]}.")
+    for title, lines in setup_lines(rep, logging_advice(rep.spec, compact=True)):
+        p.head(title.upper())
+        for s in lines:
+            p.text(s)
+    p.head("KNOCK-IT-OFF ACTIONS (every card)")
     rec = br.recovery_mode
-    return [
-        (f"airspeed < {br.airspeed_min_mps:.0f} or > {br.airspeed_max_mps:.0f} m/s",
-         "wings level, pitch to trim attitude, throttle as needed"),
-        (f"height < {br.altitude_floor_m:.0f} m or > {br.altitude_ceiling_m:.0f} m AGL",
-         f"stop the input, {rec}, climb/descend back into the box"),
-        (f"bank > {deg(br.bank_max_rad):.0f}° or pitch > {deg(br.pitch_max_rad):.0f}°",
-         "release, roll wings level, recover to trim attitude"),
-        (f"load factor outside {br.load_factor_min:.1f} … {br.load_factor_max:.1f} g",
-         "release, unload, wings level"),
-        ("uncommanded or growing oscillation", f"release, {rec}; no further runs on this axis"),
-        ("link loss / low RSSI", "failsafe: RTL (check FS_* parameters before flight)"),
-        (f"battery < {br.battery_min_pct:.0f} %", "end the test, land"),
-        (f"beyond VLOS {br.vlos_range_m:.0f} m or geofence", f"{rec}, fly back, then RTL if needed"),
-    ]
+    p.table([["airspeed / height out", f"release; {rec}; wings level, back into the box"],
+             ["bank, pitch, α, β, g out", "release; unload, roll wings level, trim attitude"],
+             ["growing oscillation", f"release; {rec}; no more runs on this axis"],
+             ["link loss", "failsafe RTL (check FS_* before flight)"],
+             [f"battery < {br.battery_min_pct:.0f} %", "end the test and land"]], (1.9, 3.0))
+    return pages
 
 
-def write_briefing(rep: StudyReport, path: Path) -> Path:
+def lineup_pages(rep: StudyReport, cards: Sequence[ManeuverCard]) -> list[Figure]:
+    br = rep.spec.briefing
+    pages: list[Figure] = []
+    p = _Page(pages, f"{br.card_prefix}-LU  LINE-UP")
+    rows, total = lineup_rows(cards)
+    p.text("Fly in this order: estimation maneuvers first, validation last; one script loaded per card.")
+    p.head("ORDER")
+    p.table([["#", "card", "maneuver", "passes", "min"], *rows], (0.35, 0.75, 2.35, 0.75, 0.6), bold_first=True)
+    p.head("TIME AND BATTERY")
+    per = [pass_time_s(c.geometry) for c in cards]
+    p.text(f"{total / 60:.0f} min of test runs ({min(per):.0f}–{max(per):.0f} s per pass: the run, a 180° turn at "
+           "30° bank, the way back), plus climb-out, checks and landing.")
+    p.text(f"Land or swap the battery before {br.battery_min_pct:.0f} %; split the line-up over flights if the "
+           "test time exceeds about half the endurance.")
+    return pages
+
+
+def write_briefing(rep: StudyReport, path: Path, script_names: Sequence[str] = ()) -> Path:
+    cards = maneuver_cards(rep, script_names)
     with atomic_path(path) as tmp, PdfPages(tmp) as pdf:
-        for i, m in enumerate(rep.maneuvers, start=1):
-            pdf.savefig(card_figure(rep, m, i))
+        for fig in (*setup_pages(rep), *lineup_pages(rep, cards), *(f for c in cards for f in card_pages(rep, c))):
+            pdf.savefig(fig)
         pdf.infodict()["Title"] = f"{rep.spec.aircraft} test cards, run {rep.run_id}"
     return path
 
+
+def card_count(rep: StudyReport) -> int:
+    """Pages of the briefing without continuation pages: set-up, line-up and one per maneuver."""
+    return 2 + len(rep.maneuvers)
+
+
+__all__ = ["BODY_PT", "KEY_PT", "card_count", "write_briefing"]

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol
@@ -28,7 +28,10 @@ import jinja2
 import numpy as np
 
 from toolkit.atomic import write_text
+from toolkit.channels import SURFACE_CHANNELS
 from toolkit.errors import InputError
+from toolkit.report.cards import card_mode
+from toolkit.report.content import StudyReport
 from toolkit.units import G0
 
 # ArduPlane flight-mode numbers (ArduPlane/mode.h, enum Mode::Number).
@@ -178,3 +181,29 @@ def render_lua(cs: CardScript) -> str:
 def write_lua(cs: CardScript, path: Path) -> Path:
     write_text(path, render_lua(cs))
     return path
+
+
+def card_scripts(rep: StudyReport, servos: Mapping[str, PwmMap], switch_rc: int = 6) -> dict[str, CardScript]:
+    """The script of every maneuver card of the study report, by file name (``<card id>.lua``).
+
+    ``servos``: the aircraft's servo calibration by channel ("de", "da", "dr"; ``toolkit.io.servos``); the limits
+    are the briefing's knock-it-off limits; the passes those of the card (build-up, repeats, polarity)."""
+    br = rep.spec.briefing
+    limits = ScriptLimits(br.bank_max_rad, br.pitch_max_rad, br.load_factor_min, br.load_factor_max,
+                          br.airspeed_min_mps, br.airspeed_max_mps)
+    out = {}
+    for i, m in enumerate(rep.maneuvers, start=1):
+        card_id = f"{br.card_prefix}-{i:02d}"
+        channel = SURFACE_CHANNELS[m.spec.surface]
+        if channel not in servos:
+            raise InputError(f"card {card_id}: the servo calibration has no {m.spec.surface} channel '{channel}'")
+        mode = card_mode(m, br.control_mode)
+        cs = build_card_script(
+            card_id=card_id, maneuver_id=i, name=m.spec.name, surface=m.spec.surface, time=m.time, signal=m.signal,
+            servo=servos[channel], passes=pass_factors(m.spec.repeats, m.spec.alternate_polarity,
+                                                       br.first_run_amplitude_pct),
+            free_response_s=m.spec.free_response_s, limits=limits, control_mode=mode,
+            recovery_mode=br.recovery_mode, switch_rc=switch_rc, source=f"run {rep.run_id}, design "
+                                                                          f"{rep.spec.sha256[:12]}")
+        out[f"{card_id}.lua"] = cs
+    return out

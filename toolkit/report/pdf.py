@@ -112,8 +112,8 @@ def check_pages(rep: StudyReport) -> list[Figure]:
         sections.append((f"{c['model']} — {c['verdict']}", ["output", "Ljung-Box Q", "dof", "p", "residuals"],
                          c["white"]))
         if c["modes"]:
-            sections.append((f"{label}: identified modes", ["mode", "reference", "identified ωn [rad/s]",
-                                                            "identified ζ", "reference ωn [rad/s]", "reference ζ",
+            sections.append((f"{label}: identified modes", ["mode", "reference", "identified ωn | λ",
+                                                            "identified ζ | τ", "reference ωn | λ", "reference ζ | τ",
                                                             "eigenvalue error [%]"], c["modes"]))
         if c["signs"]:
             sections.append((f"{label}: signs of the primary derivatives", ["derivative", "estimate",

@@ -132,6 +132,18 @@ def monte_carlo_rows(rep: StudyReport) -> list[list[str]]:
     return rows
 
 
+def _mode_cells(lam: complex) -> tuple[str, str]:
+    """(ω_n, ζ) of an oscillatory mode; (λ, τ) of a real root with the signed time constant τ = −1/λ [s]
+    (negative: divergent, the time to grow by e is |τ|)."""
+    if abs(lam.imag) > 1e-9 * max(abs(lam), 1.0):
+        wn = abs(lam)
+        return f"{wn:.3f}", f"{-lam.real / wn:.3f}"
+    if lam.real == 0:
+        return "λ 0", "τ ∞"
+    tau = -1.0 / lam.real
+    return f"λ {lam.real:.3f}", f"τ {tau:.2f} s" + (" (divergent)" if tau < 0 else "")
+
+
 def check_rows(rep: StudyReport) -> list[dict[str, Any]]:
     """Per (model, method): the validation verdict, residual whiteness per output (Ljung-Box), the identified
     modes beside the truth's and the prediction's, and primary-derivative signs against the expected ones."""
@@ -139,8 +151,8 @@ def check_rows(rep: StudyReport) -> list[dict[str, Any]]:
     for (model, method), chk in rep.checks.items():
         white = [(w.output, f"{w.q:.1f}", str(w.dof), f"{w.p_value:.3f}", "white" if w.white else "coloured")
                  for w in chk.whiteness]
-        modes = [(c.name.replace("_", " "), c.source, f"{c.identified.omega_n:.3f}", f"{c.identified.zeta:.3f}",
-                  f"{c.omega_n:.3f}", f"{c.zeta:.3f}", f"{100 * c.eigenvalue_error:.1f}")
+        modes = [(c.name.replace("_", " "), c.source, *_mode_cells(c.identified.eigenvalue),
+                  *_mode_cells(c.reference_eigenvalue), f"{100 * c.eigenvalue_error:.1f}")
                  for c in chk.mode_comparison]
         signs = [(s.name, f"{s.value:.4g}", s.expected, "ok" if s.ok else "WRONG SIGN") for s in chk.signs]
         rows.append({"model": model, "method": method, "verdict": chk.verdict(), "white": white, "modes": modes,

@@ -78,6 +78,11 @@ def _name_modes(lon_eig: np.ndarray, lat_eig: np.ndarray) -> dict[str, Mode]:
     la = _oscillatory(lat_eig)
     if la:
         out["dutch_roll"] = Mode("dutch_roll", *la[0])
+    real = sorted((complex(ev) for ev in lat_eig if abs(ev.imag) <= 1e-6), key=abs)
+    if len(real) == 2:  # the lateral block [v, p, r, φ] of a stable or unstable aircraft: spiral and roll subsidence
+        for name, ev in (("spiral", real[0]), ("roll", real[1])):
+            wn = abs(ev)
+            out[name] = Mode(name, wn, -ev.real / wn if wn > 0 else 0.0, ev)  # ζ = +1 stable, −1 divergent
     return out
 
 

@@ -32,7 +32,7 @@ from toolkit.estimation.riccati import linearise
 from toolkit.units import G0
 
 LON_STATES = {"V", "u", "w", "alpha", "theta", "q", "h"}
-LAT_STATES = {"v", "beta", "p", "r", "phi", "psi"}
+LAT_STATES = {"v", "beta", "eta", "p", "r", "phi", "psi"}  # eta: lat_gust's side-velocity state
 LINEARISATION_STEP = 1e-4  # as the filter error (book Sec. 5.5)
 
 
@@ -57,9 +57,26 @@ def _mode(name: str, lam: complex) -> IdentifiedMode:
     return IdentifiedMode(name, complex(lam), float(wn), float(-lam.real / wn) if wn > 0 else 0.0)
 
 
+def participation(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues λ_i of A and participation factors P[k, i] = |r_ki l_ik| / Σ_k |r_ki l_ik| of state k in mode i
+    (right eigenvectors r, left eigenvectors l = rows of R⁻¹; Pérez-Arriaga, Verghese & Schweppe, IEEE Trans. PAS
+    101(9), 1982, Eq. 5). Unlike the right eigenvector alone, a participation factor is scale-free and zero for a
+    state that does not take part in the mode: for a gust filter that drives the aircraft but is not driven by it
+    (A block-triangular) the filter's poles have no participation of the aircraft states and vice versa."""
+    lam, R = np.linalg.eig(np.asarray(A, float))
+    L = np.linalg.inv(R)
+    P = np.abs(R * L.T)
+    return lam, P / np.maximum(P.sum(axis=0, keepdims=True), 1e-300)
+
+
 def name_modes(A: np.ndarray, states: Sequence[str]) -> tuple[IdentifiedMode, ...]:
-    """Eigenvalues of A named by mode (module docstring); one entry per complex pair (Im λ > 0)."""
-    lam, vec = np.linalg.eig(np.asarray(A, float))
+    """Eigenvalues of A named by mode (module docstring); one entry per complex pair (Im λ > 0).
+
+    Each eigenvalue goes to the axis whose states take the larger part in it (participation factors). Poles in
+    which the aircraft states (LON_STATES ∪ LAT_STATES) take less than half the part — gust shaping filters,
+    actuator or sensor states — are not aircraft modes and are left out. Lateral real roots: roll is the one in
+    which p takes the largest part, spiral (with a φ state) the one in which φ does of the others."""
+    lam, P = participation(A)
     states = list(states)
     lat_idx = [i for i, s in enumerate(states) if s in LAT_STATES]
     lon_idx = [i for i, s in enumerate(states) if s in LON_STATES]
@@ -67,8 +84,11 @@ def name_modes(A: np.ndarray, states: Sequence[str]) -> tuple[IdentifiedMode, ..
     for i, lm in enumerate(lam):
         if lm.imag < -1e-12 * max(abs(lm), 1.0):
             continue  # the conjugate of a listed pair
-        w = np.abs(vec[:, i])
-        lat = float(np.sum(w[lat_idx] ** 2)) >= float(np.sum(w[lon_idx] ** 2))
+        w = P[:, i]
+        p_lat, p_lon = float(np.sum(w[lat_idx])), float(np.sum(w[lon_idx]))
+        if p_lat + p_lon < 0.5:
+            continue  # a shaping-filter (or other auxiliary) pole
+        lat = p_lat >= p_lon
         complex_ = abs(lm.imag) > 1e-12 * max(abs(lm), 1.0)
         (lat_c if lat and complex_ else lat_r if lat else lon_c if complex_ else lon_r).append((lm, w))
     out = []
@@ -80,19 +100,33 @@ def name_modes(A: np.ndarray, states: Sequence[str]) -> tuple[IdentifiedMode, ..
         out.append(_mode("short_period_real" if not lon_c else "longitudinal_real", lm))
     for k, (lm, _) in enumerate(sorted(lat_c, key=lambda e: -abs(e[0]))):
         out.append(_mode("dutch_roll" if k == 0 else f"lateral_oscillation_{k}", lm))
-    lat_r.sort(key=lambda e: -abs(e[0]))
-    has_phi = "phi" in states
-    for k, (lm, w) in enumerate(lat_r):
-        if k == 0:
-            name = "roll"
-        elif k == len(lat_r) - 1 and has_phi:
-            name = "spiral"
-        elif "r" in states and w[states.index("r")] == w.max():
-            name = "yaw"
-        else:
-            name = f"lateral_real_{k}"
-        out.append(_mode(name, lm))
+    out.extend(_name_lateral_real(lat_r, states))
     return tuple(out)
+
+
+def _name_lateral_real(roots: list[tuple[complex, np.ndarray]], states: list[str]) -> list[IdentifiedMode]:
+    """roll: the real root in which p takes the largest part (else the fastest); spiral: of the rest, the one in
+    which φ does; yaw: an r-dominated root of a (p, r) model; others lateral_real_k."""
+    left = sorted(roots, key=lambda e: -abs(e[0]))
+    out = []
+
+    def take(state: str) -> tuple[complex, np.ndarray] | None:
+        if state not in states or not left:
+            return None
+        k = states.index(state)
+        best = max(range(len(left)), key=lambda i: left[i][1][k])
+        return left.pop(best) if left[best][1][k] > 0 else None
+
+    roll = take("p") or (left.pop(0) if left else None)
+    if roll is not None:
+        out.append(_mode("roll", roll[0]))
+    spiral = take("phi") if "phi" in states else None
+    if spiral is not None:
+        out.append(_mode("spiral", spiral[0]))
+    for k, (lm, w) in enumerate(left, start=1):
+        name = "yaw" if "r" in states and w[states.index("r")] == w.max() else f"lateral_real_{k}"
+        out.append(_mode(name, lm))
+    return out
 
 
 def state_matrix(problem: Problem, values: np.ndarray) -> np.ndarray:
@@ -162,6 +196,11 @@ class ModeComparison:
     omega_error: float  # relative |ω̂n − ωn| / ωn
     zeta_error: float  # absolute |ζ̂ − ζ|
     eigenvalue_error: float  # |λ̂ − λ| / |λ| with λ rebuilt from (ωn, ζ)
+
+    @property
+    def reference_eigenvalue(self) -> complex:
+        """λ of the reference, rebuilt from (ω_n, ζ) (upper half-plane; ζ = ±1 a stable / divergent real root)."""
+        return _eigenvalue(self.omega_n, self.zeta)
 
     def to_dict(self) -> dict:
         return {"name": self.name, "source": self.source, "omega_n": self.omega_n, "zeta": self.zeta,
