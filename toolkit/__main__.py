@@ -4,7 +4,7 @@ import os
 import sys
 
 if len(sys.argv) > 1 and sys.argv[1] == "estimate":
-    # The estimators run OpenBLAS single-threaded anyway (toolkit/estimation/blas.py: tiny matrices). Saying
+    # The estimators run OpenBLAS single-threaded anyway (toolkit/estimation/accel/blas.py: tiny matrices). Saying
     # so before numpy is loaded spares OpenBLAS its thread pool set-up, about a third of numpy's import time
     # (0.22 s -> 0.15 s measured on the 2-core machine). A value the user set is kept.
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")

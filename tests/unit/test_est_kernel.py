@@ -1,4 +1,4 @@
-"""Compiled filter kernels (toolkit.estimation.kernel, trace, parallel): same numbers as the numpy loop."""
+"""Compiled filter kernels (toolkit.estimation.accel.kernel, trace, parallel): same numbers as the numpy loop."""
 
 from __future__ import annotations
 
@@ -10,11 +10,11 @@ from typing import Any
 import numpy as np
 import pytest
 
-from toolkit.estimation import kernel, parallel
+from toolkit.estimation.accel import kernel, parallel
+from toolkit.estimation.accel.trace import Graph, P, T, U, UntraceableError, X, trace
 from toolkit.estimation.model import Model, pack, unpack
 from toolkit.estimation.models.hfb320 import model as hfb320
 from toolkit.estimation.simulate import filter_pass, simulate_outputs
-from toolkit.estimation.trace import Graph, P, T, U, UntraceableError, X, trace
 
 # Kernel vs numpy loop over a few hundred RK4 steps: both are IEEE double in the same order; only sin/cos may
 # differ by an ulp between libm and numpy, amplified by the filter dynamics to well below this.

@@ -150,7 +150,7 @@ def filter_error_compiled(problem: Any, options: Any = None) -> Any:
     """The nonlinear filter error (``fem.run_filter_error``, unchanged) with compiled filter passes."""
     if not available():
         raise InputError("plant.kernel 'numba' needs the numba package (pip install numba)")
-    from toolkit.estimation.blas import single_threaded_blas
+    from toolkit.estimation.accel.blas import single_threaded_blas
     from toolkit.estimation.fem import FEMOptions, FilterError, run_filter_error
 
     check_lon_model(problem.model)

@@ -12,7 +12,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from toolkit.errors import InputError
-from toolkit.estimation.blas import single_threaded
+from toolkit.estimation.accel.blas import single_threaded
 from toolkit.estimation.model import Model
 from toolkit.estimation.oem import oem_outputs, oem_sensitivities
 from toolkit.estimation.problem import Maneuver, build_problem

@@ -23,7 +23,7 @@ import numpy as np
 
 from toolkit.errors import InputError
 from toolkit.estimation import stats
-from toolkit.estimation.blas import single_threaded
+from toolkit.estimation.accel.blas import single_threaded
 from toolkit.estimation.oem import perturbations
 from toolkit.estimation.problem import Problem
 from toolkit.estimation.result import EstimationResult, make_result

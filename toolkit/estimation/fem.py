@@ -18,7 +18,7 @@ import numpy as np
 
 from toolkit.errors import ConvergenceError, InputError
 from toolkit.estimation import stats
-from toolkit.estimation.blas import single_threaded_blas
+from toolkit.estimation.accel.blas import single_threaded_blas
 from toolkit.estimation.oem import perturbations
 from toolkit.estimation.problem import Problem
 from toolkit.estimation.result import EstimationResult, make_result

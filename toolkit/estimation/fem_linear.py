@@ -21,7 +21,7 @@ import numpy as np
 
 from toolkit.errors import InputError
 from toolkit.estimation import stats
-from toolkit.estimation.blas import single_threaded_blas
+from toolkit.estimation.accel.blas import single_threaded_blas
 from toolkit.estimation.fem import FEMOptions, FilterError, _Eval, constrain_kc, run_filter_error
 from toolkit.estimation.problem import Problem
 from toolkit.estimation.result import EstimationResult

@@ -24,7 +24,7 @@ import numpy as np
 
 from toolkit.channels import CHANNELS
 from toolkit.errors import SpecError
-from toolkit.estimation.trace import Sym, SymVec
+from toolkit.estimation.accel.trace import Sym, SymVec
 
 ModelFunction = Callable[[Any, np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 
@@ -66,7 +66,7 @@ def pack(*components: Any) -> np.ndarray:
         out = None
     if out is not None and out.ndim >= 1 and out.shape[0] == len(components):
         return out.T if out.ndim <= 2 else np.moveaxis(out, 0, -1)
-    if any(isinstance(c, Sym) for c in components):  # tracing (toolkit.estimation.trace): a symbolic vector
+    if any(isinstance(c, Sym) for c in components):  # tracing (toolkit.estimation.accel.trace): a symbolic vector
         return SymVec(components)  # type: ignore[return-value]
     shape = np.broadcast_shapes(*(np.shape(c) for c in components))
     out = np.empty((*shape, len(components)))

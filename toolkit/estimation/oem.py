@@ -15,7 +15,7 @@ import numpy as np
 
 from toolkit.errors import ConvergenceError
 from toolkit.estimation import stats
-from toolkit.estimation.blas import single_threaded
+from toolkit.estimation.accel.blas import single_threaded
 from toolkit.estimation.problem import Problem
 from toolkit.estimation.result import EstimationResult, make_result
 from toolkit.estimation.simulate import simulate_outputs

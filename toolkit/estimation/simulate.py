@@ -5,14 +5,14 @@ rule of the textbook code (Jategaonkar, Flight Vehicle System Identification, 2n
 u(k) at the first stage, ½(u(k) + u(k+1)) at the two middle stages, u(k+1) at the last. Every call works
 on a leading batch axis B of parameter vectors, so all perturbed-parameter runs of one Gauss-Newton step
 share a single time loop. Where the model can be traced, both run as generated scalar code instead
-(``toolkit.estimation.kernel``; same arithmetic, checked against the numpy loop at first use).
+(``toolkit.estimation.accel.kernel``; same arithmetic, checked against the numpy loop at first use).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from toolkit.estimation import kernel as _kernel
+from toolkit.estimation.accel import kernel as _kernel
 from toolkit.estimation.model import Model, freeze
 
 VERIFY_RTOL = 1e-9  # kernel vs numpy loop on the first samples: both are IEEE double, only libm ulps differ

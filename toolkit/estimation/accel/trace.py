@@ -9,7 +9,7 @@ matrix products), conversion to a float (``math.sin(x)``), an array constant. Th
 generic numpy code path, so tracing never changes what a model computes, only how fast.
 
 Each node carries a dependency mask: which of time (``T``), inputs (``U``), parameters (``P``) and states
-(``X``) it depends on. ``toolkit.estimation.kernel`` uses it to hoist parameter-only work out of the time
+(``X``) it depends on. ``toolkit.estimation.accel.kernel`` uses it to hoist parameter-only work out of the time
 loop and input-only work out of the per-row loop.
 """
 

@@ -1,7 +1,7 @@
 """Split independent rows of work between this process and one forked worker (the second core).
 
 The perturbed-parameter passes of a Gauss-Newton step are independent (book Sec. 5.5: each perturbed
-parameter gets its own gain and filter run). With the compiled kernels (``toolkit.estimation.kernel``)
+parameter gets its own gain and filter run). With the compiled kernels (``toolkit.estimation.accel.kernel``)
 their cost is proportional to the number of rows, so on a 2-core machine the upper half of the rows runs
 in a worker process while this process computes the lower half.
 

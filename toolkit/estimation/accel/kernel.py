@@ -3,7 +3,7 @@
 The filter pass (book Eqs. 5.45-5.47, RK4 with the textbook input rule of Sec. 3.3) spends nearly all its
 time in numpy's per-call overhead: a model function on arrays of 16 rows costs the same ~0.5 µs per
 operation as on one row, and one time step makes about 200 such calls. Here the model functions are traced
-once (``toolkit.estimation.trace``) and the whole pass — observation equations, gain correction and the four
+once (``toolkit.estimation.accel.trace``) and the whole pass — observation equations, gain correction and the four
 RK4 stages — is generated as one Python function on local float variables: parameter-only terms are computed
 once per row, input-only terms once per call for all rows, and every step is a few hundred float operations
 with no array allocation. On the HFB-320 case a row costs ~2 ms instead of ~27 ms for the numpy loop on one
@@ -27,9 +27,9 @@ from typing import Any
 
 import numpy as np
 
+from toolkit.estimation.accel.parallel import Remote, split_rows
+from toolkit.estimation.accel.trace import INFIX, SCALAR, Graph, P, Sym, T, U, UntraceableError, X, trace, trace_linear
 from toolkit.estimation.model import Model
-from toolkit.estimation.parallel import Remote, split_rows
-from toolkit.estimation.trace import INFIX, SCALAR, Graph, P, Sym, T, U, UntraceableError, X, trace, trace_linear
 
 MAX_INLINE_DEPTH = 24  # deeper single-use expressions get a variable (long sums of big linear models)
 _FLOAT_ERRORS = (ArithmeticError, ValueError)  # Python floats raise where numpy returns inf/nan
