@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from toolkit.estimation import Maneuver, OEMOptions, build_problem, linear_model, output_error
-from toolkit.estimation.fem import compensate_noise, constrain_kc
+from toolkit.estimation.fem_relaxation import compensate_noise, constrain_kc
 from toolkit.estimation.simulate import simulate_outputs
 
 

@@ -10,8 +10,8 @@ from test_est_fem_exact import SP_NOISE, _sp_data, _sp_problem
 
 from toolkit.errors import ConvergenceError
 from toolkit.estimation import FEMOptions
-from toolkit.estimation.fem import FilterError
 from toolkit.estimation.fem_exact import ExactFilterError
+from toolkit.estimation.fem_relaxation import FilterError
 
 
 def _poison(outputs, values, j, both: bool):

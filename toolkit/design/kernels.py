@@ -147,11 +147,12 @@ def lon_filter_pass(model: Any, u: np.ndarray, z: np.ndarray, x0: np.ndarray, th
 
 
 def filter_error_compiled(problem: Any, options: Any = None) -> Any:
-    """The nonlinear filter error (``fem.run_filter_error``, unchanged) with compiled filter passes."""
+    """The nonlinear filter error (``fem_relaxation.run_filter_error``, unchanged) with compiled filter passes."""
     if not available():
         raise InputError("plant.kernel 'numba' needs the numba package (pip install numba)")
     from toolkit.estimation.accel.blas import single_threaded_blas
-    from toolkit.estimation.fem import FEMOptions, FilterError, run_filter_error
+    from toolkit.estimation.fem_options import FEMOptions
+    from toolkit.estimation.fem_relaxation import FilterError, run_filter_error
 
     check_lon_model(problem.model)
 

@@ -1,7 +1,7 @@
 """Filter error with the measurement noise among the parameters: the exact Gaussian likelihood.
 
-The textbook filter error (``fem``, book Sec. 5.5) estimates R — a *diagonal* innovation covariance — in closed
-form and relaxes it against the Gauss-Newton steps in θ and F; its gain takes R for the measurement noise (or,
+The textbook filter error (``fem_relaxation``, book Sec. 5.5) estimates R — a *diagonal* innovation covariance — in
+closed form and relaxes it against the Gauss-Newton steps in θ and F; its gain takes R for the measurement noise (or,
 with ``riccati="discrete"``, for the innovation covariance). When one process noise moves several outputs within
 one sample (a vertical gust through α, az and q: innovation correlations above 0.9), the diagonal R misweights the
 outputs and its implied measurement noise diag(R) − C P Cᵀ has large spurious correlations; on data made by the
@@ -35,20 +35,17 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from toolkit.errors import ConvergenceError
 from toolkit.estimation import stats
+from toolkit.estimation.fem_options import FEMOptions
 from toolkit.estimation.oem import perturbations
 from toolkit.estimation.problem import Maneuver, Problem
 from toolkit.estimation.result import EstimationResult, make_result
 from toolkit.estimation.riccati import discretise, linearise
 from toolkit.estimation.simulate import filter_pass
-
-if TYPE_CHECKING:  # fem imports this module when it runs the exact pass
-    from toolkit.estimation.fem import FEMOptions
 
 # Converged when max_j |Δ_j| / σ_j of the last accepted step is below this: 1 % of a standard deviation moves no
 # Monte Carlo mean by a visible amount (the acceptance tests ask for biases below 0.3 σ).

@@ -22,7 +22,8 @@ import numpy as np
 from toolkit.errors import InputError
 from toolkit.estimation import stats
 from toolkit.estimation.accel.blas import single_threaded_blas
-from toolkit.estimation.fem import FEMOptions, FilterError, _Eval, constrain_kc, run_filter_error
+from toolkit.estimation.fem_options import FEMOptions
+from toolkit.estimation.fem_relaxation import Evaluation, FilterError, constrain_kc, run_filter_error
 from toolkit.estimation.problem import Problem
 from toolkit.estimation.result import EstimationResult
 from toolkit.estimation.riccati import riccati_p
@@ -100,7 +101,7 @@ class LinearFilterError(FilterError):
             C.append(mt["C"])
         return np.array(K), np.array(C)
 
-    def evaluate(self, values: np.ndarray, RI: np.ndarray | None, with_gradient: bool = False) -> _Eval:
+    def evaluate(self, values: np.ndarray, RI: np.ndarray | None, with_gradient: bool = False) -> Evaluation:
         Ys, Es, Ks, Cs = [], [], [], []
         for k in range(len(self.p.maneuvers)):
             mt = self._matrices(values, k)
@@ -114,7 +115,7 @@ class LinearFilterError(FilterError):
             Ks.append(K)
             Cs.append(mt["C"])
         R = stats.residual_covariance(Es)
-        return _Eval(stats.cost_det(R), R, Ys, Es, Ks, Cs)
+        return Evaluation(stats.cost_det(R), R, Ys, Es, Ks, Cs)
 
     # ------------------------------------------------------------------ analytic sensitivities
     def _directions(self, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -127,7 +128,7 @@ class LinearFilterError(FilterError):
         Dx = (self.p.x0_index[k][None, :] == idx[:, None]).astype(float)
         return Ds, DF, Dx
 
-    def sensitivities(self, values: np.ndarray, ev: _Eval, RI: np.ndarray, k: int):
+    def sensitivities(self, values: np.ndarray, ev: Evaluation, RI: np.ndarray, k: int):
         """Innovation-output sensitivities (N, ny, p) and ∂diag(KC)/∂θ (nx, p) for maneuver k."""
         mt = self._matrices(values, k)
         m = self.p.maneuvers[k]
@@ -181,7 +182,7 @@ class LinearFilterError(FilterError):
         dy = pre_y + dxt @ C.T  # (p, N, ny)
         return np.moveaxis(dy, 0, -1), grad_kc
 
-    def gauss_newton(self, values: np.ndarray, ev: _Eval, RI: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def gauss_newton(self, values: np.ndarray, ev: Evaluation, RI: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         S, grads, kc0 = [], [], []
         for k in range(len(self.p.maneuvers)):
             s, g = self.sensitivities(values, ev, RI, k)

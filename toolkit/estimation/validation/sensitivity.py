@@ -7,7 +7,8 @@ from dataclasses import fields
 
 import numpy as np
 
-from toolkit.estimation.fem import FEMOptions, FilterError
+from toolkit.estimation.fem_options import FEMOptions
+from toolkit.estimation.fem_relaxation import FilterError
 from toolkit.estimation.oem import oem_outputs, oem_sensitivities
 from toolkit.estimation.problem import Problem
 from toolkit.estimation.result import EstimationResult
