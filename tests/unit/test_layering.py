@@ -1,93 +1,118 @@
-"""Layering contract (DEVELOPERS.md, Conventions): checked from the source, no import side effects.
+"""Layering contract (CONVENTIONS.md "Layering", /work/shared/notes/architecture.md), checked from the source.
 
-- jsbsim is imported only in toolkit/simulate/, pymavlink only in toolkit/io/, matplotlib only in
-  toolkit/report/.
-- The numeric core (estimation, inputs, predict, sensors) imports none of them, not even through another
-  toolkit module (transitive check over the package's own import graph).
+Every area of ``toolkit`` sits in one layer of ``LAYERS`` (bottom first) and imports only from its own layer and
+those below; function-level imports count (``tests/importgraph.py``). The heavy third-party packages live in one
+area each, and the numeric core reaches none of them, not even through another toolkit module. The self-tests run
+the same checker on a package written to ``tmp_path`` that breaks each rule.
 """
 
 from __future__ import annotations
 
-import ast
 from pathlib import Path
+
+from tests.importgraph import (
+    Layer,
+    external_violations,
+    import_graph,
+    layer_violations,
+    reaches,
+    unplaced,
+    write_package,
+)
 
 TOOLKIT = Path(__file__).resolve().parents[2] / "toolkit"
 HOME = {"jsbsim": "simulate", "pymavlink": "io", "matplotlib": "report"}
 CORE = ("estimation", "inputs", "predict", "sensors")
 
-
-def _module_name(path: Path) -> str:
-    rel = path.relative_to(TOOLKIT.parent).with_suffix("")
-    parts = list(rel.parts)
-    if parts[-1] == "__init__":
-        parts.pop()
-    return ".".join(parts)
-
-
-def _imports(path: Path) -> set[str]:
-    tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
-    mod = _module_name(path)
-    pkg = mod if path.name == "__init__.py" else mod.rpartition(".")[0]
-    out: set[str] = set()
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Import):
-            out.update(a.name for a in node.names)
-        elif isinstance(node, ast.ImportFrom):
-            if node.level:
-                base = pkg.split(".")
-                base = base[: len(base) - (node.level - 1)]
-                name = ".".join(base + ([node.module] if node.module else []))
-            else:
-                name = node.module or ""
-            out.add(name)
-            out.update(f"{name}.{a.name}" for a in node.names)
-    return out
+# Bottom first. The study layer holds the study package (issue 18) and, until it is merged, the root modules it
+# gathers; "study" sits above the simulator and the numeric core, "pipeline" above "report", the CLI on top.
+LAYERS = (
+    Layer("errors", ("errors", "")),
+    Layer("foundation: units, names, files", ("units", "channels", "paths", "atomic", "jsonutil", "tomlfile",
+                                              "milspec")),
+    Layer("records: time histories, manifests, aircraft folders", ("timehistory", "manifest", "aircraft")),
+    Layer("numeric core", CORE, independent=True),
+    Layer("simulator and logs", ("simulate", "io"), independent=True),
+    Layer("study", ("study", "spec", "spec_lines", "study_structures", "study_lon_gust", "study_stages",
+                    "experiment", "scoring")),
+    Layer("report", ("report",)),
+    Layer("study runs and input-design comparison", ("pipeline", "design"), independent=True),
+    Layer("CLI verbs", ("commands",)),
+    Layer("CLI", ("cli",)),
+    Layer("entry point", ("__main__",)),
+)
 
 
-def _graph() -> dict[str, set[str]]:
-    return {_module_name(p): _imports(p) for p in TOOLKIT.rglob("*.py")}
+def test_every_area_has_a_layer() -> None:
+    assert not unplaced(import_graph(TOOLKIT), LAYERS), "place these in LAYERS"
 
 
-def _area(mod: str) -> str:
-    parts = mod.split(".")
-    return parts[1] if len(parts) > 1 else ""
+def test_no_import_runs_up_the_layers() -> None:
+    bad = layer_violations(import_graph(TOOLKIT), LAYERS)
+    assert not bad, "\n".join(bad)
 
 
 def test_heavy_packages_imported_only_in_their_layer() -> None:
-    bad = []
-    for mod, imps in _graph().items():
-        for imp in imps:
-            top = imp.split(".")[0]
-            if top in HOME and _area(mod) != HOME[top]:
-                bad.append(f"{mod} imports {imp} (allowed only in toolkit.{HOME[top]})")
-    assert not bad, "\n".join(sorted(bad))
+    bad = external_violations(import_graph(TOOLKIT), HOME)
+    assert not bad, "\n".join(bad)
 
 
 def test_numeric_core_is_free_of_simulator_logs_and_plotting() -> None:
-    graph = _graph()
-    known = set(graph)
-    bad = []
-    for mod in graph:
-        if _area(mod) not in CORE:
-            continue
-        seen, stack = {mod}, [mod]
-        while stack:
-            cur = stack.pop()
-            for imp in graph.get(cur, ()):
-                if imp.split(".")[0] in HOME:
-                    bad.append(f"{mod} reaches {imp} through {cur}")
-                if imp.startswith("toolkit") and imp in known and imp not in seen:
-                    seen.add(imp)
-                    stack.append(imp)
-                if imp.startswith("toolkit.") and _area(imp) in ("simulate", "io", "report", "commands", "cli"):
-                    bad.append(f"{mod} imports {imp} ({_area(imp)} is above the numeric core)")
+    graph = import_graph(TOOLKIT)
+    bad = [line for mod in graph.files if mod.split(".")[1:2] and mod.split(".")[1] in CORE
+           for line in reaches(graph, mod, HOME)]
     assert not bad, "\n".join(sorted(set(bad)))
 
 
-def test_checker_sees_a_violation(tmp_path: Path) -> None:
-    """The checker itself can fail: an import of matplotlib is found in source text."""
-    f = tmp_path / "x.py"
-    f.write_text("import numpy\nfrom matplotlib import pyplot\n")
-    tree = ast.parse(f.read_text())
-    names = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
-    assert "matplotlib" in names
+def test_filter_error_formulations_sit_below_their_dispatcher() -> None:
+    """fem (the dispatcher) imports fem_relaxation, fem_exact, fem_ekf; none of the estimation modules but the
+    package's ``__init__`` and the case files import it back."""
+    graph = import_graph(TOOLKIT)
+    users = sorted(m for m in graph.files if m.startswith("toolkit.estimation")
+                   and "toolkit.estimation.fem" in graph.internal(m))
+    assert set(users) <= {"toolkit.estimation", "toolkit.estimation.case"}, users
+    assert {"toolkit.estimation.fem_relaxation", "toolkit.estimation.fem_exact",
+            "toolkit.estimation.fem_ekf"} <= graph.internal("toolkit.estimation.fem")
+
+
+# ------------------------------------------------------------------------------------- the checker itself
+SMALL = (Layer("base", ("base", "")), Layer("core", ("core", "other"), independent=True), Layer("top", ("top",)))
+
+
+def test_checker_finds_a_function_level_import_that_runs_up(tmp_path: Path) -> None:
+    root = write_package(tmp_path, {
+        "base.py": "X = 1\n",
+        "top.py": "from pkg import base\n",
+        "core/__init__.py": "",
+        "core/solver.py": "from pkg.base import X\n\n\ndef late():\n    from pkg.top import base  # runs up\n"
+                          "    return base\n",
+    })
+    bad = layer_violations(import_graph(root), SMALL)
+    assert len(bad) == 1, bad
+    assert "pkg.core.solver imports pkg.top at solver.py:5 (function-level)" in bad[0]
+    assert "'top' is above 'core'" in bad[0]
+
+
+def test_checker_finds_an_import_across_independent_areas(tmp_path: Path) -> None:
+    root = write_package(tmp_path, {"core.py": "from . import other\n", "other.py": "", "base.py": ""})
+    bad = layer_violations(import_graph(root), SMALL)
+    assert bad == ["pkg.core imports pkg.other at core.py:1: 'core' and 'other' are independent areas of layer "
+                   "'core'"]
+
+
+def test_checker_accepts_downward_imports_and_names_unplaced_areas(tmp_path: Path) -> None:
+    root = write_package(tmp_path, {"base.py": "", "top.py": "from pkg.base import *\nimport pkg.core\n",
+                               "core.py": "from .base import thing\n", "stray.py": ""})
+    graph = import_graph(root)
+    assert layer_violations(graph, SMALL) == []
+    assert unplaced(graph, SMALL) == ["pkg.stray"]
+
+
+def test_checker_follows_the_package_to_a_forbidden_library(tmp_path: Path) -> None:
+    root = write_package(tmp_path, {"core.py": "def f():\n    from pkg import plots\n",
+                               "plots.py": "import matplotlib.pyplot as plt\n"})
+    graph = import_graph(root)
+    assert external_violations(graph, {"matplotlib": "report"}) == [
+        "pkg.plots imports matplotlib.pyplot at plots.py:1 (allowed only in pkg.report)"]
+    assert reaches(graph, "pkg.core", ["matplotlib"]) == [
+        "pkg.core reaches matplotlib.pyplot through pkg.core -> pkg.plots"]
