@@ -282,6 +282,18 @@ def build_problem(
     ``priors``: NAME -> (value, σ) a priori information (see ``with_priors``); a parameter table may instead
     carry ``prior`` and ``prior_std`` keys.
     """
+    _check_problem(model, maneuvers, parameters, where)
+    plist: list[Parameter] = []
+    sys_index = _model_parameters(model, maneuvers, parameters, where, plist)
+    noise_index = None if process_noise is None else _noise_parameters(model, process_noise, plist)
+    x0_index = _initial_states(model, maneuvers, x0_free, plist)
+    problem = Problem(model, tuple(maneuvers), tuple(plist), sys_index, noise_index, x0_index, model.outputs)
+    return problem if not priors else with_priors(problem, priors)
+
+
+def _check_problem(model: Model, maneuvers: Sequence[Maneuver], parameters: Mapping[str, float | Mapping],
+                   where: str) -> None:
+    """Maneuvers given and shaped as the model, every model parameter given a start value and no other name."""
     if not maneuvers:
         raise SpecError("no maneuver given")
     unknown = [n for n in parameters if n not in model.parameters]
@@ -296,44 +308,58 @@ def build_problem(
             raise InputError(f"maneuver '{m.name}': {m.u.shape[1]} inputs, {m.z.shape[1]} outputs, "
                              f"{m.x0.size} initial states; model '{model.name}' has {model.nu}, {model.ny}, "
                              f"{model.nx}")
+
+
+def _model_parameters(model: Model, maneuvers: Sequence[Maneuver], parameters: Mapping[str, float | Mapping],
+                      where: str, plist: list[Parameter]) -> np.ndarray:
+    """Append the model parameters (one per maneuver when ``per_maneuver``); their index (maneuver, parameter)."""
     nm = len(maneuvers)
-    plist: list[Parameter] = []
     sys_index = np.zeros((nm, len(model.parameters)), int)
     for j, name in enumerate(model.parameters):
         s = _spec(parameters[name], f"{where}.{name}")
         start = float(s.get("start", np.nan))
         if not np.isfinite(start):
             raise SpecError(f"{where}.{name}: start value must be a finite number")
-        kw = dict(free=bool(s.get("free", True)), lower=float(s.get("lower", -np.inf)),
-                  upper=float(s.get("upper", np.inf)), kind="model",
-                  unit=str(s.get("unit", model.parameter_units.get(name, "-"))),
-                  prior=float(s.get("prior", np.nan)), prior_std=float(s.get("prior_std", np.inf)))
-        if not kw["lower"] <= start <= kw["upper"]:
+        proto = Parameter(name, start, free=bool(s.get("free", True)), lower=float(s.get("lower", -np.inf)),
+                          upper=float(s.get("upper", np.inf)), kind="model",
+                          unit=str(s.get("unit", model.parameter_units.get(name, "-"))),
+                          prior=float(s.get("prior", np.nan)), prior_std=float(s.get("prior_std", np.inf)))
+        if not proto.lower <= start <= proto.upper:
             raise SpecError(f"{where}.{name}: start value {start:g} is outside its bounds")
         if s.get("per_maneuver", False) and nm > 1:
             for k, m in enumerate(maneuvers):
                 sys_index[k, j] = len(plist)
-                plist.append(Parameter(f"{name}@{m.name}", start, **kw))
+                plist.append(replace(proto, name=f"{name}@{m.name}"))
         else:
             sys_index[:, j] = len(plist)
-            plist.append(Parameter(name, start, **kw))
-    noise_index = None
-    if process_noise is not None:
-        keyed = {}
-        for key, entry in process_noise.items():
-            state = key[2:] if key.startswith("F_") else key
-            if state not in model.states:
-                raise SpecError(f"process_noise.{key}: '{state}' is not a state of model '{model.name}' "
-                                f"(states: {', '.join(model.states)})")
-            keyed[state] = _spec(entry, f"process_noise.{key}")
-        noise_index = np.zeros(model.nx, int)
-        for i, state in enumerate(model.states):
-            s = keyed.get(state, {"start": 0.0, "free": False})
-            noise_index[i] = len(plist)
-            plist.append(Parameter(f"F_{state}", float(s.get("start", 0.0)), bool(s.get("free", True)),
-                                   float(s.get("lower", -np.inf)), float(s.get("upper", np.inf)), "noise",
-                                   model.units.get(state, "-") + "/s^0.5", float(s.get("prior", np.nan)),
-                                   float(s.get("prior_std", np.inf))))
+            plist.append(proto)
+    return sys_index
+
+
+def _noise_parameters(model: Model, process_noise: Mapping[str, float | Mapping],
+                      plist: list[Parameter]) -> np.ndarray:
+    """Append F_<state> for every state (fixed at 0 when not given); their index per state."""
+    keyed = {}
+    for key, entry in process_noise.items():
+        state = key[2:] if key.startswith("F_") else key
+        if state not in model.states:
+            raise SpecError(f"process_noise.{key}: '{state}' is not a state of model '{model.name}' "
+                            f"(states: {', '.join(model.states)})")
+        keyed[state] = _spec(entry, f"process_noise.{key}")
+    noise_index = np.zeros(model.nx, int)
+    for i, state in enumerate(model.states):
+        s = keyed.get(state, {"start": 0.0, "free": False})
+        noise_index[i] = len(plist)
+        plist.append(Parameter(f"F_{state}", float(s.get("start", 0.0)), bool(s.get("free", True)),
+                               float(s.get("lower", -np.inf)), float(s.get("upper", np.inf)), "noise",
+                               model.units.get(state, "-") + "/s^0.5", float(s.get("prior", np.nan)),
+                               float(s.get("prior_std", np.inf))))
+    return noise_index
+
+
+def _initial_states(model: Model, maneuvers: Sequence[Maneuver], x0_free: bool | Iterable[str],
+                    plist: list[Parameter]) -> np.ndarray:
+    """Append x0_<state>@<maneuver> (free for the states in ``x0_free``); their index (maneuver, state)."""
     if isinstance(x0_free, bool):
         x0_set = set(model.states) if x0_free else set()
     else:
@@ -341,11 +367,10 @@ def build_problem(
         bad = [s for s in x0_set if s not in model.states]
         if bad:
             raise SpecError(f"initial_state.free: '{bad[0]}' is not a state of model '{model.name}'")
-    x0_index = np.zeros((nm, model.nx), int)
+    x0_index = np.zeros((len(maneuvers), model.nx), int)
     for k, m in enumerate(maneuvers):
         for i, state in enumerate(model.states):
             x0_index[k, i] = len(plist)
             plist.append(Parameter(f"x0_{state}@{m.name}", float(m.x0[i]), state in x0_set, kind="x0",
                                    unit=model.units.get(state, "-")))
-    problem = Problem(model, tuple(maneuvers), tuple(plist), sys_index, noise_index, x0_index, model.outputs)
-    return problem if not priors else with_priors(problem, priors)
+    return x0_index
