@@ -20,7 +20,10 @@ $(STAMP): pyproject.toml
 
 venv: $(STAMP)
 
+# mypy first ([tool.mypy] in pyproject.toml: toolkit/ type-clean), then pytest; a failure of either (pytest's
+# exit 5, no test collected, included) fails the target
 test: $(STAMP)
+	$(PY) -m mypy
 	$(PY) -m pytest $(PYTEST_ARGS)
 
 test-long: $(STAMP)

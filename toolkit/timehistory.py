@@ -158,7 +158,7 @@ class TimeHistory:
         p = Path(path)
         suffix = p.suffix.lower()
         if suffix == ".npz":
-            arrays = {"time": self.time}
+            arrays: dict[str, Any] = {"time": self.time}  # Any: unpacked beside savez's allow_pickle keyword
             arrays.update({f"ch_{i}": v for i, v in enumerate(self.channels.values())})
             header = {"names": self.names, "units": dict(self.units), "meta": self.meta}
             with atomic_path(p) as tmp:

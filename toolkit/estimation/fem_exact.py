@@ -210,6 +210,7 @@ class ExactFilterError:
         cost = sum(_nll(Ek[0], Bk[0]) for Ek, Bk, _, _ in per)
         diverged: tuple[str, ...] = ()
         if with_gradient and np.isfinite(cost):
+            assert d is not None
             per, d, diverged = self._one_sided(v, base, per, d)
         E = [p[0][0] for p in per]
         ev = _Eval(cost, 0.0, E, [p[1][0] for p in per], [p[2][0] for p in per], [p[3][0] for p in per])

@@ -58,6 +58,7 @@ class LinearFilterError(FilterError):
     # ------------------------------------------------------------------ one maneuver
     def _matrices(self, values: np.ndarray, k: int) -> dict:
         theta, F, x0 = self.p.split(values[None], k)
+        assert F is not None  # FilterError.__init__ refused a problem without process noise
         A, B, C, D, bx, by = (m[0] for m in self.sys.matrices(theta))
         m = self.p.maneuvers[k]
         Bt = np.hstack([B, bx])
@@ -155,13 +156,13 @@ class LinearFilterError(FilterError):
         # ∂Φ, ∂Γ0, ∂Γ1 by the Fréchet derivative of the block exponential
         nb = mt["Bt"].shape[1]
         dBt = np.concatenate([dB, dbx], axis=2)
-        dE = []
+        frechet = []
         for j in range(Ds.shape[0]):
             dMb = np.zeros_like(mt["Mb"])
             dMb[:nx, :nx] = dA[j] * m.dt
             dMb[:nx, nx:nx + nb] = dBt[j] * m.dt
-            dE.append(_scipy_linalg().expm_frechet(mt["Mb"], dMb, compute_expm=False))
-        dE = np.array(dE)
+            frechet.append(_scipy_linalg().expm_frechet(mt["Mb"], dMb, compute_expm=False))
+        dE = np.array(frechet)
         dPhi, dG0, dG1 = dE[:, :nx, :nx], dE[:, :nx, nx:nx + nb], dE[:, :nx, nx + nb:]
         xt, xh, _, e = self._pass(mt, K, k)
         ut = mt["ut"]

@@ -52,6 +52,7 @@ class FilterError:
     def gains(self, rows: np.ndarray, RI: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
         m = self.p.maneuvers[k]
         theta, F, x0 = self.p.split(rows, k)
+        assert F is not None  # __init__ refused a problem without process noise
         A, C = linearise(self.p.model, x0, m.u[0], theta, float(m.time[0]), self.opt.linearisation_step)
         return steady_gain(A, C, F, RI, m.dt, self.opt.riccati), C
 

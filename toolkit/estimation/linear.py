@@ -116,7 +116,7 @@ def linear_model(
                 entries[(rows.index(r), c)] = _terms(v, f"{where}.{key}.{r}[{c + 1}]", params)
         raw[key] = entries
     npar = len(params)
-    mats = {}
+    affine: dict[str, AffineMatrix] = {}
     for key, (rows, ncols) in shapes.items():
         const = np.zeros((len(rows), ncols))
         basis = np.zeros((npar, len(rows), ncols))
@@ -126,8 +126,8 @@ def linear_model(
                     const[i, j] += coef
                 else:
                     basis[params.index(pname), i, j] += coef
-        mats[key] = AffineMatrix(const, basis)
-    system = LinearSystem(**mats)
+        affine[key] = AffineMatrix(const, basis)
+    system = LinearSystem(**affine)
 
     cache: dict[str, Any] = {}
 

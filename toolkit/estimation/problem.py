@@ -75,7 +75,8 @@ def maneuver_from_timehistory(record: TimeHistory, model: Model, name: str = "m1
     bad = [s for s in x0 if s not in model.states]
     if bad:
         raise InputError(f"x0: '{bad[0]}' is not a state of model '{model.name}'")
-    start = [float(x0[s]) if s in x0 else (float(record[s][0]) if s in record else 0.0) for s in model.states]
+    start = np.array([float(x0[s]) if s in x0 else (float(record[s][0]) if s in record else 0.0)
+                      for s in model.states])
     return Maneuver(name, record.time - record.time[0], record.matrix(model.inputs), record.matrix(model.outputs),
                     start)
 

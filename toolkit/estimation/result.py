@@ -67,7 +67,7 @@ class EstimationResult:
     @property
     def prior_names(self) -> tuple[str, ...]:
         """Free parameters that carried a prior (a priori weighting)."""
-        if self.prior is None:
+        if self.prior is None or self.prior_std is None:
             return ()
         return tuple(n for i, n in enumerate(self.names)
                      if self.free[i] and np.isfinite(self.prior[i]) and np.isfinite(self.prior_std[i]))
@@ -75,7 +75,7 @@ class EstimationResult:
     def prior_table(self) -> list[dict[str, float | str]]:
         """Per constrained parameter: prior value and σ, estimate, posterior σ (CRB with the prior), the ratio
         σ_post/σ_prior (1: the data added nothing) and the shift (θ̂ − θp)/σp (how far the data moved it)."""
-        out = []
+        out: list[dict[str, float | str]] = []
         for n in self.prior_names:
             i = self.names.index(n)
             assert self.prior is not None and self.prior_std is not None
@@ -100,7 +100,7 @@ class EstimationResult:
                          "std": None if not np.isfinite(self.std[i]) else float(self.std[i]),
                          "std_percent": None if not np.isfinite(pct[i]) else float(pct[i]),
                          "free": bool(self.free[i]), "kind": self.kinds[i]}
-            if self.prior is not None and n in self.prior_names:
+            if self.prior is not None and self.prior_std is not None and n in self.prior_names:
                 params[n]["prior"] = float(self.prior[i])
                 params[n]["prior_std"] = float(self.prior_std[i])
         return {
@@ -156,7 +156,9 @@ def make_result(problem: Any, method: str, values: np.ndarray, M: np.ndarray | N
     if problem.has_prior:
         prior = np.array([p.prior if p.has_prior else np.nan for p in problem.parameters])
         prior_std = np.array([p.prior_std if p.has_prior else np.inf for p in problem.parameters])
-        penalty = stats.prior_of(problem).penalty(np.asarray(values, float)[free])
+        prior_terms = stats.prior_of(problem)
+        assert prior_terms is not None  # problem.has_prior
+        penalty = prior_terms.penalty(np.asarray(values, float)[free])
     return EstimationResult(
         method=method, names=problem.names, values=np.asarray(values, float).copy(), free=free, std=std,
         kinds=tuple(p.kind for p in problem.parameters), free_names=free_names, correlation=corr,

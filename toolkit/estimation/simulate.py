@@ -43,10 +43,9 @@ def _verify(k: _kernel.Kernel, model: Model, time: np.ndarray, u: np.ndarray, z:
     n = min(time.size, 4)
     th = np.asarray(theta[:1], float)
     x = np.broadcast_to(x0, (theta.shape[0], model.nx))[:1]
-    checks = [None]
+    checks: list[np.ndarray | None] = [None]
     if z is not None:
-        K = gain[:1] if gain is not None and np.any(gain[:1]) else np.full((1, model.nx, model.ny), 1e-3)
-        checks.append(K)
+        checks.append(gain[:1] if gain is not None and np.any(gain[:1]) else np.full((1, model.nx, model.ny), 1e-3))
     with np.errstate(all="ignore"):
         for K in checks:
             zz = z[:n] if z is not None else np.zeros((n, model.ny))

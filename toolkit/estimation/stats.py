@@ -138,7 +138,7 @@ def normal_equations(S: Sequence[np.ndarray], E: Sequence[np.ndarray], RI: np.nd
 def check_identifiable(M: np.ndarray, names: Sequence[str], *, context: str = "", warn: bool = True) -> None:
     """Raise IdentifiabilityError (singular) or warn (ill-conditioned), naming the parameters involved."""
     d = np.sqrt(np.abs(np.diag(M)))
-    zero = [names[i] for i in np.flatnonzero(d == 0)]
+    zero = [names[int(i)] for i in np.flatnonzero(d == 0)]
     where = f" ({context})" if context else ""
     if zero:
         raise IdentifiabilityError(
@@ -148,7 +148,7 @@ def check_identifiable(M: np.ndarray, names: Sequence[str], *, context: str = ""
     rcond = w[0] / w[-1] if w[-1] > 0 else 0.0
     if rcond < ILL_RCOND:
         v = np.abs(V[:, 0])
-        involved = [names[i] for i in np.flatnonzero(v > 0.2 * v.max())]
+        involved = [names[int(i)] for i in np.flatnonzero(v > 0.2 * v.max())]
         msg = (f"information matrix is {'singular' if rcond < SINGULAR_RCOND else 'ill-conditioned'}{where} "
                f"(reciprocal condition {rcond:.2e}): parameters {', '.join(involved)} cannot be told apart")
         if rcond < SINGULAR_RCOND:

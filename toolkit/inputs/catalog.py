@@ -67,7 +67,7 @@ def design_from_mapping(spec: Mapping[str, Any], dt: float, where: str = "design
         amp = float(d.pop("amplitude_rad"))
     else:
         raise InputError(f"{where}: give amplitude_deg or amplitude_rad")
-    cons = {k: d.pop(k) for k in ("quiet_before_s", "quiet_after_s", "peak_rad", "rate_rad_s", "energy")
+    cons: dict[str, Any] = {k: d.pop(k) for k in ("quiet_before_s", "quiet_after_s", "peak_rad", "rate_rad_s", "energy")
             if k in d}
     if "max_duration_s" in d:
         cons["duration_s"] = d.pop("max_duration_s")

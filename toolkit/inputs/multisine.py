@@ -30,7 +30,7 @@ N_STARTS = 8  # extra random start phases for the smooth stage (deterministic: S
 START_SEED = 20030827
 
 
-def schroeder_phases(power: Sequence[float], harmonics: Sequence[int] | None = None) -> np.ndarray:
+def schroeder_phases(power: Sequence[float] | np.ndarray, harmonics: Sequence[int] | None = None) -> np.ndarray:
     """Schroeder (1970) phases for power fractions p_k (normalised here).
 
     Consecutive harmonics: φ_k = −2π Σ_{l<k} (k − l) p_l. For arbitrary harmonic numbers n_k (f_k = n_k/T) the

@@ -15,6 +15,7 @@ import math
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -270,7 +271,7 @@ class Geometry:
         xs = np.asarray(x, dtype=float) - self.fus_nose_x
         return np.interp(xs, self.fus_stations, self.fus_widths, left=0.0, right=0.0)
 
-    def with_changes(self, **changes: object) -> Geometry:
+    def with_changes(self, **changes: Any) -> Geometry:
         """A copy with some fields replaced (for studies and invariant tests)."""
         from dataclasses import replace
 

@@ -161,8 +161,8 @@ def cm_alpha_fuselage_multhopp(x: np.ndarray, width: np.ndarray, factor: np.ndar
     return float(math.pi / (2.0 * S * cbar) * np.trapezoid(width**2 * factor, x))
 
 
-def cm0_fuselage_munk(x: np.ndarray, width: np.ndarray, k2_minus_k1: float, alpha0_body: float, S: float,
-                      cbar: float) -> float:
+def cm0_fuselage_munk(x: np.ndarray, width: np.ndarray, k2_minus_k1: float, alpha0_body: float | np.ndarray,
+                      S: float, cbar: float) -> float:
     """Fuselage Cm0 (Munk), per rad form of Nelson eq. 2.45: (k2 − k1) π/(2 S c̄) ∫ w_f² (α0_w + i_f) dx, with
     α0_w the wing zero-lift angle relative to the fuselage reference line and i_f = 0 (straight camber line)."""
     return float(k2_minus_k1 * math.pi / (2.0 * S * cbar) * np.trapezoid(width**2 * alpha0_body, x))

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from matplotlib.backends.backend_pdf import PdfPages
 from matplotlib.figure import Figure
+from matplotlib.transforms import Bbox
 
 from toolkit.atomic import atomic_path
 from toolkit.report import figures as fg
@@ -93,7 +94,7 @@ def _sections_pages(title: str, sections: Sequence[Section], note: str = "",
             ax = fig.add_axes((0.03, y - height, 0.94, height))
             ax.axis("off")
             table = ax.table(cellText=[list(r) for r in rows], colLabels=list(header), cellLoc="right",
-                             colLoc="center", bbox=(0.0, 0.0, 1.0, 1.0))
+                             colLoc="center", bbox=Bbox.from_bounds(0.0, 0.0, 1.0, 1.0))
             table.auto_set_font_size(False)
             table.set_fontsize(7)
             for i, c in enumerate((colours or {}).get(k, ()), start=1):
@@ -185,6 +186,7 @@ def report_pages(rep: StudyReport, figs: dict[str, Figure] | None = None) -> lis
         pages.append(figs["comparison"])
     mc = tb.monte_carlo_rows(rep)
     if mc:
+        assert rep.monte_carlo is not None  # rows come from it
         pages.append(_table_page(f"Monte Carlo ({rep.monte_carlo['runs']} runs)",
                                  ["model", "method", "parameter", "truth", "mean", "bias", "std", "RMSE", "mean CRB",
                                   "std/CRB", "2σ cover"], mc))

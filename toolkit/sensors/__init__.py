@@ -102,7 +102,8 @@ def load_suite(name_or_path: str | Path) -> SensorSuite:
                 raise SpecError(f"{p}: [channels.{ch}] {k} must be >= 0, got {v}")
             if k in ("rate_hz", "antialias_hz") and v <= 0:
                 raise SpecError(f"{p}: [channels.{ch}] {k} must be > 0, got {v}")
-        sensors[ch] = ChannelSensor(ch, **{k: (v if k == "source" else float(v)) for k, v in spec.items()})
+        values: dict[str, Any] = {k: (v if k == "source" else float(v)) for k, v in spec.items()}
+        sensors[ch] = ChannelSensor(ch, **values)
     passthrough = data.get("passthrough", [])
     pt: tuple[str, ...] | str = passthrough if passthrough == "all" else tuple(passthrough)
     return SensorSuite(str(data.get("name", p.stem)), float(rate), sensors, pt, str(data.get("description", "")),

@@ -224,7 +224,7 @@ def _source(model: Model, ef: _Emitter, eg: _Emitter, gain: bool, name: str) -> 
         L.append(f"        {', '.join(f'k{i}_{j}' for i in range(nx) for j in range(ny))}, = KF")
     L += ["        Y = []", "        app = Y.extend  # flat: one row is N·ny floats"]
 
-    def g_block(source: str) -> list[str]:
+    def g_block(source: str) -> tuple[list[str], list[str]]:
         lines = eg.context_unpack("g", source)
         body, outs = eg.body(S, "g", "g")
         return lines + body + [f"app(({', '.join(outs)}{',' if ny == 1 else ''}))"], outs

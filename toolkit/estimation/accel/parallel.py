@@ -277,9 +277,10 @@ def split_rows(run: Callable[[int, int], list[list[float]]], n_rows: int, row_le
         elif answer[:1] == b"\x00":
             return None
         else:  # the worker failed otherwise or died: its rows here
-            rest = local(half, n_rows)
-            if rest is None:
+            here = local(half, n_rows)
+            if here is None:
                 return None
+            rest = here
         return np.concatenate([mine, rest])
     finally:
         _lock.release()

@@ -63,7 +63,10 @@ def name_modes(A: np.ndarray, states: Sequence[str]) -> tuple[IdentifiedMode, ..
     states = list(states)
     lat_idx = [i for i, s in enumerate(states) if s in LAT_STATES]
     lon_idx = [i for i, s in enumerate(states) if s in LON_STATES]
-    lon_c, lon_r, lat_c, lat_r = [], [], [], []
+    lon_c: list[tuple[complex, np.ndarray]] = []
+    lon_r: list[tuple[complex, np.ndarray]] = []
+    lat_c: list[tuple[complex, np.ndarray]] = []
+    lat_r: list[tuple[complex, np.ndarray]] = []
     for i, lm in enumerate(lam):
         if lm.imag < -1e-12 * max(abs(lm), 1.0):
             continue  # the conjugate of a listed pair

@@ -4,6 +4,7 @@ evaluation with the estimator's own code: output error open loop, filter error w
 from __future__ import annotations
 
 from dataclasses import fields
+from typing import Any
 
 import numpy as np
 
@@ -30,8 +31,9 @@ def sensitivities(result: EstimationResult, problem: Problem) -> tuple[list[np.n
         S = oem_sensitivities(problem, values, Y, float(result.settings.get("step", OEM_STEP)))
         return S, [m.z - y for m, y in zip(problem.maneuvers, Y, strict=True)], RI
     known = {f.name for f in fields(FEMOptions)}
-    opt = FEMOptions(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in result.settings.items()
-                        if k in known})
+    given: dict[str, Any] = {k: (tuple(v) if isinstance(v, list) else v) for k, v in result.settings.items()
+                             if k in known}
+    opt = FEMOptions(**given)
     if result.method == "fem-linear":
         from toolkit.estimation.fem_linear import LinearFilterError
 
