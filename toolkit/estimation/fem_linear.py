@@ -21,8 +21,9 @@ import numpy as np
 
 from toolkit.errors import InputError
 from toolkit.estimation import stats
-from toolkit.estimation.blas import single_threaded_blas
-from toolkit.estimation.fem import FEMOptions, FilterError, _Eval, constrain_kc, run_filter_error
+from toolkit.estimation.accel.blas import single_threaded_blas
+from toolkit.estimation.fem_options import FEMOptions
+from toolkit.estimation.fem_relaxation import Evaluation, FilterError, constrain_kc, run_filter_error
 from toolkit.estimation.problem import Problem
 from toolkit.estimation.result import EstimationResult
 from toolkit.estimation.riccati import riccati_p
@@ -57,6 +58,7 @@ class LinearFilterError(FilterError):
     # ------------------------------------------------------------------ one maneuver
     def _matrices(self, values: np.ndarray, k: int) -> dict:
         theta, F, x0 = self.p.split(values[None], k)
+        assert F is not None  # FilterError.__init__ refused a problem without process noise
         A, B, C, D, bx, by = (m[0] for m in self.sys.matrices(theta))
         m = self.p.maneuvers[k]
         Bt = np.hstack([B, bx])
@@ -100,7 +102,7 @@ class LinearFilterError(FilterError):
             C.append(mt["C"])
         return np.array(K), np.array(C)
 
-    def evaluate(self, values: np.ndarray, RI: np.ndarray | None, with_gradient: bool = False) -> _Eval:
+    def evaluate(self, values: np.ndarray, RI: np.ndarray | None, with_gradient: bool = False) -> Evaluation:
         Ys, Es, Ks, Cs = [], [], [], []
         for k in range(len(self.p.maneuvers)):
             mt = self._matrices(values, k)
@@ -114,7 +116,7 @@ class LinearFilterError(FilterError):
             Ks.append(K)
             Cs.append(mt["C"])
         R = stats.residual_covariance(Es)
-        return _Eval(stats.cost_det(R), R, Ys, Es, Ks, Cs)
+        return Evaluation(stats.cost_det(R), R, Ys, Es, Ks, Cs)
 
     # ------------------------------------------------------------------ analytic sensitivities
     def _directions(self, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -127,7 +129,7 @@ class LinearFilterError(FilterError):
         Dx = (self.p.x0_index[k][None, :] == idx[:, None]).astype(float)
         return Ds, DF, Dx
 
-    def sensitivities(self, values: np.ndarray, ev: _Eval, RI: np.ndarray, k: int):
+    def sensitivities(self, values: np.ndarray, ev: Evaluation, RI: np.ndarray, k: int):
         """Innovation-output sensitivities (N, ny, p) and ∂diag(KC)/∂θ (nx, p) for maneuver k."""
         mt = self._matrices(values, k)
         m = self.p.maneuvers[k]
@@ -154,13 +156,13 @@ class LinearFilterError(FilterError):
         # ∂Φ, ∂Γ0, ∂Γ1 by the Fréchet derivative of the block exponential
         nb = mt["Bt"].shape[1]
         dBt = np.concatenate([dB, dbx], axis=2)
-        dE = []
+        frechet = []
         for j in range(Ds.shape[0]):
             dMb = np.zeros_like(mt["Mb"])
             dMb[:nx, :nx] = dA[j] * m.dt
             dMb[:nx, nx:nx + nb] = dBt[j] * m.dt
-            dE.append(_scipy_linalg().expm_frechet(mt["Mb"], dMb, compute_expm=False))
-        dE = np.array(dE)
+            frechet.append(_scipy_linalg().expm_frechet(mt["Mb"], dMb, compute_expm=False))
+        dE = np.array(frechet)
         dPhi, dG0, dG1 = dE[:, :nx, :nx], dE[:, :nx, nx:nx + nb], dE[:, :nx, nx + nb:]
         xt, xh, _, e = self._pass(mt, K, k)
         ut = mt["ut"]
@@ -181,7 +183,7 @@ class LinearFilterError(FilterError):
         dy = pre_y + dxt @ C.T  # (p, N, ny)
         return np.moveaxis(dy, 0, -1), grad_kc
 
-    def gauss_newton(self, values: np.ndarray, ev: _Eval, RI: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def gauss_newton(self, values: np.ndarray, ev: Evaluation, RI: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         S, grads, kc0 = [], [], []
         for k in range(len(self.p.maneuvers)):
             s, g = self.sensitivities(values, ev, RI, k)
