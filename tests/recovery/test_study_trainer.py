@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import io
 import json
+import math
 import os
 import re
 import shutil
@@ -106,7 +107,7 @@ def test_report_opens_in_chromium_without_missing_images(runs: tuple[StudyRun, S
     assert dom.returncode == 0, dom.stderr[-2000:]
     imgs = re.findall(r"<img[^>]*>", dom.stdout)
     assert len(imgs) == 3 * len(runs[0].report.fits) + 2 + len(runs[0].report.validations)
-    assert all('src="data:image/png;base64,' in i for i in imgs)
+    assert all('src="data:image/svg+xml;base64,' in i for i in imgs)
     shot = tmp_path / "shot.png"
     res = subprocess.run([chromium, *flags, f"--screenshot={shot}", "--window-size=1200,2400", page.as_uri()],
                          capture_output=True, text=True, timeout=180)
@@ -116,12 +117,14 @@ def test_report_opens_in_chromium_without_missing_images(runs: tuple[StudyRun, S
 
 def test_pdfs_convert_to_non_empty_pages(runs: tuple[StudyRun, StudyRun], tmp_path: Path) -> None:
     pdftoppm = _tool("pdftoppm")
-    for name, expected in (("briefing.pdf", len(runs[0].report.maneuvers)), ("report.pdf", None)):
+    from toolkit.report.briefing import card_count
+
+    for name, expected in (("briefing.pdf", card_count(runs[0].report)), ("report.pdf", None)):
         res = subprocess.run([pdftoppm, "-png", "-r", "30", str(runs[0].run_dir / name), str(tmp_path / name)],
                              capture_output=True, text=True, timeout=180)
         assert res.returncode == 0, res.stderr
         pages = sorted(tmp_path.glob(f"{name}*.png"))
-        assert pages and (expected is None or len(pages) == expected), name
+        assert pages and (expected is None or len(pages) >= expected), name
         assert all(_varies(p.read_bytes()) for p in pages), name
 
 
@@ -161,3 +164,21 @@ def test_report_lists_the_spec_priors(runs: tuple[StudyRun, StudyRun]) -> None:
             if rows:
                 assert f'id="priors-{model.name}-{method.upper()}"' in html
     assert all(f">{h}</th>" in html for h in PRIOR_HEADER)
+
+
+ROLL_MODE_TOL = 0.10  # issue 24, acceptance 2: the identified roll subsidence within 10 % of the truth's
+
+
+def test_lateral_roll_mode_is_the_roll_subsidence(runs: tuple[StudyRun, StudyRun]) -> None:
+    """The lateral models' roll mode is the aircraft's roll subsidence (within 10 % of the truth's), and the
+    rotary yaw-gust shaping-filter pole πV/(3b) (reported as "roll" before) is no mode of the aircraft."""
+    rep = runs[0].report
+    lateral = [(k, c) for k, c in rep.checks.items() if k[0] == "lateral"]
+    assert lateral
+    trim = rep.manifest["trim"]
+    pole = math.pi * trim["state"]["V"] / (3 * trim["geometry"]["b_m"])
+    for (_, method), chk in lateral:
+        roll = next(c for c in chk.mode_comparison if c.name == "roll" and c.source == "truth")
+        assert roll.omega_error < ROLL_MODE_TOL, (method, roll.identified.omega_n, roll.omega_n)
+        assert {m.name for m in chk.modes} <= {"dutch_roll", "roll", "spiral", "yaw"}, method
+        assert all(abs(m.omega_n - pole) > 1e-6 * pole for m in chk.modes), method

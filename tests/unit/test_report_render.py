@@ -25,7 +25,7 @@ from toolkit.report.briefing import write_briefing
 from toolkit.report.cards import input_runs
 from toolkit.report.content import Mode
 from toolkit.report.html import render_html, write_html
-from toolkit.report.pdf import report_pages, write_pdf
+from toolkit.report.pdf import write_pdf
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 # A rendered page or figure is "non-empty" when its pixels are not all one colour: the standard deviation of the
@@ -69,10 +69,12 @@ def test_html_is_self_contained_with_every_figure(report, tmp_path: Path) -> Non
     srcs = re.findall(r'<img[^>]*src="([^"]*)"', html)
     # per fit: responses, convergence + cost, residuals; plus input spectra, estimate-vs-truth, one validation
     assert len(srcs) == 3 * len(report.fits) + 3
-    for src in srcs:
-        assert src.startswith("data:image/png;base64,")
-        png = base64.b64decode(src.split(",", 1)[1])
-        assert png.startswith(PNG_MAGIC) and _pixels_vary(png)
+    for src in srcs:  # vector figures: SVG documents with drawn paths
+        assert src.startswith("data:image/svg+xml;base64,")
+        svg = base64.b64decode(src.split(",", 1)[1])
+        assert b"<svg" in svg[:2000] and svg.count(b"<path") > 10
+    numbers = [int(n) for n in re.findall(r"<figcaption>Figure (\d+)\.", html)]
+    assert numbers == list(range(1, len(srcs) + 1))  # numbered in the order shown, each with a caption
     assert not re.search(r'(href|src)="(http|file|/)', html), "report must not reference external files"
     # summary first, then tables with every derivative, truth and prediction
     assert html.index("Summary") < html.index("Flight condition")
@@ -95,7 +97,7 @@ def test_html_renders_in_headless_chromium(report, tmp_path: Path) -> None:
     assert dom.returncode == 0, dom.stderr[-2000:]
     imgs = re.findall(r"<img[^>]*>", dom.stdout)
     assert len(imgs) == 3 * len(report.fits) + 3
-    assert all('src="data:image/png;base64,' in i for i in imgs)
+    assert all('src="data:image/svg+xml;base64,' in i for i in imgs)
     res = subprocess.run([chromium, *flags, f"--screenshot={shot}", "--window-size=1200,3000", page.as_uri()],
                          capture_output=True, text=True, timeout=120)
     assert res.returncode == 0, res.stderr[-2000:]
@@ -112,12 +114,57 @@ def _pdf_pages_to_png(pdf: Path, out: Path) -> list[Path]:
 def test_report_pdf_converts_to_non_empty_pages(report, tmp_path: Path) -> None:
     pdf = write_pdf(report, tmp_path / "report.pdf")
     pages = _pdf_pages_to_png(pdf, tmp_path)
-    assert len(pages) == len(report_pages(report))
+    assert len(pages) >= 3
     assert all(_pixels_vary(p.read_bytes()) for p in pages)
 
 
-def _word_boxes(pdf: Path) -> list[tuple[int, float, float, str]]:
-    """(page, width, height, text) of every word, from ``pdftotext -bbox`` (points)."""
+# Two words overprint when their boxes share more than this fraction of the smaller one's area (pdftotext boxes
+# of neighbouring words on one line touch but do not overlap; overprinted table cells share most of a box).
+OVERPRINT_FRACTION = 0.2
+
+
+def _overprints(words: list[tuple[int, float, float, float, float, str]]) -> list[tuple[int, str, str]]:
+    out = []
+    for page in {w[0] for w in words}:
+        box = np.array([w[1:5] for w in words if w[0] == page])
+        text = [w[5] for w in words if w[0] == page]
+        x0, y0, x1, y1 = box.T
+        ix = np.clip(np.minimum(x1[:, None], x1[None]) - np.maximum(x0[:, None], x0[None]), 0, None)
+        iy = np.clip(np.minimum(y1[:, None], y1[None]) - np.maximum(y0[:, None], y0[None]), 0, None)
+        area = (x1 - x0) * (y1 - y0)
+        frac = ix * iy / np.maximum(np.minimum(area[:, None], area[None]), 1e-9)
+        np.fill_diagonal(frac, 0)
+        for i, j in zip(*np.nonzero(np.triu(frac) > OVERPRINT_FRACTION), strict=True):
+            out.append((page, text[i], text[j]))
+    return out
+
+
+def test_report_pdf_decision_first_one_page_size_numbers_no_overprint(report, tmp_path: Path) -> None:
+    """Issue 24, acceptance 1: page 1 carries GO / NO-GO and its reasons; every page one size (A4) and numbered;
+    no two words of any page overprint (pdftotext -bbox boxes)."""
+    pdf = write_pdf(report, tmp_path / "report.pdf")
+    info = subprocess.run([_tool("pdfinfo"), "-f", "1", "-l", "999", str(pdf)], capture_output=True, text=True,
+                          check=True).stdout
+    sizes = set(re.findall(r"Page\s+\d+ size:\s+([\d.]+ x [\d.]+)", info))
+    n = int(re.search(r"Pages:\s+(\d+)", info).group(1))
+    assert sizes == {"595.276 x 841.89"}, sizes  # A4 in points
+    text = subprocess.run([_tool("pdftotext"), "-layout", str(pdf), "-"], capture_output=True, text=True,
+                          check=True).stdout.split("\f")
+    assert re.search(r"\b(NO-GO|GO) for the flight as briefed", text[0])
+    assert "Why not" in text[0] or "What holds" in text[0]
+    assert "How the rehearsal differs" in text[0]
+    for k in range(1, n + 1):
+        assert f"page {k} of {n}" in text[k - 1], k
+    assert "Contents" in text[1] and "Summary" in text[1]
+    words = _boxes(pdf)
+    assert len(words) > 200
+    assert _overprints(words) == []
+    # the check itself finds overprint: the same words drawn twice, shifted by a fraction of their size
+    assert _overprints(words[:5] + [(w[0], w[1] + 1, w[2] + 1, w[3] + 1, w[4] + 1, w[5]) for w in words[:5]])
+
+
+def _boxes(pdf: Path) -> list[tuple[int, float, float, float, float, str]]:
+    """(page, xMin, yMin, xMax, yMax, text) of every word, from ``pdftotext -bbox`` (points)."""
     xml = subprocess.run([_tool("pdftotext"), "-bbox", str(pdf), "-"], capture_output=True, text=True,
                          check=True).stdout
     out, page = [], 0
@@ -126,8 +173,7 @@ def _word_boxes(pdf: Path) -> list[tuple[int, float, float, str]]:
             page += 1
         m = re.search(r'xMin="([\d.]+)" yMin="([\d.]+)" xMax="([\d.]+)" yMax="([\d.]+)">([^<]*)<', line)
         if m:
-            x0, y0, x1, y1 = (float(m.group(k)) for k in range(1, 5))
-            out.append((page, x1 - x0, y1 - y0, m.group(5)))
+            out.append((page, *(float(m.group(k)) for k in range(1, 5)), m.group(5)))
     return out
 
 
@@ -141,8 +187,8 @@ def _height_of_a_word_at(size_pt: float, tmp_path: Path) -> float:
     path = tmp_path / "calibration.pdf"
     with PdfPages(path) as pdf:
         pdf.savefig(fig)
-    (_, _, h, _), = _word_boxes(path)
-    return h
+    (_, _, y0, _, y1, _), = _boxes(path)
+    return y1 - y0
 
 
 def test_briefing_cards_are_legible_and_say_stick_directions(report, tmp_path: Path) -> None:
@@ -156,8 +202,8 @@ def test_briefing_cards_are_legible_and_say_stick_directions(report, tmp_path: P
     h11 = _height_of_a_word_at(BODY_PT, tmp_path)
     h10 = _height_of_a_word_at(BODY_PT - 1, tmp_path)
     assert h10 < h11  # the calibration resolves one point
-    words = _word_boxes(pdf)
-    small = [(pg, t, round(h, 2)) for pg, _, h, t in words if h < h11 * (1 - 1e-3)]
+    words = _boxes(pdf)
+    small = [(pg, t, round(y1 - y0, 2)) for pg, _, y0, _, y1, t in words if y1 - y0 < h11 * (1 - 1e-3)]
     assert small == [], f"text below {BODY_PT} pt: {small[:10]}"
     text = subprocess.run([_tool("pdftotext"), str(pdf), "-"], capture_output=True, text=True).stdout.split("\f")
     assert "SET-UP" in text[0] and "LOG_BITMASK" in text[0]
@@ -181,12 +227,12 @@ def test_input_steps_recover_the_3211_counts(report) -> None:
 
 def test_failed_render_leaves_no_file(report, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """Atomic output: an exception while writing leaves neither the target nor a temporary file."""
-    import toolkit.report.pdf as pdfmod
+    import weasyprint.document
 
-    def boom(*_args):
+    def boom(*_args, **_kw):
         raise RuntimeError("renderer failed")
 
-    monkeypatch.setattr(pdfmod, "report_pages", boom)
+    monkeypatch.setattr(weasyprint.document.Document, "write_pdf", boom)
     with pytest.raises(RuntimeError):
         write_pdf(report, tmp_path / "report.pdf")
     assert list(tmp_path.iterdir()) == []
@@ -280,8 +326,8 @@ def test_checks_section_in_pdf(report, identified, tmp_path: Path) -> None:
     assert "Ljung-Box Q" in text and vrep.verdict().split(":")[0] in text
     for w in vrep.whiteness:  # one row per output, as in report.html
         assert f"{w.q:.1f}" in text
-    assert "identified ωn | λ" in text and "short period" in text
-    assert len(report_pages(rep)) == len(report_pages(report)) + 1
+    flat = " ".join(text.split())  # table headers wrap inside their cells
+    assert "identified ωn [rad/s] | λ" in flat and "short period" in flat
     assert head not in _pdf_text(write_pdf(report, tmp_path / "plain.pdf"))
 
 

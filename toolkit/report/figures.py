@@ -22,9 +22,10 @@ MEASURED = dict(color="0.25", lw=1.0, label="measured")
 ESTIMATED = dict(color="tab:red", lw=1.0, ls="--", label="estimated")
 
 
-def png_bytes(fig: Figure, dpi: int = 80) -> bytes:
+def svg_bytes(fig: Figure) -> bytes:
+    """The figure as SVG (vector: sharp at any zoom and in print; text as paths, so it looks the same everywhere)."""
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
+    fig.savefig(buf, format="svg")
     return buf.getvalue()
 
 

@@ -1,4 +1,9 @@
-"""``report.html``: one self-contained file (jinja2 template, every figure embedded as a base64 PNG)."""
+"""``report.html``: one self-contained file (jinja2 template, every figure embedded as SVG, numbered and captioned).
+
+The same HTML is the source of ``report.pdf`` (``toolkit.report.pdf`` renders it with CSS paged media): page 1 is
+the GO / NO-GO for the flight as briefed (``toolkit.report.decision``), then the contents (a sidebar on screen, a
+page with page numbers in print), then the sections.
+"""
 
 from __future__ import annotations
 
@@ -8,43 +13,90 @@ from pathlib import Path
 from typing import Any
 
 import jinja2
+import numpy as np
 
 from toolkit.atomic import write_text
 from toolkit.report import figures as fg
 from toolkit.report import tables as tb
 from toolkit.report.content import StudyReport
+from toolkit.report.decision import decide
+from toolkit.scoring import HIGH_CORRELATION
 
 TEMPLATES = Path(__file__).resolve().parent / "templates"
 
 
-def _img(fig: Any, alt: str) -> dict[str, str]:
-    return {"alt": alt, "data": base64.b64encode(fg.png_bytes(fig)).decode("ascii")}
+class _Figures:
+    """Numbers the figures in the order the report shows them."""
+
+    def __init__(self) -> None:
+        self.count = 0
+
+    def __call__(self, fig: Any, caption: str) -> dict[str, Any]:
+        self.count += 1
+        return {"alt": caption, "caption": caption, "number": self.count, "id": f"figure-{self.count}",
+                "data": base64.b64encode(fg.svg_bytes(fig)).decode("ascii")}
+
+
+def correlation_table(fit: Any) -> dict[str, Any] | None:
+    """The full correlation matrix of one fit's estimates, |ρ| above HIGH_CORRELATION marked."""
+    names = list(fit.names)
+    rho = np.asarray(fit.correlation, dtype=float)
+    if not names or rho.shape != (len(names), len(names)):
+        return None
+    rows = [{"name": n, "cells": [{"text": "" if j > i else f"{rho[i, j]:+.2f}",
+                                   "high": j < i and abs(rho[i, j]) > HIGH_CORRELATION}
+                                  for j in range(len(names))]} for i, n in enumerate(names)]
+    return {"names": names, "rows": rows}
+
+
+CONTENTS = (("summary", "Summary"), ("condition", "Flight condition and trim"), ("maneuvers", "Maneuvers"))
+
+
+def _contents(models: list[dict[str, Any]], ctx: dict[str, Any]) -> list[tuple[str, str]]:
+    out = list(CONTENTS)
+    out += [(f"model-{m['name']}", f"Model {m['name']} ({m['structure']})") for m in models]
+    for key, sid, label in (("scorecard_image", "comparison", "Estimate vs truth vs prediction"),
+                            ("validations", "validation", "Validation"), ("checks", "checks",
+                                                                           "Residuals, modes and signs"),
+                            ("mc_rows", "monte-carlo", "Monte Carlo")):
+        if ctx.get(key):
+            out.append((sid, label))
+    out.append(("run", "Run"))
+    return out
 
 
 def html_context(rep: StudyReport, figs: dict[str, Any] | None = None) -> dict[str, Any]:
     figs = fg.report_figures(rep) if figs is None else figs
+    _img = _Figures()
     verdicts, good, poor = tb.summary_lists(rep)
     man = rep.manifest
+    input_images = ([_img(figs["inputs/spectra"], "Input energy spectra of the designed maneuvers, with the modes "
+                               "they were timed to")] if "inputs/spectra" in figs else [])
     models = []
     for name, structure, pairs in tb.model_groups(rep):
         fits = []
         for fit, card in pairs:
             key = f"{fit.model}/{fit.method}"
-            images = [_img(figs[f"{key}/responses"], f"{name} {fit.method} measured vs estimated"),
-                      _img(figs[f"{key}/convergence"], f"{name} {fit.method} parameter convergence and cost"),
-                      _img(figs[f"{key}/residuals"], f"{name} {fit.method} residuals")]
-            fits.append({"method_label": {"fem": "Filter error", "oem": "Output error"}.get(fit.method, fit.method),
+            label = f"{name}, {fit.method.upper()}"
+            images = [_img(figs[f"{key}/responses"], f"{label}: measured (dots) and estimated outputs and the inputs"),
+                      _img(figs[f"{key}/convergence"], f"{label}: parameter convergence and cost per iteration"),
+                      _img(figs[f"{key}/residuals"], f"{label}: output residuals")]
+            fits.append({"method": fit.method, "correlation": correlation_table(fit),
+                         "method_label": {"fem": "Filter error", "oem": "Output error"}.get(fit.method, fit.method),
                          "verdict": card.verdict_line(), "settings": tb.fit_settings(fit),
                          "rows": [tb.score_cells(r) for r in card.rows], "images": images,
                          "priors": tb.fit_priors(rep, fit)})
         models.append({"name": name, "structure": structure, "fits": fits})
+    scorecard = (_img(figs["comparison"], "Estimates against the simulator truth and the prediction: error in σ "
+                                          "(CRB) per derivative") if "comparison" in figs else None)
     outputs, vrows = tb.validation_rows(rep)
     for v in vrows:
         r = v.pop("record")
         v["images"] = [_img(figs[f"validation/{r.model}/{r.method}/{r.maneuver}"],
-                            f"validation {v['model']} {v['maneuver']}")]
-    input_images = [_img(figs["inputs/spectra"], "input energy spectra")] if "inputs/spectra" in figs else []
-    return {
+                            f"Validation of {v['model']} ({v['method']}) on {v['maneuver']}: measured and "
+                            "predicted outputs")]
+    ctx = {
+        "decision": decide(rep), "high_corr": f"{HIGH_CORRELATION:g}",
         "title": rep.spec.title, "aircraft": rep.spec.aircraft, "run_id": rep.run_id,
         "created": man.get("created_utc", ""), "spec_path": str(rep.spec.path), "spec_sha": rep.spec.sha256[:16],
         "seed": rep.spec.seed, "version": man.get("versions", {}).get("toolkit", ""),
@@ -54,8 +106,7 @@ def html_context(rep: StudyReport, figs: dict[str, Any] | None = None) -> dict[s
         "sensor_rate": f"{rep.spec.sensor_rate_hz:g}", "turbulence": tb.turbulence_text(rep),
         "mode_rows": tb.mode_rows(rep), "maneuver_rows": [tb.maneuver_row(m) for m in rep.maneuvers],
         "input_images": input_images, "models": models,
-        "scorecard_image": _img(figs["comparison"], "estimate vs truth vs prediction") if "comparison" in figs
-        else None,
+        "scorecard_image": scorecard,
         "validations": vrows, "validation_outputs": outputs, "theil_ok": tb.THEIL_OK,
         "checks": tb.check_rows(rep),
         "prior_header": tb.PRIOR_HEADER, "prior_dominated": f"{tb.PRIOR_DOMINATED:g}",
@@ -64,6 +115,8 @@ def html_context(rep: StudyReport, figs: dict[str, Any] | None = None) -> dict[s
         "stage_rows": [(k, f"{v:.2f}") for k, v in rep.stage_seconds.items()],
         "versions": sorted(man.get("versions", {}).items()), "seeds": json.dumps(man.get("seeds", {})),
     }
+    ctx["contents"] = _contents(models, ctx)
+    return ctx
 
 
 def render_html(rep: StudyReport, figs: dict[str, Any] | None = None) -> str:

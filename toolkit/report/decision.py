@@ -1,0 +1,148 @@
+"""GO / NO-GO for the flight as briefed, from what the rehearsal showed, with its reasons and the list of ways the
+rehearsal differs from the real flight.
+
+GO needs every one of: each model's primary method converged; every primary derivative within
+``PRIMARY_SIGMA`` of the simulator truth in the rehearsal flight; where the study flew a Monte Carlo, every
+primary's bias below ``MC_BIAS_SIGMA`` of its scatter and its scatter within ``MC_RATIO_BAND`` of the mean
+Cramér-Rao bound (the bound tells the truth about the accuracy); the proof of match on every validation maneuver
+(Theil U ≤ THEIL_OK) on an input unlike the estimation inputs; every card flyable inside its knock-it-off limits
+with the margin of ``toolkit.report.cards``; and a rehearsal that flew the data system of the flight (the sensor
+suite ``ardupilot``: the log the briefing asks for). What is missing is a NO-GO reason: no evidence is no GO.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from toolkit.report.cards import card_mode, limit_rows
+from toolkit.report.content import StudyReport
+from toolkit.report.tables import THEIL_OK, validation_passed
+
+PRIMARY_SIGMA = 3.0  # the study's ACCEPT rule (issue 6): 99.7 % of a Gaussian estimate
+MC_BIAS_SIGMA = 0.3  # bias below 0.3 σ_emp: the Monte Carlo acceptance of the input-design issue
+MC_RATIO_BAND = (0.7, 1.5)  # σ_emp / mean CRB: the bounds neither flatter nor exaggerate by more than this
+FLIGHT_SUITE = "ardupilot"  # the sensor suite that reproduces the log the briefing asks for
+
+
+@dataclass(frozen=True)
+class Decision:
+    go: bool
+    reasons: tuple[str, ...]  # why NO-GO (empty for GO)
+    evidence: tuple[str, ...]  # what holds
+    differences: tuple[str, ...]  # rehearsal vs the flight as briefed
+
+    @property
+    def word(self) -> str:
+        return "GO" if self.go else "NO-GO"
+
+
+def _primary_method(rep: StudyReport) -> dict[str, str]:
+    out: dict[str, str] = {}
+    for c in rep.scorecards:
+        out.setdefault(c.model, c.method)  # the first method of each model is its result (filter error)
+    return out
+
+
+def _estimation_checks(rep: StudyReport, reasons: list[str], evidence: list[str]) -> None:
+    main = _primary_method(rep)
+    for fit, card in zip(rep.fits, rep.scorecards, strict=True):
+        if main.get(card.model) != card.method:
+            continue
+        label = f"{card.model} {card.method.upper()}"
+        if not fit.converged:
+            reasons.append(f"{label} did not converge ({fit.reason})")
+            continue
+        off = [f"{r.name} {r.error_sigma:+.1f}σ" for r in card.primary
+               if r.error_sigma is not None and abs(r.error_sigma) > PRIMARY_SIGMA]
+        if off:
+            reasons.append(f"{label}: primary derivatives beyond {PRIMARY_SIGMA:g}σ of truth: {', '.join(off)}")
+        elif card.primary:
+            evidence.append(f"{label}: {len(card.primary)} of {len(card.primary)} primaries within "
+                            f"{PRIMARY_SIGMA:g}σ of truth (one flight)")
+        else:
+            reasons.append(f"{label}: the spec names no primary derivative to judge the model by")
+
+
+def _monte_carlo_checks(rep: StudyReport, reasons: list[str], evidence: list[str]) -> None:
+    mc = rep.monte_carlo or {}
+    rows = mc.get("rows", [])
+    if not rows:
+        reasons.append("no Monte Carlo of the rehearsal: the verdict rests on one noise realisation "
+                       "([monte_carlo] runs = 0)")
+        return
+    primary = {m.name: set(m.primary) for m in rep.spec.models}
+    main = _primary_method(rep)
+    bad = []
+    for r in rows:
+        if r["name"] not in primary.get(r["model"], ()) or main.get(r["model"]) != r["method"]:
+            continue
+        std, bias, ratio = r.get("std"), r.get("bias"), r.get("std_over_crb")
+        if std and bias is not None and abs(bias) > MC_BIAS_SIGMA * std:
+            bad.append(f"{r['name']} bias {bias / std:+.2f} σ_emp")
+        if ratio is not None and not MC_RATIO_BAND[0] <= ratio <= MC_RATIO_BAND[1]:
+            bad.append(f"{r['name']} σ_emp/CRB {ratio:.2f}")
+    if bad:
+        reasons.append(f"Monte Carlo ({mc.get('runs', 0)} runs): {'; '.join(bad)}")
+    else:
+        evidence.append(f"Monte Carlo ({mc.get('runs', 0)} runs): every primary unbiased (< {MC_BIAS_SIGMA:g} σ) "
+                        f"and its bound honest ({MC_RATIO_BAND[0]:g}–{MC_RATIO_BAND[1]:g})")
+
+
+def _validation_checks(rep: StudyReport, reasons: list[str], evidence: list[str]) -> None:
+    if not rep.validations:
+        reasons.append("no validation maneuver: the model's prediction is not proved on data it was not fitted to")
+        return
+    failed = [f"{v.model}/{v.maneuver}" for v in rep.validations if not validation_passed(v)]
+    if failed:
+        reasons.append(f"proof of match fails (Theil U > {THEIL_OK:g}) on {', '.join(failed)}")
+    est = {(m.surface, m.design) for m in rep.spec.maneuvers if m.use == "estimation"}
+    alike = sorted({m.name for m in rep.spec.maneuvers if m.use == "validation" and (m.surface, m.design) in est})
+    if alike:
+        reasons.append(f"validation on inputs of the estimation's own shape ({', '.join(alike)}): it cannot tell a "
+                       "biased model from a right one; validate on a dissimilar input")
+    elif not failed:
+        evidence.append("proof of match on dissimilar validation inputs")
+
+
+def _card_checks(rep: StudyReport, reasons: list[str]) -> None:
+    br = rep.spec.briefing
+    for i, m in enumerate(rep.maneuvers, start=1):
+        close = [r.quantity for r in limit_rows(rep, m) if r.close]
+        if close:
+            reasons.append(f"card {br.card_prefix}-{i:02d} ({m.spec.name}): predicted "
+                           f"{', '.join(close)} within the knock-it-off margin")
+
+
+def differences(rep: StudyReport) -> tuple[str, ...]:
+    """How the rehearsal differs from the flight as briefed."""
+    spec, br = rep.spec, rep.spec.briefing
+    out = []
+    if spec.sensor_suite != FLIGHT_SUITE:
+        out.append(f"data system: the rehearsal recorded suite '{spec.sensor_suite}' at {spec.sensor_rate_hz:g} Hz; "
+                   "the flight records an ArduPilot log (servo outputs 25 Hz, airspeed 10 Hz, no vanes unless "
+                   "fitted)")
+    if any("thrust" in f.input_names for f in rep.fits):
+        out.append("thrust: the estimator was given the simulator's thrust; the flight knows only the throttle")
+    modes = {card_mode(m, br.control_mode) for m in rep.maneuvers}
+    held = [m.spec.name for m in rep.maneuvers if m.spec.other_axes == "wings_level"]
+    if held:
+        out.append(f"control: the rehearsal held the other axes with the model's own holds ({', '.join(held)}); the "
+                   f"flight flies {'/'.join(sorted(modes))} with ArduPilot's loops")
+    out.append("input: the rehearsal moved the surface exactly; the flight's script commands PWM through the servo "
+               "(lag, deadband, calibration)")
+    out.append(f"air: the rehearsal flew '{spec.turbulence_level}' Dryden turbulence; the day's air is what it is "
+               f"(briefed limit: {br.turbulence_max})")
+    return tuple(out)
+
+
+def decide(rep: StudyReport) -> Decision:
+    reasons: list[str] = []
+    evidence: list[str] = []
+    _estimation_checks(rep, reasons, evidence)
+    _monte_carlo_checks(rep, reasons, evidence)
+    _validation_checks(rep, reasons, evidence)
+    _card_checks(rep, reasons)
+    if rep.spec.sensor_suite != FLIGHT_SUITE:
+        reasons.append(f"the rehearsal did not fly the flight's data system (suite '{rep.spec.sensor_suite}', not "
+                       f"'{FLIGHT_SUITE}'): the accuracy of the flight as briefed is not shown")
+    return Decision(not reasons, tuple(reasons), tuple(evidence), differences(rep))
