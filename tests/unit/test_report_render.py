@@ -335,3 +335,18 @@ def _pdf_text(pdf: Path) -> str:
     res = subprocess.run([_tool("pdftotext"), str(pdf), "-"], capture_output=True, text=True, timeout=120)
     assert res.returncode == 0, res.stderr
     return res.stdout
+
+
+def test_estimate_vs_truth_plots_the_ratio_to_the_signed_truth(report) -> None:
+    """A negative derivative close to its truth lies near 1, inside the window, like a positive one (the plot
+    divided by |truth| drew every negative derivative at −1, outside its window)."""
+    from toolkit.report.figures import RATIO_WINDOW, estimate_vs_truth_figure
+
+    fig = estimate_vs_truth_figure(report.scorecards)
+    ax = fig.axes[0]
+    rows = [r for c in report.scorecards for r in c.rows if r.truth]
+    assert any(r.truth < 0 for r in rows)
+    points = np.concatenate([line.get_xdata() for line in ax.lines if line.get_marker() == "o"])
+    expected = [r.estimate / r.truth for r in rows if RATIO_WINDOW[0] <= r.estimate / r.truth <= RATIO_WINDOW[1]]
+    assert np.allclose(np.sort(points), np.sort(expected))
+    assert all(abs(x - 1) < 0.2 for x in points)  # the fixture's estimates are within a few % of the truth

@@ -179,7 +179,9 @@ def input_spectra_figure(maneuvers: Sequence[ManeuverRecord], modes: Sequence[Mo
 
 # Display window of value/|truth|: derivatives whose truth is nearly zero (Np, Yda …) would otherwise stretch the
 # axis; points outside are drawn on the edge as open triangles.
-RATIO_WINDOW = (-1.0, 3.0)
+# estimate / truth: 1 is the truth for every derivative whatever its sign; the window shows 0..2 (a sign error or a
+# value off by more than 100 % is drawn as a marker at the edge)
+RATIO_WINDOW = (0.0, 2.0)
 
 
 def _clip(x: float) -> tuple[float, bool]:
@@ -188,7 +190,8 @@ def _clip(x: float) -> tuple[float, bool]:
 
 
 def estimate_vs_truth_figure(cards: Sequence[Scorecard]) -> Figure:
-    """Estimates ±2σ (per method), truth and prediction, each divided by |truth| so all fit one axis."""
+    """Estimates ±2σ (per method) and the prediction divided by the truth (signed), so the truth is 1 for every
+    derivative and a negative derivative 1 % off lies at 0.99 or 1.01 like a positive one."""
     names = list(dict.fromkeys(r.name for c in cards for r in c.rows if r.truth))
     fig = Figure(figsize=(8.5, max(2.8, 0.28 * len(names) + 1.2)))
     ax = fig.subplots()
@@ -199,7 +202,7 @@ def estimate_vs_truth_figure(cards: Sequence[Scorecard]) -> Figure:
             if not r.truth:
                 continue
             y = names.index(r.name) - 0.3 + (k + 0.5) * width
-            x, out = _clip(r.estimate / abs(r.truth))
+            x, out = _clip(r.estimate / r.truth)
             if out:
                 ox.append(x)
                 oy.append(y)
@@ -214,10 +217,10 @@ def estimate_vs_truth_figure(cards: Sequence[Scorecard]) -> Figure:
     for c in cards:
         for r in c.rows:
             if r.truth and r.name in names:
-                tx.append(math.copysign(1.0, r.truth))
+                tx.append(1.0)
                 ty.append(names.index(r.name))
                 if r.prediction is not None:
-                    px.append(_clip(r.prediction / abs(r.truth))[0])
+                    px.append(_clip(r.prediction / r.truth)[0])
                     py.append(names.index(r.name))
     ax.plot(tx, ty, "k|", ms=14, mew=2, label="truth")
     if px:
@@ -225,7 +228,7 @@ def estimate_vs_truth_figure(cards: Sequence[Scorecard]) -> Figure:
     ax.set_yticks(np.arange(len(names)), names, fontsize=7)
     ax.set_xlim(RATIO_WINDOW[0] - 0.1, RATIO_WINDOW[1] + 0.1)
     ax.invert_yaxis()
-    ax.set_xlabel("value / |truth| [-]  (▷ outside the window)")
+    ax.set_xlabel("value / truth [-]  (▷ outside the window: off by more than 100 % or of the wrong sign)")
     ax.set_title("estimate vs truth vs prediction", fontsize=9)
     ax.grid(True, axis="x", alpha=0.3)
     ax.legend(fontsize=7, loc="lower right")

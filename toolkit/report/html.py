@@ -87,8 +87,8 @@ def html_context(rep: StudyReport, figs: dict[str, Any] | None = None) -> dict[s
                          "rows": [tb.score_cells(r) for r in card.rows], "images": images,
                          "priors": tb.fit_priors(rep, fit)})
         models.append({"name": name, "structure": structure, "fits": fits})
-    scorecard = (_img(figs["comparison"], "Estimates against the simulator truth and the prediction: error in σ "
-                                          "(CRB) per derivative") if "comparison" in figs else None)
+    scorecard = (_img(figs["comparison"], "Estimates (±2σ CRB) and the prediction divided by the simulator truth "
+                                          "(1 = truth) per derivative") if "comparison" in figs else None)
     outputs, vrows = tb.validation_rows(rep)
     for v in vrows:
         r = v.pop("record")
