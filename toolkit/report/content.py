@@ -72,6 +72,8 @@ class StudyReport:
     # flight limits the cards show beside the briefing's own: "alpha_max_rad", "beta_max_rad" (the aircraft's
     # linear range or the spec's limit); absent keys are shown as "not given"
     limits: Mapping[str, float] = field(default_factory=dict)
+    # maneuver -> estimation.validation.compatibility.CompatibilityCheck of its rehearsal record (rates vs attitude)
+    compatibility: Mapping[str, Any] = field(default_factory=dict)
 
     def maneuver(self, name: str) -> ManeuverRecord:
         for m in self.maneuvers:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import base64
 import json
+import math
 from pathlib import Path
 from typing import Any
 
@@ -56,7 +57,8 @@ def _contents(models: list[dict[str, Any]], ctx: dict[str, Any]) -> list[tuple[s
     out = list(CONTENTS)
     out += [(f"model-{m['name']}", f"Model {m['name']} ({m['structure']})") for m in models]
     for key, sid, label in (("scorecard_image", "comparison", "Estimate vs truth vs prediction"),
-                            ("validations", "validation", "Validation"), ("checks", "checks",
+                            ("validations", "validation", "Validation"),
+                            ("compatibility_rows", "compatibility", "Data compatibility"), ("checks", "checks",
                                                                            "Residuals, modes and signs"),
                             ("mc_rows", "monte-carlo", "Monte Carlo")):
         if ctx.get(key):
@@ -108,7 +110,8 @@ def html_context(rep: StudyReport, figs: dict[str, Any] | None = None) -> dict[s
         "input_images": input_images, "models": models,
         "scorecard_image": scorecard,
         "validations": vrows, "validation_outputs": outputs, "theil_ok": tb.THEIL_OK,
-        "checks": tb.check_rows(rep),
+        "checks": tb.check_rows(rep), "compatibility_rows": tb.compatibility_rows(rep),
+        "compatibility_rms": f"{math.degrees(tb.COMPATIBILITY_RMS_RAD):g}",
         "prior_header": tb.PRIOR_HEADER, "prior_dominated": f"{tb.PRIOR_DOMINATED:g}",
         "prior_summary": tb.prior_summary(rep),
         "mc_rows": tb.monte_carlo_rows(rep), "mc_runs": (rep.monte_carlo or {}).get("runs", 0),

@@ -7,7 +7,7 @@ from collections.abc import Iterator, Mapping
 from typing import Any
 
 from toolkit.report.content import ManeuverRecord, StudyReport
-from toolkit.report.display import deg, fmt
+from toolkit.report.display import deg, derivative_unit, fmt
 from toolkit.scoring import SMALL_REL_STD_PCT, Fit, Scorecard, ScoreRow, ValidationRecord
 
 # A proof-of-match Theil coefficient below 0.3 is the usual "good agreement" threshold (Jategaonkar 2015,
@@ -62,7 +62,7 @@ def maneuver_row(m: ManeuverRecord) -> list[str]:
 
 def score_cells(r: ScoreRow) -> dict[str, str]:
     return {
-        "name": r.name, "estimate": fmt(r.estimate), "std": fmt(r.std, 3), "rel": fmt(r.rel_std_pct, 3),
+        "name": r.name, "unit": derivative_unit(r.name), "estimate": fmt(r.estimate), "std": fmt(r.std, 3), "rel": fmt(r.rel_std_pct, 3),
         "truth": fmt(r.truth), "prediction": fmt(r.prediction), "err_sigma": fmt(r.error_sigma, 3),
         "err_pct": fmt(r.error_pct, 3), "pred_pct": fmt(r.prediction_error_pct, 3), "verdict": r.verdict,
         "reason": r.reason, "css": ("primary " if r.primary else "") + r.verdict,
@@ -204,3 +204,21 @@ def prior_summary(rep: StudyReport) -> list[str]:
             if r["dominated"] else "; the data narrowed every one"
         lines.append(f"{r['model']} / {r['method']}: constrained by priors: {names}{dom if r['rows'] else ''}")
     return lines
+
+
+# A record is kinematically consistent when the attitude left after the rate-bias fit is below 0.5 deg rms: above
+# the attitude noise of the shipped sensor suites (0.1-0.3 deg), below the drift a 10 % gyro scale error leaves over
+# a maneuver (several deg).
+COMPATIBILITY_RMS_RAD = math.radians(0.5)
+
+
+def compatibility_rows(rep: StudyReport) -> list[list[str]]:
+    """Per maneuver: fitted rate biases ± σ [deg/s], attitude rms before / after the fit [deg], verdict."""
+    rows = []
+    for name, chk in rep.compatibility.items():
+        b = [f"{deg(chk.biases[k]):+.3f} ± {deg(chk.bias_std[k]):.3f}" for k in ("p", "q", "r")]
+        before = f"{deg(chk.rms_before['phi']):.2f} / {deg(chk.rms_before['theta']):.2f}"
+        after = f"{deg(chk.rms['phi']):.3f} / {deg(chk.rms['theta']):.3f}"
+        rows.append([name, *b, before, after, "consistent" if chk.consistent(COMPATIBILITY_RMS_RAD) else
+                     "NOT CONSISTENT"])
+    return rows
