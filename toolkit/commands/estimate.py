@@ -20,7 +20,11 @@ DESCRIPTION = ("Estimate the free parameters of a case file (maneuvers/reference
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("case", type=Path, help="case file (TOML)")
-    p.add_argument("--method", choices=("fem", "fem-linear", "oem", "eem"), default="fem")
+    p.add_argument("--method", choices=("fem", "fem-linear", "oem", "eem", "fd-eem", "fd-oem"), default="fem")
+    p.add_argument("--band-hz", nargs=2, type=float, metavar=("F0", "F1"), default=None,
+                   help="frequency band of fd-eem/fd-oem (default 0.1 1.5 Hz; docs/frequency.md)")
+    p.add_argument("--delay", action="append", metavar="INPUT", default=None,
+                   help="fd-oem: estimate a time delay of this input (repeatable)")
     p.add_argument("--start-from-eem", action="store_true",
                    help="start from the equation-error estimates instead of the case file's start values")
     p.add_argument("--plots", type=Path, metavar="DIR", help="write measured-vs-estimated, convergence and cost "
@@ -38,7 +42,12 @@ def run(args: argparse.Namespace) -> dict:
         t0 = time.perf_counter()
         if args.start_from_eem:
             case = start_from_equation_error(case)
-        result = estimate(case, args.method)
+        if args.method.startswith("fd-"):  # frequency domain (issue 25)
+            from toolkit.estimation.frequency.cases import estimate_case
+
+            result = estimate_case(case, args.method, band_hz=args.band_hz, delays=args.delay)
+        else:
+            result = estimate(case, args.method)
         elapsed = time.perf_counter() - t0
     out = result.to_dict()
     out["elapsed_s"] = elapsed

@@ -1,0 +1,144 @@
+"""What both frequency-domain estimators share: options, the band, the transformed data, the parameter vector.
+
+The parameter vector is the problem's (without process noise) plus, per input, a time delay ``tau_<input>`` [s]
+(fixed at 0 unless named in ``FDOptions.delays``) and, per maneuver and state, the real constant
+``dx_<state>@<maneuver>`` = x(0) − x(T): on the harmonic frequencies k/T of the record the finite Fourier
+transform of ẋ is jω x̃ + x(T) − x(0) (integration by parts, Morelli & Klein 2016, Sect. 7.2), so the
+initial and final states enter every frequency as one real number per state.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from toolkit.errors import InputError
+from toolkit.estimation.frequency.fourier import INTERPOLATIONS, Spectra, harmonic_band, spectra
+from toolkit.estimation.frequency.system import SystemForm
+from toolkit.estimation.problem import Parameter, Problem
+
+DEFAULT_BAND_HZ = (0.1, 1.5)  # rigid-body band of M&K 2016's flight-test examples (Ch. 7): 0.1-1.5 Hz
+NOT_IDENTIFIED = 1e-9  # a sensitivity column below this fraction of the largest (scaled): the parameter does not enter
+SMOOTH_BINS = 5  # residual spectrum: moving average over 5 neighbouring frequencies (2 on either side)
+
+
+@dataclass(frozen=True)
+class FDOptions:
+    """Settings of ``fd-oem`` and ``fd-eem`` (docs/frequency.md)."""
+
+    band_hz: tuple[float, float] = DEFAULT_BAND_HZ
+    harmonic_step: int = 1  # every n-th harmonic of 1/T inside the band
+    delays: tuple[str, ...] = ()  # inputs with an estimated time delay (fd-oem)
+    fixed: tuple[str, ...] = ()  # parameters held at their start values (e.g. trim-level CL0, Cm0: zero frequency)
+    max_iterations: int = 50
+    tolerance: float = 1e-6  # relative change of the cost (fd-oem) or of the parameters (fd-eem)
+    max_halvings: int = 10
+    start: str = "eem"  # fd-oem start values: "eem" (Fourier-transform regression when states are measured) or "case"
+    smooth_bins: int = SMOOTH_BINS
+    input_interpolation: str = "linear"  # inputs between samples: "linear" (the RK4 input rule of the time-domain
+    # methods, Jategaonkar 2015 Sect. 3.3) or "cubic" (smooth inputs); outputs and states are always cubic
+
+    def __post_init__(self) -> None:
+        band = tuple(float(b) for b in self.band_hz)
+        if len(band) != 2 or not 0.0 < band[0] < band[1]:
+            raise InputError(f"band_hz must be (F0, F1) with 0 < F0 < F1, got {self.band_hz!r}")
+        object.__setattr__(self, "band_hz", band)
+        object.__setattr__(self, "delays", tuple(self.delays))
+        object.__setattr__(self, "fixed", tuple(self.fixed))
+        if self.start not in ("eem", "case"):
+            raise InputError(f"start must be 'eem' or 'case', got {self.start!r}")
+        if self.input_interpolation not in INTERPOLATIONS:
+            raise InputError(f"input_interpolation must be one of {', '.join(INTERPOLATIONS)}, got "
+                             f"{self.input_interpolation!r}")
+        if self.smooth_bins < 1 or self.smooth_bins % 2 == 0:
+            raise InputError(f"smooth_bins must be a positive odd number, got {self.smooth_bins}")
+
+
+@dataclass(frozen=True)
+class FDProblem:
+    """The extended problem and the transformed data of every maneuver."""
+
+    problem: Problem  # with the delay and dx entries appended
+    data: tuple[Spectra, ...]
+    system: SystemForm
+    n_model: int  # number of leading entries that are the original problem's
+    delay_index: np.ndarray  # (nu,) columns of tau_<input>
+    dx_index: np.ndarray  # (n_maneuvers, nx) columns of dx_<state>@<maneuver>
+
+    def theta(self, values: np.ndarray, k: int) -> np.ndarray:
+        return values[self.problem.sys_index[k]]
+
+
+def reference_point(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
+    """x_ref, u_ref of a linearised model: the time mean of the measured states (x0 where a state is not
+    measured) and of the inputs, over all maneuvers."""
+    model = problem.model
+    z = np.concatenate([m.z for m in problem.maneuvers])
+    u = np.concatenate([m.u for m in problem.maneuvers])
+    x0 = problem.maneuvers[0].x0
+    x = np.array([z[:, model.outputs.index(s)].mean() if s in model.outputs else x0[i]
+                  for i, s in enumerate(model.states)])
+    return x, u.mean(axis=0)
+
+
+def held(problem: Problem, options: FDOptions) -> Problem:
+    """The problem without process noise and with ``options.fixed`` held at their values."""
+    base = problem.without_noise()
+    bad = [n for n in options.fixed if n not in base.names]
+    if bad:
+        raise InputError(f"fixed: '{bad[0]}' is not a parameter of the problem (parameters: {', '.join(base.names)})")
+    return fix(base, set(options.fixed))
+
+
+def fd_problem(problem: Problem, options: FDOptions) -> FDProblem:
+    """Transforms on the harmonic band and the extended parameter vector."""
+    base = held(problem, options)
+    model = base.model
+    bad = [d for d in options.delays if d not in model.inputs]
+    if bad:
+        raise InputError(f"delays: '{bad[0]}' is not an input of model '{model.name}' (inputs: "
+                         f"{', '.join(model.inputs)})")
+    data = []
+    for m in base.maneuvers:
+        T = m.dt * (m.n - 1)
+        omega = harmonic_band(*options.band_hz, T, m.dt, options.harmonic_step)
+        data.append(spectra(m.u, m.z, m.dt, omega, options.input_interpolation))
+    params = list(base.parameters)
+    n_model = len(params)
+    delay_index = np.arange(n_model, n_model + model.nu)
+    for name in model.inputs:
+        params.append(Parameter(f"tau_{name}", 0.0, name in options.delays, kind="delay", unit="s"))
+    dx_index = np.zeros((len(base.maneuvers), model.nx), int)
+    for k, m in enumerate(base.maneuvers):
+        for i, s in enumerate(model.states):
+            dx_index[k, i] = len(params)
+            params.append(Parameter(f"dx_{s}@{m.name}", 0.0, True, kind="end", unit=model.units.get(s, "-")))
+    ext = Problem(model, base.maneuvers, tuple(params), base.sys_index, None, base.x0_index, base.output_names)
+    x_ref, u_ref = reference_point(base) if model.linear is None else (None, None)
+    return FDProblem(ext, tuple(data), SystemForm(model, x_ref, u_ref), n_model, delay_index, dx_index)
+
+
+def fix(problem: Problem, names: set[str]) -> Problem:
+    """The problem with the named entries fixed."""
+    return replace(problem, parameters=tuple(replace(p, free=False) if p.name in names else p
+                                             for p in problem.parameters))
+
+
+def smoothed_power(r: np.ndarray, bins: int) -> np.ndarray:
+    """|r|² averaged over ``bins`` neighbouring frequencies (axis 0), truncated at the band edges: the residual
+    power spectrum of a coloured residual (M&K 2016, Sect. 7.3, error bounds for coloured residuals)."""
+    p = np.abs(r) ** 2
+    if bins == 1:
+        return p
+    kernel = np.ones(bins)
+    num = np.apply_along_axis(lambda c: np.convolve(c, kernel, mode="same"), 0, p)
+    den = np.convolve(np.ones(p.shape[0]), kernel, mode="same")
+    return num / den.reshape((-1,) + (1,) * (p.ndim - 1))
+
+
+def informative(S: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """Columns of sensitivities S (..., p) that are not (numerically) zero, after scaling by |θ| (or 1)."""
+    scale = np.maximum(np.abs(values), 1.0)
+    norm = np.sqrt(np.sum(np.abs(S.reshape(-1, S.shape[-1])) ** 2, axis=0)) * scale
+    return norm > NOT_IDENTIFIED * max(float(norm.max()), 1e-300)

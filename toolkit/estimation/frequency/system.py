@@ -1,0 +1,92 @@
+"""The matrix form a frequency-domain method works with: ẋ = A x + B u + bx, y = C x + D u + by, and ∂/∂θ.
+
+A model built from named A, B, C, D entries (``toolkit.estimation.linear``) is affine in θ: the matrices and their
+exact derivatives come from its bases. A nonlinear model (f, g functions, e.g. the HFB-320 case) is linearised
+about a reference point (x_ref, u_ref) by central differences (``LINEARISE_STEP``); the constant terms
+bx = f(x_ref, u_ref) − A x_ref − B u_ref and by = g(x_ref, u_ref) − C x_ref − D u_ref keep the affine form in the
+absolute x and u, and the derivatives with respect to θ are forward differences (``THETA_STEP``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from toolkit.estimation.model import Model
+
+NAMES = ("A", "B", "C", "D", "bx", "by")
+LINEARISE_STEP = 1e-5  # relative central-difference step in x and u: truncation ~1e-10, rounding ~1e-11 relative
+THETA_STEP = 1e-6  # relative forward step in θ (the matrices of a linearised model are smooth in θ: ~1e-6 error)
+
+
+@dataclass(frozen=True)
+class Matrices:
+    """System matrices at one θ (dict-like access by name) and, optionally, their θ-derivatives (np, ...)."""
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    bx: np.ndarray  # (nx,)
+    by: np.ndarray  # (ny,)
+
+
+class SystemForm:
+    """Matrices(θ) and ∂Matrices/∂θ for a linear or linearised model."""
+
+    def __init__(self, model: Model, x_ref: np.ndarray | None = None, u_ref: np.ndarray | None = None) -> None:
+        self.model = model
+        self.linear = model.linear
+        self.x_ref = np.zeros(model.nx) if x_ref is None else np.asarray(x_ref, float)
+        self.u_ref = np.zeros(model.nu) if u_ref is None else np.asarray(u_ref, float)
+
+    def matrices(self, theta: np.ndarray) -> Matrices:
+        if self.linear is not None:
+            A, B, C, D, bx, by = self.linear.matrices(np.asarray(theta, float))
+            return Matrices(A, B, C, D, bx[:, 0], by[:, 0])
+        return self._linearise(np.asarray(theta, float))
+
+    def derivatives(self, theta: np.ndarray) -> Matrices:
+        """∂M/∂θ_j stacked on a leading axis (np, rows, cols) for every matrix."""
+        if self.linear is not None:
+            lin = self.linear
+            return Matrices(lin.A.basis, lin.B.basis, lin.C.basis, lin.D.basis, lin.bx.basis[..., 0],
+                            lin.by.basis[..., 0])
+        theta = np.asarray(theta, float)
+        base = self._linearise(theta)
+        out: dict[str, list[np.ndarray]] = {n: [] for n in NAMES}
+        for j in range(theta.size):
+            h = THETA_STEP * max(abs(theta[j]), 1.0)
+            th = theta.copy()
+            th[j] += h
+            pert = self._linearise(th)
+            for n in NAMES:
+                out[n].append((getattr(pert, n) - getattr(base, n)) / h)
+        return Matrices(*(np.array(out[n]) for n in NAMES))
+
+    def _linearise(self, theta: np.ndarray) -> Matrices:
+        m = self.model
+        x0, u0 = self.x_ref, self.u_ref
+        hx = LINEARISE_STEP * np.maximum(np.abs(x0), 1.0)
+        hu = LINEARISE_STEP * np.maximum(np.abs(u0), 1.0)
+        # one batched call: rows 0 (reference), ±x_i, ±u_k
+        nx, nu = m.nx, m.nu
+        X = np.repeat(x0[None], 1 + 2 * (nx + nu), axis=0)
+        U = np.repeat(u0[None], X.shape[0], axis=0)
+        for i in range(nx):
+            X[1 + 2 * i, i] += hx[i]
+            X[2 + 2 * i, i] -= hx[i]
+        for k in range(nu):
+            U[1 + 2 * (nx + k), k] += hu[k]
+            U[2 + 2 * (nx + k), k] -= hu[k]
+        th = np.repeat(theta[None], X.shape[0], axis=0)
+        F = np.asarray(m.f(0.0, X, U, th), float)
+        G = np.asarray(m.g(0.0, X, U, th), float)
+        A = np.column_stack([(F[1 + 2 * i] - F[2 + 2 * i]) / (2 * hx[i]) for i in range(nx)])
+        C = np.column_stack([(G[1 + 2 * i] - G[2 + 2 * i]) / (2 * hx[i]) for i in range(nx)])
+        B = np.column_stack([(F[1 + 2 * (nx + k)] - F[2 + 2 * (nx + k)]) / (2 * hu[k]) for k in range(nu)])
+        D = np.column_stack([(G[1 + 2 * (nx + k)] - G[2 + 2 * (nx + k)]) / (2 * hu[k]) for k in range(nu)])
+        bx = F[0] - A @ x0 - B @ u0
+        by = G[0] - C @ x0 - D @ u0
+        return Matrices(A, B, C, D, bx, by)
