@@ -1,0 +1,96 @@
+"""``frequency-response RECORD|LOG --inputs ... --outputs ...``: spectral estimates with coherence (issue 25)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from toolkit.errors import InputError
+
+VERB = "frequency-response"
+HELP = "frequency responses of input-output pairs of a record or log, with coherence and Bode plots"
+DESCRIPTION = ("Welch spectral estimates (window, overlap) of every input-output pair of a time-history record "
+               "(.npz/.csv) or an ArduPilot log (.bin/.tlog, read through the ingest path): the multiple-input "
+               "H1 frequency response, coherence, and optionally a coherence-weighted low-order transfer-function "
+               "fit per pair (--fit NUM DEN). docs/frequency.md.")
+LOG_SUFFIXES = (".bin", ".tlog", ".log")
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("record", type=Path, metavar="RECORD|LOG", help="time-history record (.npz, .csv) or log")
+    p.add_argument("--inputs", nargs="+", required=True, metavar="CH", help="input channels (e.g. de)")
+    p.add_argument("--outputs", nargs="+", required=True, metavar="CH", help="output channels (e.g. q az)")
+    p.add_argument("--aircraft", metavar="NAME", default=None, help="servo calibration of a log (surfaces in rad)")
+    p.add_argument("--window-s", nargs=2, type=float, metavar=("T0", "T1"), default=None,
+                   help="use only this time window of the record [s]")
+    p.add_argument("--segment-s", type=float, default=None, help="Welch segment length [s] (default 20 s or the "
+                                                                  "record when shorter)")
+    p.add_argument("--overlap", type=float, default=0.5, help="segment overlap fraction (default 0.5)")
+    p.add_argument("--window", default="hann", help="spectral window (scipy name; 'boxcar' for periodic inputs)")
+    p.add_argument("--band-hz", nargs=2, type=float, metavar=("F0", "F1"), default=None, help="frequencies kept")
+    p.add_argument("--fit", nargs=2, type=int, metavar=("NUM", "DEN"), default=None,
+                   help="fit a transfer function of these numerator/denominator orders to each pair")
+    p.add_argument("--plots", type=Path, metavar="DIR", default=None, help="write Bode plots here")
+
+
+def _load(args: argparse.Namespace):  # -> TimeHistory
+    from toolkit.timehistory import TimeHistory
+
+    if args.record.suffix.lower() in LOG_SUFFIXES:
+        from toolkit.io.ingest import ingest
+
+        return ingest(args.record, aircraft=args.aircraft, require_airspeed=False)
+    return TimeHistory.load(args.record)
+
+
+def run(args: argparse.Namespace) -> dict:
+    from toolkit.estimation.frequency.response import (
+        DEFAULT_SEGMENT_S,
+        fit_transfer_function,
+        frequency_responses,
+        magnitude_db,
+    )
+
+    th = _load(args)
+    if args.window_s is not None:
+        th = th.window(*args.window_s)
+    missing = [c for c in (*args.inputs, *args.outputs) if c not in th]
+    if missing:
+        raise InputError(f"{args.record}: no channel(s) {', '.join(missing)} (channels: {', '.join(th.names)})")
+    dt = th.dt
+    segment = args.segment_s if args.segment_s is not None else min(DEFAULT_SEGMENT_S, dt * (th.n - 1))
+    fr = frequency_responses(th.matrix(args.inputs), th.matrix(args.outputs), dt, tuple(args.inputs),
+                             tuple(args.outputs), segment_s=segment, overlap=args.overlap, window=args.window,
+                             band_hz=tuple(args.band_hz) if args.band_hz else None)
+    out = {"record": str(args.record), **fr.to_dict()}
+    print(f"{args.record}: {fr.f_hz.size} frequencies {fr.f_hz[0]:.3g}-{fr.f_hz[-1]:.3g} Hz, segment {segment:g} s, "
+          f"{args.window} window, overlap {args.overlap:g}")
+    models: dict[str, np.ndarray] = {}
+    fits = []
+    for i, y in enumerate(fr.outputs):
+        for j, u in enumerate(fr.inputs):
+            h, coh = fr.pair(y, u)
+            good = coh >= 0.8
+            line = f"  {y}/{u}: coherence ≥ 0.8 on {int(good.sum())} of {coh.size} frequencies"
+            if good.any():
+                line += f", |H| {magnitude_db(h[good]).min():.1f} to {magnitude_db(h[good]).max():.1f} dB"
+            print(line)
+            if args.fit is not None:
+                tf = fit_transfer_function(fr.f_hz, h, coh, args.fit[0], args.fit[1])
+                fits.append({"output": y, "input": u, "num": tf.num.tolist(), "den": tf.den.tolist(),
+                             "cost": tf.cost, "poles": [[float(p.real), float(p.imag)] for p in tf.poles]})
+                print(f"    fit num {np.array2string(tf.num, precision=4)} den {np.array2string(tf.den, precision=4)}"
+                      f" cost {tf.cost:.3g}")
+                hm = models.setdefault("fit", np.full(fr.H.shape, np.nan, complex))
+                hm[:, i, j] = tf(fr.f_hz)
+    if fits:
+        out["fits"] = fits
+    if args.plots is not None:
+        from toolkit.report.frequency_plots import write_bode_plots
+
+        paths = write_bode_plots(fr, args.plots, args.record.stem, models)
+        out["plots"] = [str(p) for p in paths]
+        print(f"figures: {', '.join(str(p) for p in paths)}")
+    return out
