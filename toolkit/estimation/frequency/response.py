@@ -80,7 +80,7 @@ def frequency_responses(u: np.ndarray, y: np.ndarray, dt: float, inputs: tuple[s
         raise InputError(f"inputs have {n} samples, outputs {y.shape[0]}")
     if u.shape[1] != len(inputs) or y.shape[1] != len(outputs):
         raise InputError("channel names do not match the columns")
-    nper = int(round(segment_s / dt))
+    nper = round(segment_s / dt)
     if nper > n:
         raise InputError(f"Welch segment of {segment_s:g} s is longer than the {n * dt:g} s record")
     if not 0.0 <= overlap < 1.0:
