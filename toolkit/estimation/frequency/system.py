@@ -54,39 +54,40 @@ class SystemForm:
             return Matrices(lin.A.basis, lin.B.basis, lin.C.basis, lin.D.basis, lin.bx.basis[..., 0],
                             lin.by.basis[..., 0])
         theta = np.asarray(theta, float)
-        base = self._linearise(theta)
-        out: dict[str, list[np.ndarray]] = {n: [] for n in NAMES}
-        for j in range(theta.size):
-            h = THETA_STEP * max(abs(theta[j]), 1.0)
-            th = theta.copy()
-            th[j] += h
-            pert = self._linearise(th)
-            for n in NAMES:
-                out[n].append((getattr(pert, n) - getattr(base, n)) / h)
-        return Matrices(*(np.array(out[n]) for n in NAMES))
+        h = THETA_STEP * np.maximum(np.abs(theta), 1.0)
+        rows = np.repeat(theta[None], theta.size + 1, axis=0)
+        rows[1 + np.arange(theta.size), np.arange(theta.size)] += h
+        mats = self._linearise_rows(rows)  # one batched model call for the reference and every perturbed θ
+        return Matrices(*((m[1:] - m[:1]) / h.reshape((-1,) + (1,) * (m.ndim - 1)) for m in mats))
 
     def _linearise(self, theta: np.ndarray) -> Matrices:
+        return Matrices(*(m[0] for m in self._linearise_rows(theta[None])))
+
+    def _linearise_rows(self, thetas: np.ndarray) -> tuple[np.ndarray, ...]:
+        """A, B, C, D, bx, by for each row of ``thetas`` (B, np): central differences in x and u, all in one call."""
         m = self.model
         x0, u0 = self.x_ref, self.u_ref
         hx = LINEARISE_STEP * np.maximum(np.abs(x0), 1.0)
         hu = LINEARISE_STEP * np.maximum(np.abs(u0), 1.0)
-        # one batched call: rows 0 (reference), ±x_i, ±u_k
         nx, nu = m.nx, m.nu
-        X = np.repeat(x0[None], 1 + 2 * (nx + nu), axis=0)
-        U = np.repeat(u0[None], X.shape[0], axis=0)
+        npts = 1 + 2 * (nx + nu)  # reference, ±x_i, ±u_k
+        X = np.repeat(x0[None], npts, axis=0)
+        U = np.repeat(u0[None], npts, axis=0)
         for i in range(nx):
             X[1 + 2 * i, i] += hx[i]
             X[2 + 2 * i, i] -= hx[i]
         for k in range(nu):
             U[1 + 2 * (nx + k), k] += hu[k]
             U[2 + 2 * (nx + k), k] -= hu[k]
-        th = np.repeat(theta[None], X.shape[0], axis=0)
-        F = np.asarray(m.f(0.0, X, U, th), float)
-        G = np.asarray(m.g(0.0, X, U, th), float)
-        A = np.column_stack([(F[1 + 2 * i] - F[2 + 2 * i]) / (2 * hx[i]) for i in range(nx)])
-        C = np.column_stack([(G[1 + 2 * i] - G[2 + 2 * i]) / (2 * hx[i]) for i in range(nx)])
-        B = np.column_stack([(F[1 + 2 * (nx + k)] - F[2 + 2 * (nx + k)]) / (2 * hu[k]) for k in range(nu)])
-        D = np.column_stack([(G[1 + 2 * (nx + k)] - G[2 + 2 * (nx + k)]) / (2 * hu[k]) for k in range(nu)])
-        bx = F[0] - A @ x0 - B @ u0
-        by = G[0] - C @ x0 - D @ u0
-        return Matrices(A, B, C, D, bx, by)
+        nb = thetas.shape[0]
+        th = np.repeat(thetas[:, None, :], npts, axis=1)
+        F = np.asarray(m.f(0.0, np.broadcast_to(X, (nb, *X.shape)), np.broadcast_to(U, (nb, *U.shape)), th), float)
+        G = np.asarray(m.g(0.0, np.broadcast_to(X, (nb, *X.shape)), np.broadcast_to(U, (nb, *U.shape)), th), float)
+        ix, iu = 1 + 2 * np.arange(nx), 1 + 2 * (nx + np.arange(nu))
+        A = np.transpose((F[:, ix] - F[:, ix + 1]) / (2 * hx[None, :, None]), (0, 2, 1))
+        C = np.transpose((G[:, ix] - G[:, ix + 1]) / (2 * hx[None, :, None]), (0, 2, 1))
+        B = np.transpose((F[:, iu] - F[:, iu + 1]) / (2 * hu[None, :, None]), (0, 2, 1))
+        D = np.transpose((G[:, iu] - G[:, iu + 1]) / (2 * hu[None, :, None]), (0, 2, 1))
+        bx = F[:, 0] - np.einsum("bij,j->bi", A, x0) - np.einsum("bij,j->bi", B, u0)
+        by = G[:, 0] - np.einsum("bij,j->bi", C, x0) - np.einsum("bij,j->bi", D, u0)
+        return A, B, C, D, bx, by

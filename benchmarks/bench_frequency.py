@@ -1,0 +1,63 @@
+"""Frequency-domain estimation time beside the time-domain one for the same case (issue 25, acceptance 4).
+
+Each published case is estimated in-process (after one warm-up run that pays the imports and the chirp-z plans)
+with fd-eem and fd-oem on the default band (0.1-1.5 Hz) and with the time-domain methods the case file sets up
+(output error, linear filter error, filter error); best of ``SYSID_BENCH_REPEAT`` (default 3) runs each. The
+HFB-320 case is fd-oem's size target (600 samples, 7 outputs, 8 free derivatives after the trim-level CD0, CL0,
+Cm0 are held): ≤ 0.2 s in process. The load average is printed: other jobs on the 2 cores inflate wall time.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+import warnings
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+CASES = ROOT / "maneuvers" / "reference"
+TARGET_FD_OEM_S = 0.2  # acceptance 4: fd-oem on HFB-320-size data in process
+ROWS = [("hfb320_lon.toml", ("fd-eem", "fd-oem", "eem", "oem", "fem")),
+        ("dhc2_lat.toml", ("fd-eem", "fd-oem", "eem", "oem", "fem-linear")),
+        ("unstable_ac.toml", ("fd-eem", "fd-oem", "eem", "oem", "fem-linear"))]
+HFB_TRIM_LEVEL = ("CD0", "CL0", "Cm0")
+
+
+def _time(case: object, method: str, repeat: int) -> tuple[float, float, int]:
+    from toolkit.estimation import estimate
+    from toolkit.estimation.frequency.cases import estimate_case
+
+    best_wall, best_cpu, it = float("inf"), float("inf"), 0
+    for _ in range(repeat):
+        w0, c0 = time.perf_counter(), time.process_time()
+        if method.startswith("fd-"):
+            kw = {"fixed": HFB_TRIM_LEVEL} if case.name == "hfb320_lon" else {}  # type: ignore[attr-defined]
+            res = estimate_case(case, method, **kw)
+        else:
+            res = estimate(case, method)
+        best_wall = min(best_wall, time.perf_counter() - w0)
+        best_cpu = min(best_cpu, time.process_time() - c0)
+        it = res.iterations
+    return best_wall, best_cpu, it
+
+
+def main() -> None:
+    from toolkit.errors import ToolkitWarning
+    from toolkit.estimation import load_case
+
+    repeat = int(os.environ.get("SYSID_BENCH_REPEAT", "3"))
+    warnings.simplefilter("ignore", ToolkitWarning)
+    for name, methods in ROWS:
+        case = load_case(CASES / name)
+        _time(case, "fd-oem", 1)  # warm-up: imports, chirp-z plans, kernels
+        rows = {m: _time(case, m, repeat if m.startswith("fd-") or m == "eem" else 1) for m in methods}
+        load = "load {:.1f} {:.1f} {:.1f}".format(*os.getloadavg())
+        for m, (wall, cpu, it) in rows.items():
+            extra = ""
+            if m == "fd-oem" and name.startswith("hfb320"):
+                extra = f"  target {TARGET_FD_OEM_S:g} s {'met' if wall <= TARGET_FD_OEM_S else 'NOT met'}"
+            print(f"   {name:<18} {m:<11} wall {wall:7.3f} s, CPU {cpu:7.3f} s, {it:2d} iterations ({load}){extra}",
+                  flush=True)
+        td = [m for m in methods if not m.startswith("fd-") and m != "eem"]
+        for m in td:
+            print(f"   {name:<18} fd-oem / {m}: {rows['fd-oem'][0] / rows[m][0]:.3f} of its wall time", flush=True)
