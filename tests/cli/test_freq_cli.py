@@ -1,0 +1,67 @@
+"""``estimate --method fd-eem|fd-oem`` and ``frequency-response``: JSON keys, plots, fits, clear errors (issue 25)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.signal import lsim
+
+from toolkit.cli import main
+from toolkit.paths import project_root
+from toolkit.timehistory import TimeHistory
+
+UNSTABLE = project_root() / "maneuvers" / "reference" / "unstable_ac.toml"
+WN, ZETA, GAIN = 6.0, 0.5, -20.0  # q/de of the synthetic record: GAIN·s/(s² + 2ζωn s + ωn²)
+TOL_POLE = 0.03  # fitted poles within 3 % of the true ones (noise 1 % of the output rms, 12 Welch averages)
+
+
+@pytest.mark.parametrize("method", ["fd-eem", "fd-oem"])
+def test_estimate_frequency_methods(tmp_path: Path, capsys, shared_file, method: str) -> None:
+    shared_file("flight_test/unstable_ac_sim/unStabAC_sim.asc")
+    out = tmp_path / "r.json"
+    assert main(["estimate", str(UNSTABLE), "--method", method, "--band-hz", "0.1", "1.5", "--json", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    assert doc["method"] == method and doc["converged"] is True
+    assert doc["parameters"]["Mq"]["value"] == pytest.approx(-3.7197, rel=5e-3)  # Table 9.1 filter-error row
+    assert doc["settings"]["frequencies"] == [[0.16, 1.44, 17]]  # harmonics k/12.5 s inside the band
+    assert "Mq" in capsys.readouterr().out
+
+
+def test_estimate_delay_of_an_unknown_input_is_an_error(capsys, shared_file) -> None:
+    shared_file("flight_test/unstable_ac_sim/unStabAC_sim.asc")
+    assert main(["estimate", str(UNSTABLE), "--method", "fd-oem", "--delay", "da"]) == 2
+    assert "'da' is not an input" in capsys.readouterr().err
+
+
+def _record(path: Path) -> Path:
+    rng = np.random.default_rng(11)
+    dt = 0.02
+    t = dt * np.arange(12000)  # 240 s
+    de = 0.02 * rng.normal(size=t.size)
+    _, q, _ = lsim(([GAIN, 0.0], [1.0, 2 * ZETA * WN, WN**2]), de, t)
+    q = q + 0.01 * np.std(q) * rng.normal(size=t.size)
+    return TimeHistory(t, {"de": de, "q": q}, {"de": "rad", "q": "rad/s"}).save(path)
+
+
+def test_frequency_response_json_fit_and_plots(tmp_path: Path) -> None:
+    rec = _record(tmp_path / "rec.npz")
+    out = tmp_path / "fr.json"
+    assert main(["frequency-response", str(rec), "--inputs", "de", "--outputs", "q", "--band-hz", "0.1", "5",
+                 "--fit", "1", "2", "--plots", str(tmp_path / "plots"), "--json", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    pair = doc["pairs"][0]
+    assert (pair["output"], pair["input"]) == ("q", "de")
+    assert min(pair["coherence"]) > 0.9
+    poles = np.array([complex(*p) for p in doc["fits"][0]["poles"]])
+    true = np.roots([1.0, 2 * ZETA * WN, WN**2])
+    np.testing.assert_allclose(np.sort_complex(poles), np.sort_complex(true), rtol=TOL_POLE)
+    assert len(doc["plots"]) == 1 and Path(doc["plots"][0]).stat().st_size > 5000
+
+
+def test_frequency_response_names_a_missing_channel(tmp_path: Path, capsys) -> None:
+    rec = _record(tmp_path / "rec.npz")
+    assert main(["frequency-response", str(rec), "--inputs", "de", "--outputs", "r"]) == 2
+    assert "no channel(s) r" in capsys.readouterr().err
