@@ -100,8 +100,8 @@ def test_fd_oem_primary_derivatives_within_3_sigma(turbulent, truth) -> None:
 
 
 @pytest.mark.xfail(strict=True, reason="regressors w, q are the aircraft's, the moments see the gusts (JSBSim "
-                                       "milspec rotational gusts qg: std 0.076 rad/s beside q 0.14): Mq -6.2 ± 0.3 "
-                                       "against -10.1, Mde -110 ± 2.4 against -133")
+                                       "milspec rotational gusts qg: std 0.076 rad/s beside q 0.14): Mq -6.28 ± 0.28 "
+                                       "against -10.12, Mde -111.3 ± 2.2 against -133.4, Mw -6.8σ")
 def test_fd_eem_primary_derivatives_within_3_sigma(turbulent, truth) -> None:
     from toolkit.estimation.frequency import fourier_regression
 
