@@ -50,6 +50,12 @@ class Response:
     nu: np.ndarray
     S: np.ndarray | None
 
+    @property
+    def sens(self) -> np.ndarray:
+        if self.S is None:
+            raise ValueError("response computed without sensitivities")
+        return self.S
+
 
 def response(fd: FDProblem, values: np.ndarray, k: int, sens: bool = True) -> Response:
     """ỹ(ω), ν = z̃ − ỹ and ∂ỹ/∂θ over the full vector for maneuver k."""
@@ -76,7 +82,7 @@ def response(fd: FDProblem, values: np.ndarray, k: int, sens: bool = True) -> Re
     dY = (np.einsum("kjx,yx->kyj", dX, mats.C) + np.einsum("kx,jyx->kyj", X, dm.C)
           + np.einsum("ku,jyu->kyj", Ud, dm.D) + d.one[:, None, None] * dm.by.T[None])
     S = np.zeros((w.size, Y.shape[1], values.size), complex)
-    np.add.at(S, (slice(None), slice(None), fd.problem.sys_index[k]), dY)
+    S[:, :, fd.problem.sys_index[k]] += dY  # one column per model parameter within a maneuver
     CG = np.einsum("yx,kxz->kyz", mats.C, G)  # (nf, ny, nx)
     H = CG @ mats.B + mats.D[None]
     S[:, :, fd.delay_index] = H * (-s[:, None] * Ud)[:, None, :]
@@ -119,7 +125,7 @@ def _drop_uninformative(fd: FDProblem, values: np.ndarray) -> tuple[FDProblem, l
     """Fix the free entries no frequency of the band responds to (biases on harmonic frequencies)."""
     prob = fd.problem
     idx = prob.free_index
-    S = np.concatenate([response(fd, values, k).S[..., idx] for k in range(len(fd.data))])
+    S = np.concatenate([response(fd, values, k).sens[..., idx] for k in range(len(fd.data))])
     keep = informative(S, values[idx])
     dropped = [prob.names[i] for i, ok in zip(idx, keep, strict=True) if not ok]
     return replace(fd, problem=fix(prob, set(dropped))), dropped
@@ -156,7 +162,7 @@ def frequency_output_error(problem: Problem, options: FDOptions | None = None) -
     converged, reason, it = False, "", 0
     for it in range(1, opt.max_iterations + 1):  # noqa: B007 - the count is reported after the loop
         W = 2.0 / Svv
-        M, g = _normal([r.S for r in resp], [r.nu for r in resp], W, free)
+        M, g = _normal([r.sens for r in resp], [r.nu for r in resp], W, free)
         stats.check_identifiable(M, names, context="fd-oem", warn=False)
         delta = np.linalg.solve(M, g)
         weighted = sum(float(np.sum(np.abs(r.nu) ** 2 * W)) for r in resp)
@@ -185,7 +191,7 @@ def frequency_output_error(problem: Problem, options: FDOptions | None = None) -
     else:
         reason = f"maximum number of iterations ({opt.max_iterations}) reached"
     W = 2.0 / Svv
-    S_list, nu_list = [r.S for r in resp], [r.nu for r in resp]
+    S_list, nu_list = [r.sens for r in resp], [r.nu for r in resp]
     M, _ = _normal(S_list, nu_list, W, free)
     cov_c = corrected_covariance(S_list, nu_list, W, free, M, opt.smooth_bins)
     if dropped:

@@ -102,7 +102,7 @@ def equations(problem: Problem, system: SystemForm | None, data: list[Spectra], 
             mod_s, mod_o, js, jo = _regressor_transforms(problem.model, records[k], si, cols, th, d)
         R.append(np.concatenate([lhs_s - mod_s, d.z[:, cols] - mod_o], axis=1))
         full = np.zeros((d.omega.size, js.shape[1] + cols.size, values.size), complex)
-        np.add.at(full, (slice(None), slice(None), problem.sys_index[k]), np.concatenate([js, jo], axis=1))
+        full[:, :, problem.sys_index[k]] += np.concatenate([js, jo], axis=1)  # one column per model parameter
         J.append(full)
     return R, J
 

@@ -17,6 +17,7 @@ squares (Levy, IRE Trans. Automatic Control 4(1), 1959) on Ĥ·A(jω) = B(jω) w
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -89,7 +90,8 @@ def frequency_responses(u: np.ndarray, y: np.ndarray, dt: float, inputs: tuple[s
         get_window(window, nper)
     except ValueError as exc:
         raise InputError(f"window '{window}': {exc}") from None
-    kw = dict(fs=1.0 / dt, window=window, nperseg=nper, noverlap=int(overlap * nper), detrend="constant")
+    kw: dict[str, Any] = dict(fs=1.0 / dt, window=window, nperseg=nper, noverlap=int(overlap * nper),
+                              detrend="constant")
     f, _ = csd(u[:, 0], u[:, 0], **kw)
     nu, ny = u.shape[1], y.shape[1]
     Guu = np.empty((f.size, nu, nu), complex)
