@@ -133,3 +133,33 @@ def test_errors_name_the_problem() -> None:
         fourier_regression(p2)
     with pytest.raises(InputError, match="band"):
         FDOptions(band_hz=(1.0, 0.5))
+
+
+TOL_CORRECTED = 0.20  # corrected σ vs the spread of 150 runs: sampling error of a std 1/√300 = 5.8 %, 20 % ≈ 3.4 of it
+
+
+def test_regression_bounds_corrected_for_a_coloured_residual() -> None:
+    """y = c x + d u + AR(1) noise (pole 0.97 at 50 Hz: power falling 30 dB across the band): the corrected σ
+    follows the Monte Carlo spread, the white-residual σ does not (measured: c 0.0161 / 0.0111 / spread 0.0152)."""
+    from scipy.signal import lfilter
+
+    m = linear_model("one", ["x"], ["u"], ["x", "y"], {"A": {"x": ["a"]}, "B": {"x": ["b"]},
+                                                      "C": {"x": [1], "y": ["c"]}, "D": {"y": ["d"]}})
+    t = DT * np.arange(1501)
+    f = np.arange(2, 41) / 30.0
+    ph = -np.pi * np.arange(f.size) ** 2 / f.size
+    u = 0.1 * np.sum(np.sin(2 * np.pi * f[:, None] * t[None] + ph[:, None]), axis=0)[:, None]
+    y = simulate_outputs(m, t, u, np.zeros((1, 1)), np.array([[-2.0, 3.0, 1.5, 0.5]]))[0]
+    start = {"a": {"start": -2.0, "free": False}, "b": {"start": 3.0, "free": False}, "c": 1.0, "d": 0.0}
+    est, corrected, white = [], [], []
+    for seed in range(150):
+        z = y.copy()
+        z[:, 1] += 0.01 * lfilter([1.0], [1.0, -0.97], np.random.default_rng(seed).normal(size=t.size))
+        res = fourier_regression(build_problem(m, [Maneuver("m", t, u, z, [0.0])], start),
+                                 FDOptions(band_hz=(0.05, 2.0)))
+        est.append([res.value("c"), res.value("d")])
+        corrected.append([res.sigma("c"), res.sigma("d")])
+        white.append([res.settings["std_white"]["c"], res.settings["std_white"]["d"]])
+    spread = np.std(np.array(est), axis=0, ddof=1)
+    np.testing.assert_allclose(np.mean(corrected, axis=0), spread, rtol=TOL_CORRECTED)
+    assert np.mean(white, axis=0)[0] < (1 - TOL_CORRECTED) * spread[0]  # the uncorrected bound is optimistic
