@@ -8,14 +8,16 @@ import time
 import warnings
 from pathlib import Path
 
-from toolkit.errors import ToolkitWarning
+from toolkit.errors import InputError, ToolkitWarning
 from toolkit.estimation import estimate, load_case, start_from_equation_error
 
 VERB = "estimate"
 HELP = "estimate model parameters from a case file (filter error, output error, equation error)"
 DESCRIPTION = ("Estimate the free parameters of a case file (maneuvers/reference/*.toml) and print a table of "
                "estimates with Cramér-Rao standard deviations. Methods: fem (nonlinear filter error), "
-               "fem-linear (linear model, analytic sensitivities), oem (output error), eem (equation error).")
+               "fem-linear (linear model, analytic sensitivities), oem (output error), eem (equation error); "
+               "in the frequency domain (docs/frequency.md) fd-oem (output error) and fd-eem (Fourier-transform "
+               "regression).")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -47,6 +49,8 @@ def run(args: argparse.Namespace) -> dict:
 
             result = estimate_case(case, args.method, band_hz=args.band_hz, delays=args.delay)
         else:
+            if args.band_hz is not None or args.delay:
+                raise InputError(f"--band-hz and --delay apply to fd-eem and fd-oem, not to {args.method}")
             result = estimate(case, args.method)
         elapsed = time.perf_counter() - t0
     out = result.to_dict()
