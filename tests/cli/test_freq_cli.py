@@ -65,3 +65,29 @@ def test_frequency_response_names_a_missing_channel(tmp_path: Path, capsys) -> N
     rec = _record(tmp_path / "rec.npz")
     assert main(["frequency-response", str(rec), "--inputs", "de", "--outputs", "r"]) == 2
     assert "no channel(s) r" in capsys.readouterr().err
+
+
+def test_frequency_response_overlays_an_estimated_case_model(tmp_path: Path, shared_file) -> None:
+    """The unstable aircraft's record, its fd-oem estimates overlaid: the overlay is the model at those values."""
+    from toolkit.estimation import load_case
+
+    shared_file("flight_test/unstable_ac_sim/unStabAC_sim.asc")
+    case = load_case(UNSTABLE)
+    m = case.problem.maneuvers[0]
+    names = case.model.inputs + case.model.outputs
+    rec = TimeHistory(m.time, dict(zip(names, np.column_stack([m.u, m.z]).T, strict=True)),
+                      {n: "-" for n in names}).save(tmp_path / "unstable.npz")
+    est = tmp_path / "est.json"
+    assert main(["estimate", str(UNSTABLE), "--method", "fd-oem", "--json", str(est)]) == 0
+    out = tmp_path / "fr.json"
+    assert main(["frequency-response", str(rec), "--inputs", "de", "--outputs", "q", "--segment-s", "4",
+                 "--case", str(UNSTABLE), "--estimates", str(est), "--plots", str(tmp_path), "--json",
+                 str(out)]) == 0
+    doc = json.loads(out.read_text())
+    p = {k: v["value"] for k, v in json.loads(est.read_text())["parameters"].items()}
+    s = 2j * np.pi * np.array(doc["f_hz"])
+    A = np.array([[p["Zw"], 44.5695 + p["Zq"]], [p["Mw"], p["Mq"]]])
+    Bm = np.array([p["Zde"], p["Mde"]])
+    q = np.array([np.linalg.solve(si * np.eye(2) - A, Bm)[1] for si in s])
+    np.testing.assert_allclose(doc["model"]["pairs"][0]["magnitude_db"], 20 * np.log10(np.abs(q)), atol=1e-9)
+    assert doc["model"]["label"] == "unstable_ac fd-oem" and len(doc["plots"]) == 1

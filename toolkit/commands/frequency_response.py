@@ -32,6 +32,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--band-hz", nargs=2, type=float, metavar=("F0", "F1"), default=None, help="frequencies kept")
     p.add_argument("--fit", nargs=2, type=int, metavar=("NUM", "DEN"), default=None,
                    help="fit a transfer function of these numerator/denominator orders to each pair")
+    p.add_argument("--case", type=Path, metavar="CASE.toml", default=None,
+                   help="overlay this case's model (its inputs/outputs must include the pairs)")
+    p.add_argument("--estimates", type=Path, metavar="RESULT.json", default=None,
+                   help="with --case: parameter values from an `estimate --json` result (default: start values)")
     p.add_argument("--plots", type=Path, metavar="DIR", default=None, help="write Bode plots here")
 
 
@@ -43,6 +47,26 @@ def _load(args: argparse.Namespace):  # -> TimeHistory
 
         return ingest(args.record, aircraft=args.aircraft, require_airspeed=False)
     return TimeHistory.load(args.record)
+
+
+def _case_model(args: argparse.Namespace, f_hz: np.ndarray, inputs: tuple[str, ...], outputs: tuple[str, ...]
+                ) -> tuple[str, np.ndarray]:
+    import json
+
+    from toolkit.estimation import load_case
+    from toolkit.estimation.frequency.cases import model_response
+
+    case = load_case(args.case)
+    values: dict[str, float] = {}
+    label = f"{case.name} (start values)"
+    if args.estimates is not None:
+        try:
+            doc = json.loads(args.estimates.read_text(encoding="utf-8"))
+            values = {k: float(v["value"]) for k, v in doc["parameters"].items()}
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            raise InputError(f"{args.estimates}: not an `estimate --json` result ({exc})") from None
+        label = f"{case.name} {doc.get('method', '')}".strip()
+    return label, model_response(case, values, f_hz, inputs, outputs)
 
 
 def run(args: argparse.Namespace) -> dict:
@@ -87,6 +111,13 @@ def run(args: argparse.Namespace) -> dict:
                 hm[:, i, j] = tf(fr.f_hz)
     if fits:
         out["fits"] = fits
+    if args.case is not None:
+        label, hm = _case_model(args, fr.f_hz, fr.inputs, fr.outputs)
+        models[label] = hm
+        out["model"] = {"label": label, "pairs": [
+            {"output": y, "input": u, "magnitude_db": magnitude_db(hm[:, i, j]).tolist(),
+             "phase_deg": np.degrees(np.unwrap(np.angle(hm[:, i, j]))).tolist()}
+            for i, y in enumerate(fr.outputs) for j, u in enumerate(fr.inputs)]}
     if args.plots is not None:
         from toolkit.report.frequency_plots import write_bode_plots
 
