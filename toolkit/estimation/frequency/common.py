@@ -3,7 +3,7 @@
 The parameter vector is the problem's (without process noise) plus, per input, a time delay ``tau_<input>`` [s]
 (fixed at 0 unless named in ``FDOptions.delays``) and, per maneuver and state, the real constant
 ``dx_<state>@<maneuver>`` = x(0) − x(T): on the harmonic frequencies k/T of the record the finite Fourier
-transform of ẋ is jω x̃ + x(T) − x(0) (integration by parts, Morelli & Klein 2016, Sect. 7.2), so the
+transform of ẋ is jω x̃ + x(T) − x(0) (integration by parts, Morelli & Klein 2016, Ch. 7), so the
 initial and final states enter every frequency as one real number per state.
 """
 
@@ -127,7 +127,7 @@ def fix(problem: Problem, names: set[str]) -> Problem:
 
 def smoothed_power(r: np.ndarray, bins: int) -> np.ndarray:
     """|r|² averaged over ``bins`` neighbouring frequencies (axis 0), truncated at the band edges: the residual
-    power spectrum of a coloured residual (M&K 2016, Sect. 7.3, error bounds for coloured residuals)."""
+    power spectrum of a coloured residual (M&K 2016, Ch. 7, error bounds for coloured residuals)."""
     p = np.abs(r) ** 2
     if bins == 1:
         return p

@@ -1,6 +1,6 @@
 """Frequency-domain output error (``fd-oem``) for linear or linearised models.
 
-Model in the frequency domain (Morelli & Klein, Aircraft System Identification, 2nd ed., 2016, Sect. 7.4, the
+Model in the frequency domain (Morelli & Klein, Aircraft System Identification, 2nd ed., 2016, Ch. 7, the
 Fourier transform of the linear state-space model), on the harmonic frequencies ω_k of the record:
 
     x̃(ω) = (jωI − A)⁻¹ [B ũ_τ(ω) + bx 1̃(ω) + Δx],     ỹ(ω) = C x̃(ω) + D ũ_τ(ω) + by 1̃(ω)
@@ -8,7 +8,7 @@ Fourier transform of the linear state-space model), on the harmonic frequencies 
 with ũ_τ,i = e^{−jωτ_i} ũ_i the delayed inputs (a time delay is a phase term), 1̃ the transform of a constant
 (zero on the harmonics: biases drop out) and Δx = x(0) − x(T) one real constant per state (``common``).
 Residuals ν_k = z̃_k − ỹ_k; cost J = ½ Σ_k ν_kᴴ S_vv⁻¹ ν_k with the diagonal S_vv = (1/n_f) Σ_k ν_k ν_kᴴ
-re-estimated each iteration (relaxation, M&K 2016 Sect. 7.4 / Sect. 6.2 for the time-domain analogue); convergence
+re-estimated each iteration (relaxation, M&K 2016, Ch. 7; Ch. 6 for the time-domain analogue); convergence
 on det S_vv. Gauss-Newton with analytic sensitivities:
 
     ∂x̃/∂θ = (jωI − A)⁻¹ [∂A x̃ + ∂B ũ_τ + ∂bx 1̃],   ∂ỹ/∂θ = C ∂x̃/∂θ + ∂C x̃ + ∂D ũ_τ + ∂by 1̃,
@@ -16,7 +16,7 @@ on det S_vv. Gauss-Newton with analytic sensitivities:
 
 M = Σ_k Re(S_kᴴ W S_k), g = Σ_k Re(S_kᴴ W ν_k), Δθ = M⁻¹ g, W = 2 S_vv⁻¹: each complex residual carries two real
 degrees of freedom of variance S_vv/2 (the weight that makes M the Fisher information of the real and imaginary
-parts). Cramér-Rao bounds Cov θ̂ = M⁻¹ (M&K 2016, Sect. 7.4); the bound corrected for the residual spectrum
+parts). Cramér-Rao bounds Cov θ̂ = M⁻¹ (M&K 2016, Ch. 7); the bound corrected for the residual spectrum
 (sandwich with the smoothed |ν_k|², ``common.smoothed_power``) is reported beside it in the settings.
 """
 

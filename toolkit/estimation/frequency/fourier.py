@@ -1,10 +1,10 @@
 """The finite Fourier transform of sampled records on a chosen band, with high accuracy.
 
-x̃(ω) = ∫₀ᵀ x(t) e^{−jωt} dt   (Morelli & Klein, Aircraft System Identification, 2nd ed., 2016, Sect. 7.2, the
+x̃(ω) = ∫₀ᵀ x(t) e^{−jωt} dt   (Morelli & Klein, Aircraft System Identification, 2nd ed., 2016, Ch. 7, the
 finite Fourier transform of the record over [0, T]).
 
-The plain approximation is the Euler sum Δt Σ_k x_k e^{−jωkΔt} (M&K 2016, Sect. 7.2). The high-accuracy form used
-here (the one SIDPAC's ``fint`` uses, M&K 2016 Sect. 7.2) integrates the cubic interpolant of the samples exactly:
+The plain approximation is the Euler sum Δt Σ_k x_k e^{−jωkΔt} (M&K 2016, Ch. 7). The high-accuracy form used
+here (the one SIDPAC's ``fint`` uses, M&K 2016, Ch. 7) integrates the cubic interpolant of the samples exactly:
 a multiplicative correction W(θ) of the sum and end-point corrections from the first and last four samples,
 θ = ωΔt (third-order Filon-type coefficients, Press, Teukolsky, Vetterling & Flannery, Numerical Recipes, 3rd ed.,
 2007, Sect. 13.9, "Fourier integrals", cubic case; written here for the kernel e^{−jωt}, i.e. θ → −θ). The sum
@@ -122,7 +122,7 @@ def fourier_transform(x: np.ndarray, dt: float, omega: np.ndarray, *, accurate: 
 
     ``x`` (N,) or (N, n_channels); returns (n_freq,) or (n_freq, n_channels) complex. ``accurate``: the
     cubic-interpolated transform (exact for cubic polynomials between samples); False gives the Euler sum
-    Δt Σ x_k e^{−jωkΔt} (M&K 2016, Sect. 7.2), kept for comparison. ``interpolation="linear"`` integrates the
+    Δt Σ x_k e^{−jωkΔt} (M&K 2016, Ch. 7), kept for comparison. ``interpolation="linear"`` integrates the
     piecewise-linear interpolant instead (an input applied linearly between samples, as the time-domain
     methods' RK4 input rule assumes).
     """

@@ -1,7 +1,7 @@
 """Fourier-transform regression (``fd-eem``): equation error in the frequency domain, batch and recursive.
 
 Every state must be measured (an output of the same name). On the band, for each state equation i and each output
-that is not a state (Morelli & Klein, Aircraft System Identification, 2nd ed., 2016, Sect. 7.3, Fourier-transform
+that is not a state (Morelli & Klein, Aircraft System Identification, 2nd ed., 2016, Ch. 7, Fourier-transform
 regression; SIDPAC ``fdlsq``):
 
     jω x̃_i + x_i(T) e^{−jωT} − x_i(0) = (A x̃ + B ũ + bx 1̃)_i        (the transform of ẋ, by parts)
@@ -11,14 +11,14 @@ with x̃ the transforms of the measured states and the measured first and last s
 the parameters (exactly for a linear model, iterated for a linearised one); θ̂ minimises Σ_e w_e Σ_k |r_ek|², the
 complex least squares solved on the stacked real and imaginary parts, with the weights w_e = 2/σ̂_e², σ̂_e² the
 mean |r_e|² of equation e re-estimated each pass (the 2: each complex residual holds two real parts of variance
-σ̂²/2). Bounds corrected for the residual spectrum (M&K 2016, Sect. 7.3, coloured residuals; the frequency-domain
+σ̂²/2). Bounds corrected for the residual spectrum (M&K 2016, Ch. 7, coloured residuals; the frequency-domain
 form of Morelli & Klein, J. Guid. Control Dyn. 20(1), 1997): the residuals at different frequencies are nearly
 uncorrelated but their power varies with frequency, so
 
     Cov θ̂ = H⁻¹ [Σ_k Re(J_kᴴ W (Ŝ_k/2) W J_k)] H⁻¹,   H = Σ_k Re(J_kᴴ W J_k)
 
 with Ŝ_k the residual power smoothed over neighbouring frequencies (``common.smoothed_power``); white residuals
-give Cov = H⁻¹. The recursive form (M&K 2016, Sect. 7.3 and Morelli, J. Aircraft 37(3), 2000, real-time
+give Cov = H⁻¹. The recursive form (M&K 2016, Ch. 7 and Morelli, J. Aircraft 37(3), 2000, real-time
 parameter estimation in the frequency domain) updates the transforms sample by sample on a fixed frequency grid
 (``RunningTransform``: the running chirp sum plus the cubic end corrections of the newest samples, so at the end
 of the record it equals the batch transform) and re-solves the small regression whenever asked.
@@ -80,7 +80,7 @@ def equations(problem: Problem, system: SystemForm | None, data: list[Spectra], 
     A linear model (``system``) uses its matrices on the transforms. A nonlinear model (``system`` None) uses
     the transforms of its regressor time histories instead: f(t, x_meas, u, θ) and g(...) along the measured
     states and their θ-derivatives (forward differences, ``THETA_STEP``), each transformed like the data
-    (M&K 2016, Sect. 7.3: the regressors of a nonlinear model are transformed as time series); ``records``
+    (M&K 2016, Ch. 7: the regressors of a nonlinear model are transformed as time series); ``records``
     holds (u, z) of each maneuver for that.
     """
     si, cols, _ = _layout(problem)

@@ -2,12 +2,12 @@
 
 Spectral estimates (Welch: segments of ``segment_s`` with a window and overlap, averaged periodograms;
 ``scipy.signal.csd``): G_uu (nu × nu), G_uy (nu × ny), G_yy per frequency. The frequency response is the
-multiple-input H1 estimate Ĥ(f) = G_yu G_uu⁻¹ (Bendat & Piersol, Random Data, 4th ed., 2010, Sect. 7.3; with one
+multiple-input H1 estimate Ĥ(f) = G_yu G_uu⁻¹ (Bendat & Piersol, Random Data, 4th ed., 2010, Ch. 7; with one
 input Ĥ = G_uy/G_uu), which removes the contribution of the other, uncorrelated inputs (orthogonal multisines);
-the ordinary coherence γ² = |G_uy|²/(G_uu G_yy) of each pair (Bendat & Piersol 2010, Eq. 6.37; Tischler &
-Remple, Aircraft and Rotorcraft System Identification, 2nd ed., 2012, Sect. 7.5) says where it can be trusted.
+the ordinary coherence γ² = |G_uy|²/(G_uu G_yy) of each pair (Bendat & Piersol 2010; Tischler &
+Remple, Aircraft and Rotorcraft System Identification, 2nd ed., 2012, Ch. 7) says where it can be trusted.
 
-Transfer-function fit (Tischler & Remple 2012, Sect. 11.2, the coherence-weighted frequency-response cost):
+Transfer-function fit (Tischler & Remple 2012, Ch. 11, the coherence-weighted frequency-response cost):
     J = (20/n) Σ_k W_γ,k [ (|Ĥ|_dB − |T|_dB)² + W_p (∠Ĥ − ∠T)²_deg ],  W_γ = [1.58 (1 − e^{−γ²})]²,
     W_p = 0.01745
 for T(s) = (b_m s^m + … + b_0) / (s^n + a_{n−1} s^{n−1} + … + a_0) · e^{−sτ}, started from Levy's linear least
@@ -28,7 +28,7 @@ from toolkit.errors import InputError
 DEFAULT_SEGMENT_S = 20.0  # Welch segment: ≥ 2 periods of the lowest frequency of interest (0.1 Hz)
 DEFAULT_OVERLAP = 0.5  # 50 % overlap with a Hann window: the usual Welch choice (variance near its minimum)
 PHASE_WEIGHT = 0.01745  # W_p of the cost: 1 dB of magnitude counts as much as 7.57 deg of phase (T&R 2012)
-COHERENCE_MIN = 0.6  # frequencies below this coherence are left out of the fit (T&R 2012, Sect. 11.2 practice)
+COHERENCE_MIN = 0.6  # frequencies below this coherence are left out of the fit (T&R 2012, Ch. 11 practice)
 
 
 @dataclass(frozen=True)
@@ -150,7 +150,7 @@ class TransferFunction:
 
 
 def coherence_weight(gamma2: np.ndarray) -> np.ndarray:
-    """W_γ = [1.58 (1 − e^{−γ²})]² (Tischler & Remple 2012, Sect. 11.2)."""
+    """W_γ = [1.58 (1 − e^{−γ²})]² (Tischler & Remple 2012, Ch. 11)."""
     return (1.58 * (1.0 - np.exp(-np.asarray(gamma2, float)))) ** 2
 
 
