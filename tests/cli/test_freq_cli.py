@@ -91,3 +91,32 @@ def test_frequency_response_overlays_an_estimated_case_model(tmp_path: Path, sha
     q = np.array([np.linalg.solve(si * np.eye(2) - A, Bm)[1] for si in s])
     np.testing.assert_allclose(doc["model"]["pairs"][0]["magnitude_db"], 20 * np.log10(np.abs(q)), atol=1e-9)
     assert doc["model"]["label"] == "unstable_ac fd-oem" and len(doc["plots"]) == 1
+
+
+TOL_LOG_DB = 2.0  # through a DataFlash log: servo outputs (RCOU, PWM µs), IMU at their own rates; 1.6 dB measured
+TOL_LOG_DEG = 10.0  # the same path's timing shows as phase growing with frequency: 6.7 deg measured at 1.9 Hz
+
+
+def test_frequency_response_of_a_dataflash_log(tmp_path: Path) -> None:
+    """q = −20 s/(s² + 6 s + 36)·δe written into a .bin by ``export`` and read back through pymavlink."""
+    from toolkit.io import export_record
+    from toolkit.io.demo import synthetic_record
+
+    rec = synthetic_record(duration_s=120.0, rate_hz=50.0, seed=3)
+    t = rec.time - rec.time[0]
+    f = np.arange(1, 21) * 0.1
+    ph = -np.pi * np.arange(f.size) ** 2 / f.size
+    de = -0.03 + 0.005 * np.sum(np.sin(2 * np.pi * f[:, None] * t[None] + ph[:, None]), axis=0)
+    _, q, _ = lsim(([-20.0, 0.0], [1.0, 6.0, 36.0]), de + 0.03, t)
+    log = export_record(rec.with_channels({"de": de, "q": q}, {"de": "rad", "q": "rad/s"}), "dataflash",
+                        tmp_path / "flight.bin")
+    out = tmp_path / "fr.json"
+    assert main(["frequency-response", str(log), "--aircraft", "trainer", "--inputs", "de", "--outputs", "q",
+                 "--band-hz", "0.1", "2", "--segment-s", "10", "--json", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    pair = doc["pairs"][0]
+    s = 2j * np.pi * np.array(doc["f_hz"])
+    h = -20 * s / (s**2 + 6 * s + 36)
+    assert min(pair["coherence"]) > 0.8  # PWM steps of 1 µs and the log rates: 0.886 measured at 0.1 Hz
+    assert np.max(np.abs(np.array(pair["magnitude_db"]) - 20 * np.log10(np.abs(h)))) < TOL_LOG_DB
+    assert np.max(np.abs(np.array(pair["phase_deg"]) - np.degrees(np.unwrap(np.angle(h))))) < TOL_LOG_DEG
