@@ -62,7 +62,8 @@ def maneuver_row(m: ManeuverRecord) -> list[str]:
 
 def score_cells(r: ScoreRow) -> dict[str, str]:
     return {
-        "name": r.name, "unit": derivative_unit(r.name), "estimate": fmt(r.estimate), "std": fmt(r.std, 3), "rel": fmt(r.rel_std_pct, 3),
+        "name": r.name, "unit": derivative_unit(r.name), "estimate": fmt(r.estimate), "std": fmt(r.std, 3),
+        "rel": fmt(r.rel_std_pct, 3),
         "truth": fmt(r.truth), "prediction": fmt(r.prediction), "err_sigma": fmt(r.error_sigma, 3),
         "err_pct": fmt(r.error_pct, 3), "pred_pct": fmt(r.prediction_error_pct, 3), "verdict": r.verdict,
         "reason": r.reason, "css": ("primary " if r.primary else "") + r.verdict,

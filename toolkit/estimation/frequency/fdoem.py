@@ -27,7 +27,7 @@ from dataclasses import asdict, dataclass, replace
 import numpy as np
 
 from toolkit.estimation import stats
-from toolkit.estimation.blas import single_threaded
+from toolkit.estimation.accel.blas import single_threaded
 from toolkit.estimation.frequency.common import (
     FDOptions,
     FDProblem,

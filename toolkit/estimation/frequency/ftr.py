@@ -32,7 +32,7 @@ import numpy as np
 
 from toolkit.errors import InputError
 from toolkit.estimation import stats
-from toolkit.estimation.blas import single_threaded
+from toolkit.estimation.accel.blas import single_threaded
 from toolkit.estimation.frequency.common import FDOptions, fix, held, informative, smoothed_power
 from toolkit.estimation.frequency.fourier import (
     MIN_SAMPLES,
