@@ -13,6 +13,7 @@ from collections.abc import Sequence
 
 import numpy as np
 from matplotlib.figure import Figure
+from scipy.signal import welch
 
 from toolkit.report.content import ManeuverRecord, Mode, StudyReport
 from toolkit.report.display import display_unit
@@ -112,14 +113,17 @@ def autocorrelation(e: np.ndarray, max_lag: int) -> np.ndarray:
 
 
 def residuals_figure(fit: Fit, max_lag: int = 40) -> Figure:
-    """Residual time histories (left) and their autocorrelation with the 95 % whiteness bounds ±1.96/√N."""
+    """Residual time histories (left), their autocorrelation with the 95 % whiteness bounds ±1.96/√N (middle) and
+    their power spectral density (right; Welch, Hann window, 50 % overlap): white residuals have a flat spectrum
+    at the dashed level (the variance spread over 0..f_Nyquist), coloured ones show where the model misses."""
     ny = len(fit.output_names)
     fig = Figure(figsize=(8.5, 1.4 * ny + 0.6))
-    axes = fig.subplots(ny, 2, squeeze=False, gridspec_kw={"width_ratios": [2.2, 1]})
-    t = _concat_time(fit.time, fit.segments, _dt(fit.time))
+    axes = fig.subplots(ny, 3, squeeze=False, gridspec_kw={"width_ratios": [2.0, 1, 1]})
+    dt = _dt(fit.time)
+    t = _concat_time(fit.time, fit.segments, dt)
     res = fit.residuals
     n = res.shape[0]
-    lag_s = np.arange(max_lag + 1) * _dt(fit.time)
+    lag_s = np.arange(max_lag + 1) * dt
     for i, name in enumerate(fit.output_names):
         unit, k = display_unit(fit.output_units[i])
         axes[i, 0].plot(t, k * res[:, i], color="0.3", lw=0.7)
@@ -130,10 +134,16 @@ def residuals_figure(fit: Fit, max_lag: int = 40) -> Figure:
         axes[i, 1].axhline(b, color="k", ls="--", lw=0.7)
         axes[i, 1].axhline(-b, color="k", ls="--", lw=0.7)
         axes[i, 1].set_ylabel("autocorr. [-]", fontsize=8)
+        f, psd = welch(k * res[:, i], fs=1.0 / dt, nperseg=min(256, n))
+        axes[i, 2].semilogy(f[1:], psd[1:], color="tab:blue", lw=0.9)
+        axes[i, 2].axhline(float(np.var(k * res[:, i])) * 2 * dt, color="k", ls="--", lw=0.7)
+        axes[i, 2].set_ylabel(f"[{unit}²/Hz]", fontsize=8)
     axes[-1, 0].set_xlabel("time, maneuvers end to end [s]")
     axes[-1, 1].set_xlabel("lag [s]")
+    axes[-1, 2].set_xlabel("frequency [Hz]")
     axes[0, 0].set_title(f"{fit.model} — {fit.method.upper()}: residuals", fontsize=9)
     axes[0, 1].set_title("autocorrelation, 95 % bounds", fontsize=9)
+    axes[0, 2].set_title("PSD (white: dashed)", fontsize=9)
     fig.tight_layout()
     return fig
 
