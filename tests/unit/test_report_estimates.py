@@ -47,3 +47,21 @@ def test_deterministic_part_is_the_same_for_two_run_ids() -> None:
     a = study_document(rep, _tables(rep))
     b = study_document(replace(rep, run_id="other"), _tables(rep))
     assert a != b and deterministic(a) == deterministic(b)
+
+
+def test_a_rehearsal_beyond_a_limit_makes_the_card_not_flyable() -> None:
+    """Issue 23, defect 2: a maneuver whose rehearsal breaks a knock-it-off limit is named with the quantity and
+    both values; the decision is NO-GO and says NOT FLYABLE AS PLANNED."""
+    from toolkit.report.cards import envelope_violations
+    from toolkit.report.decision import decide
+
+    rep = build_report()
+    assert envelope_violations(rep) == []
+    m = rep.maneuvers[0]
+    bad = replace(m, excursions={**m.excursions, "bank_rad": 1.0, "nz_max": 3.44})
+    rep = replace(rep, maneuvers=(bad, *rep.maneuvers[1:]))
+    lines = envelope_violations(rep)
+    assert any(f"'{m.spec.name}': bank 57° in the rehearsal, limit 45°" in x for x in lines), lines
+    assert any("load factor" in x and "0.0–2.5 g" in x for x in lines), lines
+    d = decide(rep)
+    assert not d.go and any("NOT FLYABLE AS PLANNED" in r for r in d.reasons)

@@ -195,8 +195,11 @@ def card_pages(rep: StudyReport, c: ManeuverCard) -> list[Figure]:
         p.text(f"{ps.label}  {ps.text}")
     p.head("KNOCK-IT-OFF: RELEASE → " + br.recovery_mode)
     top = p.y
-    rows = [["", "predicted", "limit"]] + [[r.quantity, r.predicted, r.limit + (" ⚠" if r.close else "")]
+    rows = [["", "predicted", "limit"]] + [[r.quantity, r.predicted, r.limit + (" ✗" if r.exceeded else
+                                                                                 " ⚠" if r.close else "")]
                                           for r in c.limits]
+    if any(r.exceeded for r in c.limits):
+        p.text("NOT FLYABLE AS PLANNED: the rehearsal broke a limit (✗)", KEY_PT, bold=True)
     p.table(rows, (1.25, 1.05, 1.0), bold_first=True)
     _plan_view(p, c, x_in=CARD_IN[0] - MARGIN_IN - 1.55, y_in=top, size_in=1.5)
     p.head("RECORD")

@@ -12,7 +12,7 @@ right wing down, a RIGHT stick; rudder + yaws the nose left, a LEFT pedal.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -40,7 +40,8 @@ class LimitRow:
     quantity: str
     predicted: str
     limit: str
-    close: bool  # predicted x MARGIN_ENTRY outside the limit
+    close: bool  # the excursion from trim x MARGIN_ENTRY reaches the limit
+    exceeded: bool = False  # the rehearsed value itself breaks the limit: not flyable as planned
 
 
 @dataclass(frozen=True)
@@ -125,35 +126,48 @@ def passes(m: ManeuverRecord, first_pct: float, throw: float | None) -> tuple[Pa
 
 
 def limit_rows(rep: StudyReport, m: ManeuverRecord) -> tuple[LimitRow, ...]:
-    """Knock-it-off limits beside the rehearsal's predicted values (full amplitude)."""
+    """Knock-it-off limits beside the rehearsal's predicted values (full amplitude). ``close``: the excursions
+    from trim × ``MARGIN_ENTRY`` reach the limit; ``exceeded``: the predicted values themselves do."""
     br, ex, trim = rep.spec.briefing, m.excursions, rep.trim
     cond = rep.spec.condition(m.spec.condition)
-    v0 = cond.airspeed_mps
-    dv = ex.get("dV_mps", 0.0)
-    rows = [LimitRow("airspeed", f"{v0 - dv:.0f}–{v0 + dv:.0f} m/s", f"{br.airspeed_min_mps:.0f}–"
-                     f"{br.airspeed_max_mps:.0f} m/s", v0 - MARGIN_ENTRY * dv < br.airspeed_min_mps
-                     or v0 + MARGIN_ENTRY * dv > br.airspeed_max_mps),
-            LimitRow("height AGL", f"{cond.height_agl_m:.0f} m", f"{br.altitude_floor_m:.0f}–"
-                     f"{br.altitude_ceiling_m:.0f} m", False)]
+    rows: list[LimitRow] = []
+
+    def row(quantity: str, predicted: str, limit: str, out: Callable[[float], bool]) -> None:
+        rows.append(LimitRow(quantity, predicted, limit, out(MARGIN_ENTRY), out(1.0)))
+
+    v0, dv = cond.airspeed_mps, ex.get("dV_mps", 0.0)
+    row("airspeed", f"{v0 - dv:.0f}–{v0 + dv:.0f} m/s", f"{br.airspeed_min_mps:.0f}–{br.airspeed_max_mps:.0f} m/s",
+        lambda k: v0 - k * dv < br.airspeed_min_mps or v0 + k * dv > br.airspeed_max_mps)
+    row("height AGL", f"{cond.height_agl_m:.0f} m", f"{br.altitude_floor_m:.0f}–{br.altitude_ceiling_m:.0f} m",
+        lambda k: not br.altitude_floor_m <= cond.height_agl_m <= br.altitude_ceiling_m)
     bank = ex.get("bank_rad", 0.0)
-    rows.append(LimitRow("bank", f"{deg(bank):.0f}°", f"{deg(br.bank_max_rad):.0f}°",
-                         MARGIN_ENTRY * bank > br.bank_max_rad))
-    pitch = abs(trim.get("theta", 0.0)) + ex.get("pitch_rad", 0.0)
-    rows.append(LimitRow("pitch", f"{deg(pitch):.0f}°", f"{deg(br.pitch_max_rad):.0f}°",
-                         MARGIN_ENTRY * pitch > br.pitch_max_rad))
-    alpha = trim.get("alpha", 0.0) + ex.get("alpha_rad", 0.0)
+    row("bank", f"{deg(bank):.0f}°", f"{deg(br.bank_max_rad):.0f}°", lambda k: k * bank > br.bank_max_rad)
+    th0, dth = abs(trim.get("theta", 0.0)), ex.get("pitch_rad", 0.0)
+    row("pitch", f"{deg(th0 + dth):.0f}°", f"{deg(br.pitch_max_rad):.0f}°",
+        lambda k: th0 + k * dth > br.pitch_max_rad)
+    a0, da = trim.get("alpha", 0.0), ex.get("alpha_rad", 0.0)
     a_lim = rep.limits.get("alpha_max_rad")
-    rows.append(LimitRow("α (AoA)", f"{deg(alpha):.1f}°", f"{deg(a_lim):.0f}°" if a_lim else "not given",
-                         a_lim is not None and MARGIN_ENTRY * alpha > a_lim))
+    row("α (AoA)", f"{deg(a0 + da):.1f}°", f"{deg(a_lim):.0f}°" if a_lim else "not given",
+        lambda k: a_lim is not None and a0 + k * da > a_lim)
     beta = ex.get("beta_rad", 0.0)
     b_lim = rep.limits.get("beta_max_rad")
-    rows.append(LimitRow("β (sideslip)", f"{deg(beta):.1f}°", f"{deg(b_lim):.0f}°" if b_lim else "not given",
-                         b_lim is not None and MARGIN_ENTRY * beta > b_lim))
+    row("β (sideslip)", f"{deg(beta):.1f}°", f"{deg(b_lim):.0f}°" if b_lim else "not given",
+        lambda k: b_lim is not None and k * beta > b_lim)
     lo, hi = ex.get("nz_min", 1.0), ex.get("nz_max", 1.0)
-    rows.append(LimitRow("load factor", f"{lo:.1f}–{hi:.1f} g", f"{br.load_factor_min:.1f}–{br.load_factor_max:.1f} g",
-                         1 - MARGIN_ENTRY * (1 - lo) < br.load_factor_min
-                         or 1 + MARGIN_ENTRY * (hi - 1) > br.load_factor_max))
+    row("load factor", f"{lo:.1f}–{hi:.1f} g", f"{br.load_factor_min:.1f}–{br.load_factor_max:.1f} g",
+        lambda k: 1 - k * (1 - lo) < br.load_factor_min or 1 + k * (hi - 1) > br.load_factor_max)
     return tuple(rows)
+
+
+def envelope_violations(rep: StudyReport) -> list[str]:
+    """One line per maneuver and quantity whose rehearsed value breaks the briefing's knock-it-off limit: the card
+    is not flyable as planned."""
+    out = []
+    for m in rep.maneuvers:
+        for r in limit_rows(rep, m):
+            if r.exceeded:
+                out.append(f"maneuver '{m.spec.name}': {r.quantity} {r.predicted} in the rehearsal, limit {r.limit}")
+    return out
 
 
 def run_geometry(rep: StudyReport, m: ManeuverRecord) -> RunGeometry:

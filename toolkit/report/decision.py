@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from toolkit.report.cards import card_mode, limit_rows
+from toolkit.report.cards import MARGIN_ENTRY, card_mode, limit_rows
 from toolkit.report.content import StudyReport
 from toolkit.report.tables import THEIL_OK, validation_passed
 
@@ -107,10 +107,15 @@ def _validation_checks(rep: StudyReport, reasons: list[str], evidence: list[str]
 def _card_checks(rep: StudyReport, reasons: list[str]) -> None:
     br = rep.spec.briefing
     for i, m in enumerate(rep.maneuvers, start=1):
-        close = [r.quantity for r in limit_rows(rep, m) if r.close]
+        rows = limit_rows(rep, m)
+        out = [r.quantity for r in rows if r.exceeded]
+        close = [r.quantity for r in rows if r.close and not r.exceeded]
+        if out:
+            reasons.append(f"card {br.card_prefix}-{i:02d} ({m.spec.name}) NOT FLYABLE AS PLANNED: the rehearsal "
+                           f"broke the {', '.join(out)} limit")
         if close:
             reasons.append(f"card {br.card_prefix}-{i:02d} ({m.spec.name}): predicted "
-                           f"{', '.join(close)} within the knock-it-off margin")
+                           f"{', '.join(close)} within the knock-it-off margin (× {MARGIN_ENTRY:g})")
 
 
 def differences(rep: StudyReport) -> tuple[str, ...]:

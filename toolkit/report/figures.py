@@ -23,10 +23,23 @@ MEASURED = dict(color="0.25", lw=1.0, label="measured")
 ESTIMATED = dict(color="tab:red", lw=1.0, ls="--", label="estimated")
 
 
+DENSE_POINTS = 400  # a line with more points than this is drawn as an embedded raster inside the SVG
+RASTER_DPI = 150  # resolution of those rasters: sharp in print at the report's figure widths
+
+
 def svg_bytes(fig: Figure) -> bytes:
-    """The figure as SVG (vector: sharp at any zoom and in print; text as paths, so it looks the same everywhere)."""
+    """The figure as SVG: axes, ticks, labels and sparse lines as vectors (text as paths, so it looks the same
+    everywhere); lines of more than ``DENSE_POINTS`` points (measured time histories, residuals) as embedded
+    rasters, which keeps the file a few hundred kB and its rendering fast without a visible difference."""
+    for ax in fig.axes:
+        for line in ax.get_lines():
+            if np.size(line.get_xdata()) > DENSE_POINTS:
+                line.set_rasterized(True)
+        for coll in ax.collections:
+            if np.shape(coll.get_offsets())[0] > DENSE_POINTS or sum(len(p) for p in coll.get_paths()) > DENSE_POINTS:
+                coll.set_rasterized(True)
     buf = io.BytesIO()
-    fig.savefig(buf, format="svg")
+    fig.savefig(buf, format="svg", dpi=RASTER_DPI)
     return buf.getvalue()
 
 
