@@ -7,14 +7,23 @@ Units: JSBSim properties are English (ft, lbf, slug); conversion to SI happens w
 from __future__ import annotations
 
 import math
+import re
+import warnings
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import jsbsim
 
-from toolkit.aircraft import Aircraft, find_aircraft
-from toolkit.errors import InputError
-from toolkit.paths import project_root
+from toolkit.aircraft import Aircraft, check_geometry_file, find_aircraft
+from toolkit.errors import InputError, ToolkitWarning
+from toolkit.simulate.modelxml import (
+    RATE_PROPERTIES,
+    frozen_name,
+    frozen_rate_copy,
+    metric_line,
+    scratch_dir,
+)
 
 
 class _QuietLogger(jsbsim.FGLogger):
@@ -72,10 +81,29 @@ def jsbsim_version() -> str:
     return str(jsbsim.__version__)
 
 
-def new_fdm(aircraft: Aircraft | str, rate_hz: float | None = None) -> jsbsim.FGFDMExec:
-    """A fresh FDM with the aircraft loaded and the step set (default: the aircraft's rate)."""
+def model_source(ac: Aircraft) -> Path:
+    """The XML file JSBSim loads for ``ac``: the folder's own ``<model>.xml``, or the stock model's in the jsbsim
+    package. Raises ``InputError`` naming the file looked for."""
+    if ac.stock:
+        xml = Path(jsbsim.get_default_root_dir()) / "aircraft" / ac.model / f"{ac.model}.xml"
+        if not xml.is_file():
+            raise InputError(f"aircraft '{ac.name}': JSBSim could not load model '{ac.model}': no folder "
+                             f"aircraft_models/{ac.name}/ with a simulation.toml and no stock model {xml}")
+        return xml
+    assert ac.folder is not None
+    return ac.folder / f"{ac.model}.xml"
+
+
+def new_fdm(aircraft: Aircraft | str, rate_hz: float | None = None, *, frozen_rates: bool = False
+            ) -> jsbsim.FGFDMExec:
+    """A fresh FDM with the aircraft loaded and the step set (default: the aircraft's rate).
+
+    The model is loaded from its own folder (``model_source``). ``frozen_rates``: load the copy whose α̇, β̇
+    readings are ours (``modelxml.frozen_rate_copy``), all set to 0 (``set_frozen_rates`` changes them).
+    """
     ac = find_aircraft(aircraft) if isinstance(aircraft, str) else aircraft
     _quiet()
+    xml = model_source(ac)
     fdm = jsbsim.FGFDMExec(None)
     fdm.set_debug_level(0)
     rate = float(rate_hz if rate_hz is not None else ac.rate_hz)
@@ -84,19 +112,95 @@ def new_fdm(aircraft: Aircraft | str, rate_hz: float | None = None) -> jsbsim.FG
     # the step must be set before loading: FCS filters and actuators compute their coefficients at load time
     fdm.set_dt(1.0 / rate)
     root = jsbsim.get_default_root_dir()
-    if ac.stock:
-        ok = fdm.load_model(ac.model)
-    else:
-        ok = fdm.load_model_with_paths(
-            ac.model, str(project_root() / "aircraft_models"), f"{root}/engine", f"{root}/systems"
-        )
+    folder = frozen_rate_copy(xml.parent, ac.model) if frozen_rates else xml.parent
+    if frozen_rates:
+        for prop in RATE_PROPERTIES:
+            fdm[frozen_name(prop)] = 0.0
+    # a stock model's <output> section writes a CSV file when loaded: into our scratch folder, not the user's
+    fdm.set_output_path(str(scratch_dir()))
+    # add_model_to_path=False: exactly <folder>/<model>.xml, never a same-named model elsewhere
+    ok = fdm.load_model_with_paths(ac.model, str(folder), f"{root}/engine", f"{root}/systems", False)
     if not ok:
-        raise InputError(f"aircraft '{ac.name}': JSBSim could not load model '{ac.model}'")
+        raise InputError(f"aircraft '{ac.name}': JSBSim could not load model '{ac.model}' from {xml}")
+    fdm.disable_output()  # stock models' <output> sections would write CSV files into the working directory
     fdm.set_dt(1.0 / rate)
     gm = ac.settings["jsbsim"].get("gravity_model")
     if gm is not None:
         fdm["simulation/gravity-model"] = int(gm)
+    check_reference_data(fdm, ac, xml)
     return fdm
+
+
+def set_frozen_rates(fdm: jsbsim.FGFDMExec, alphadot: float = 0.0, betadot: float = 0.0) -> None:
+    """α̇, β̇ [rad/s] seen by the aerodynamics of an FDM loaded with ``frozen_rates=True``."""
+    value = {"alphadot": alphadot, "betadot": betadot}
+    for prop, (var, factor) in RATE_PROPERTIES.items():
+        fdm[frozen_name(prop)] = value[var] * factor
+
+
+# Plausibility of the reference data read from the XML (after loading, in JSBSim's units):
+# aspect ratio b²/S of flying aircraft: 1 (delta wings, Concorde ~1.8) to 40 (sailplanes ~ 30-38)
+ASPECT_RATIO_RANGE = (0.8, 45.0)
+# the reference chord against the mean geometric chord S/b: MAC of a straight taper is 1 to 1.5 S/b, deltas ~1.5;
+# a factor 3 either way is a unit or typing error
+CHORD_RATIO_RANGE = (1.0 / 3.0, 3.0)
+# radius of gyration about each axis over the half span: 0.1 to 1.2 covers sailplanes to long fuselages
+GYRATION_RANGE = (0.05, 2.0)
+_METRICS = (("metrics/Sw-sqft", "wingarea", "reference area"), ("metrics/bw-ft", "wingspan", "wingspan"),
+            ("metrics/cbarw-ft", "chord", "reference chord"), ("inertia/mass-slugs", "emptywt", "mass"),
+            ("inertia/ixx-slugs_ft2", "ixx", "Ixx"), ("inertia/iyy-slugs_ft2", "iyy", "Iyy"),
+            ("inertia/izz-slugs_ft2", "izz", "Izz"))
+
+
+_MISSING = re.compile(r"[Tt]he property (\S+) does not exist")
+MAX_MISSING = 20  # FlightGear-side properties a stock model may read (dr1: pushback; fokker50: engine controls)
+
+
+def define_missing_properties(fdm: jsbsim.FGFDMExec, ac: Aircraft, xml: Path) -> None:
+    """``run_ic()``; properties the model reads but nothing in JSBSim defines (FlightGear's ``/sim/...``,
+    ``/controls/...``) are created at 0 with a ``ToolkitWarning`` naming them; any other failure is an
+    ``InputError`` naming the file."""
+    made: list[str] = []
+    while True:
+        try:
+            fdm.run_ic()
+            break
+        except Exception as exc:  # jsbsim raises its own exception types from C++
+            m = _MISSING.search(str(exc))
+            if m is None or len(made) >= MAX_MISSING or m.group(1) in made:
+                raise InputError(f"{xml}: JSBSim cannot run aircraft '{ac.name}': {exc}"
+                                 + (f" (already set to 0: {', '.join(made)})" if made else "")) from None
+            made.append(m.group(1))
+            fdm[m.group(1)] = 0.0
+    if made:
+        warnings.warn(f"{xml}: the model reads properties nothing in JSBSim defines (FlightGear's); set to 0: "
+                      f"{', '.join(made)}", ToolkitWarning, stacklevel=3)
+
+
+def check_reference_data(fdm: jsbsim.FGFDMExec, ac: Aircraft, xml: Path) -> None:
+    """Reference geometry, mass and inertia of the loaded model: positive and plausible, else ``InputError``
+    naming the file, line and element; ``geometry.toml`` against the XML (``toolkit.aircraft``)."""
+    define_missing_properties(fdm, ac, xml)  # its run_ic(): inertia reads 0 until the first (jsbsim.md section 4)
+    v = {prop: float(fdm[prop]) for prop, _, _ in _METRICS}
+    for prop, tag, label in _METRICS:
+        if not (v[prop] > 0 and math.isfinite(v[prop])):
+            raise InputError(f"{metric_line(xml, tag)}: <{tag}> gives the {label} {v[prop]:g} ({prop}); "
+                             f"it must be positive")
+    S, b, c, m = v["metrics/Sw-sqft"], v["metrics/bw-ft"], v["metrics/cbarw-ft"], v["inertia/mass-slugs"]
+    ar = b * b / S
+    if not ASPECT_RATIO_RANGE[0] <= ar <= ASPECT_RATIO_RANGE[1]:
+        raise InputError(f"{metric_line(xml, 'wingspan')}: <wingspan> {b:g} ft and <wingarea> {S:g} ft^2 give an "
+                         f"aspect ratio {ar:.3g}, outside {ASPECT_RATIO_RANGE} (a unit or typing error?)")
+    if not CHORD_RATIO_RANGE[0] <= c / (S / b) <= CHORD_RATIO_RANGE[1]:
+        raise InputError(f"{metric_line(xml, 'chord')}: <chord> {c:g} ft is {c / (S / b):.3g} x the mean chord "
+                         f"S/b = {S / b:.3g} ft, outside {CHORD_RATIO_RANGE}")
+    i = [v[f"inertia/i{k}-slugs_ft2"] for k in ("xx", "yy", "zz")]
+    for k, val in zip(("ixx", "iyy", "izz"), i, strict=True):
+        ratio = math.sqrt(val / m) / (b / 2)
+        if not GYRATION_RANGE[0] <= ratio <= GYRATION_RANGE[1]:
+            raise InputError(f"{metric_line(xml, k)}: <{k}> {val:g} slug ft^2 gives a radius of gyration "
+                             f"{ratio:.3g} half spans at {m * 32.174:.4g} lb, outside {GYRATION_RANGE}")
+    check_geometry_file(ac, xml, S, b, c)
 
 
 class Props:

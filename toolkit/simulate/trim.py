@@ -112,8 +112,12 @@ def trimmed_fdm(
     *,
     rate_hz: float | None = None,
     parameters: Mapping[str, float] | None = None,
+    frozen_rates: bool = False,
 ) -> tuple[jsbsim.FGFDMExec, Props, Aircraft]:
-    """An FDM trimmed at the condition (internal to toolkit.simulate; the FDM does not leave this package)."""
+    """An FDM trimmed at the condition (internal to toolkit.simulate; the FDM does not leave this package).
+
+    ``frozen_rates``: the model copy whose α̇, β̇ are properties of ours, at 0 (the truth's FDM, ``new_fdm``).
+    """
     ac = find_aircraft(aircraft) if isinstance(aircraft, str) else aircraft
     for label, value in (("speed", speed_mps), ("altitude", altitude_m), ("flight-path angle", gamma_rad)):
         if not math.isfinite(value):
@@ -130,7 +134,7 @@ def trimmed_fdm(
                                                                 else [float(mix)])
     first_error = ""
     for attempt, mixture in enumerate(mixtures):
-        fdm = new_fdm(ac, rate_hz)
+        fdm = new_fdm(ac, rate_hz, frozen_rates=frozen_rates)
         props = Props(fdm)
         try:
             apply_parameters(fdm, params)
@@ -146,6 +150,7 @@ def trimmed_fdm(
         if mixture is not None:
             fdm["fcs/mixture-cmd-norm"] = mixture  # after set-running, which forces 1
         fdm.run_ic()
+        start_engines(fdm, props, mixture)
         with captured_log() as log:
             solver = jsbsim.FGTrim(fdm, jsbsim.TrimMode.FULL)
             failed = not solver.do_trim()
@@ -162,6 +167,28 @@ def trimmed_fdm(
     if bad:
         raise TrimError(f"trim for {cond} left residual accelerations on {', '.join(bad)}")
     return fdm, props, ac
+
+
+def _engines(props: Props) -> list[str]:
+    out = []
+    while props.has(f"propulsion/engine[{len(out)}]/set-running"):
+        out.append(f"propulsion/engine[{len(out)}]")
+    return out
+
+
+def start_engines(fdm: jsbsim.FGFDMExec, props: Props, mixture: float | None) -> None:
+    """Engines that ``run_ic()`` left stopped are started again (c182, c310: the IC pass stops a piston engine
+    whose constant-speed propeller has not spun up), magnetos on, the mixture set again; a second ``run_ic()``
+    brings them to steady state."""
+    stopped = [e for e in _engines(props) if props.get(f"{e}/set-running") < 0.5]
+    if not stopped:
+        return
+    fdm["propulsion/set-running"] = -1
+    if props.has("propulsion/magneto_cmd"):
+        props.set("propulsion/magneto_cmd", 3.0)
+    if mixture is not None:
+        fdm["fcs/mixture-cmd-norm"] = mixture
+    fdm.run_ic()
 
 
 def trim_commands(props: Props, ac: Aircraft) -> dict[str, float]:

@@ -3,7 +3,11 @@
 Method (jsbsim.md section 6): trim; for each ± perturbation of one variable write the ``ic/*`` state (or the
 surface command) and call ``run_ic()`` — the models are evaluated at the perturbed state with time frozen;
 read the aerodynamic forces ``forces/fb?-aero-lbs`` (body axes) and moments ``moments/?-aero-lbsft`` (about the
-actual c.g.); remove the α̇ terms (after ``run_ic`` ``aero/alphadot-rad_sec`` is not zero); difference.
+actual c.g.); difference. The α̇ and β̇ terms: after ``run_ic`` JSBSim's ``aero/alphadot-rad_sec`` is not zero (it
+comes from the previous pass's u̇, ẇ), so the truth flies a copy of the model whose every reading of JSBSim's α̇
+and β̇ reads a property of ours instead (``modelxml.frozen_rate_copy``), held at 0 for all other differences and
+moved ± on its own for CLadot, Cmadot, CYbetadot ... — any function, table or nesting, on every axis, the
+transfer to the c.g. done by JSBSim itself. ``Truth.rate_terms`` names the functions found.
 
 Definitions (stated in ``Truth.axes``):
 - CL, CD: stability axes (CL = (X sin α − Z cos α)/(q̄S), CD = −(X cos α + Z sin α)/(q̄S), α of the evaluation);
@@ -25,6 +29,8 @@ from typing import Any
 import numpy as np
 
 from toolkit.errors import InputError
+from toolkit.simulate.fdm import model_source, set_frozen_rates
+from toolkit.simulate.modelxml import rate_terms
 from toolkit.simulate.trim import TrimPoint, surface_map_cached, trimmed_fdm
 from toolkit.units import FT, G0, LBF, SLUG, SLUG_FT2
 
@@ -52,6 +58,8 @@ class Truth:
     step: float
     notes: list[str] = field(default_factory=list)
     gravity_mps2: float = G0  # the trim's apparent gravity (TrimPoint.gravity_mps2), for the linear model's g terms
+    # the model's functions reading α̇ / β̇, per XML axis: {"alphadot": {"LIFT": [names]}, "betadot": {...}}
+    rate_terms: dict[str, dict[str, list[str]]] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -59,7 +67,7 @@ class Truth:
             "nondimensional": self.nondimensional, "dimensional": self.dimensional, "mass_kg": self.mass_kg,
             "inertia_kgm2": self.inertia_kgm2, "geometry": self.geometry, "trim_state": self.trim_state,
             "trim_controls": self.trim_controls, "step": self.step, "notes": self.notes,
-            "gravity_mps2": self.gravity_mps2,
+            "gravity_mps2": self.gravity_mps2, "rate_terms": self.rate_terms,
         }
 
 
@@ -79,7 +87,8 @@ class _Evaluator:
 
     def __init__(self, trim: TrimPoint) -> None:
         self.fdm, self.props, self.ac = trimmed_fdm(trim.aircraft, trim.speed_mps, trim.altitude_m, trim.gamma_rad,
-                                                    rate_hz=trim.rate_hz, parameters=trim.parameters)
+                                                    rate_hz=trim.rate_hz, parameters=trim.parameters,
+                                                    frozen_rates=True)
         self.trim = trim
         if trim.parameters.get(SERVO_PROPERTY):
             # the servo lag would hold the surfaces at their trim positions through run_ic(); the truth is the
@@ -87,22 +96,25 @@ class _Evaluator:
             self.props.set(SERVO_PROPERTY, 0.0)
         self.surfaces = surface_map_cached(self.fdm, self.ac)
         g = self.props.get
+        # the state of the trim point itself (the frozen-rate copy trims within FGTrim's tolerance of it, not on it)
+        st = trim.state
         self.base_ic = {
-            "ic/h-sl-ft": g("position/h-sl-ft"), "ic/vt-fps": g("velocities/vt-fps"),
-            "ic/gamma-rad": g("flight-path/gamma-rad"), "ic/psi-true-rad": g("attitude/psi-rad"),
-            "ic/phi-rad": g("attitude/phi-rad"), "ic/alpha-rad": g("aero/alpha-rad"), "ic/beta-rad": g("aero/beta-rad"),
+            "ic/h-sl-ft": st["h"] / FT, "ic/vt-fps": st["V"] / FT,
+            "ic/gamma-rad": g("flight-path/gamma-rad"), "ic/psi-true-rad": st["psi"],
+            "ic/phi-rad": st["phi"], "ic/alpha-rad": st["alpha"], "ic/beta-rad": st["beta"],
             "ic/p-rad_sec": 0.0, "ic/q-rad_sec": 0.0, "ic/r-rad_sec": 0.0,
         }
         self.base_cmd = dict(trim.commands)
         for s in self.surfaces.values():
             if s.kind == "rad":
                 self.base_cmd[s.command] = 0.0
-        spec = self.ac.settings.get("truth", {})
-        self.adot_params: dict[str, str] = dict(spec.get("alphadot_params", {}))
-        self.adot_coeffs: dict[str, str] = dict(spec.get("alphadot_coefficients", {}))
+        self.rate_terms = rate_terms(model_source(self.ac).parent)
         self.base = self.evaluate({})
 
-    def evaluate(self, ic: dict[str, float], surface: tuple[str, float] | None = None) -> dict[str, Any]:
+    def evaluate(self, ic: dict[str, float], surface: tuple[str, float] | None = None,
+                 rates: tuple[float, float] = (0.0, 0.0)) -> dict[str, Any]:
+        """The aerodynamic model at the trim with ``ic`` overrides, one surface moved, and α̇, β̇ = ``rates``
+        [rad/s] (the frozen-rate copy of the model: JSBSim's own α̇ after ``run_ic`` is not seen)."""
         p = self.props
         for k, v in {**self.base_ic, **ic}.items():
             self.fdm[k] = v
@@ -116,12 +128,10 @@ class _Evaluator:
             else:
                 others = sum(self.base_cmd.get(x, 0.0) for x in s.sum_with)
                 p.set(s.command, s.command_for(pos, others))
+        set_frozen_rates(self.fdm, *rates)
         self.fdm.run_ic()
-        f = np.array([p.get(n) for n in _FORCES])
-        adot = p.get("aero/alphadot-rad_sec")
-        f_adot = self._alphadot_part(adot)
         out = {
-            "F": f - f_adot, "F_adot": f_adot, "alphadot": adot,
+            "F": np.array([p.get(n) for n in _FORCES]), "alphadot": rates[0], "betadot": rates[1],
             "alpha": p.get("aero/alpha-rad"), "beta": p.get("aero/beta-rad"), "V": p.get("velocities/vt-fps"),
             "qbar": p.get("aero/qbar-psf"), "p": p.get("velocities/p-aero-rad_sec"),
             "q": p.get("velocities/q-aero-rad_sec"), "r": p.get("velocities/r-aero-rad_sec"),
@@ -129,34 +139,6 @@ class _Evaluator:
         }
         for ch, s in self.surfaces.items():
             out[ch] = p.get(s.position)
-        return out
-
-    def _alphadot_part(self, adot: float) -> np.ndarray:
-        """Body-axis forces and c.g. moments contributed by the α̇ terms at the evaluated state."""
-        p = self.props
-        out = np.zeros(6)
-        if not self.adot_params and not self.adot_coeffs:
-            return out
-        alpha = p.get("aero/alpha-rad")
-        qs = p.get("aero/qbar-area")
-        chat = p.get("aero/ci2vel") * adot
-        cbar = p.get("metrics/cbarw-ft")
-        lift = 0.0
-        pitch = 0.0
-        if self.adot_params:
-            lift = qs * p.get(self.adot_params["lift"]) * chat if "lift" in self.adot_params else 0.0
-            pitch = qs * cbar * p.get(self.adot_params["pitch"]) * chat if "pitch" in self.adot_params else 0.0
-        if self.adot_coeffs:
-            lift += p.get(self.adot_coeffs["LIFT"]) if "LIFT" in self.adot_coeffs else 0.0
-            pitch += p.get(self.adot_coeffs["PITCH"]) if "PITCH" in self.adot_coeffs else 0.0
-        # lift along −z of the wind axes; that axis is (−sin α, 0, cos α) in body axes whatever β
-        fb = np.array([lift * math.sin(alpha), 0.0, -lift * math.cos(alpha)])
-        # moment of the force at the aerodynamic reference point about the c.g. (structural frame: x aft, z up)
-        r = np.array([-(p.get("metrics/aero-rp-x-in") - p.get("inertia/cg-x-in")),
-                      p.get("metrics/aero-rp-y-in") - p.get("inertia/cg-y-in"),
-                      -(p.get("metrics/aero-rp-z-in") - p.get("inertia/cg-z-in"))]) / 12.0
-        m = np.cross(r, fb) + np.array([0.0, pitch, 0.0])
-        out[:3], out[3:] = fb, m
         return out
 
 
@@ -215,17 +197,18 @@ def truth(trim: TrimPoint, *, step: float | None = None) -> Truth:
     vminus = ev.evaluate({"ic/vt-fps": bic["ic/vt-fps"] * (1 - h)})
     dim_raw["V"] = (vplus["F"] - vminus["F"]) / (vplus["V"] - vminus["V"])
 
-    # α̇ terms, from an evaluation where α̇ is not zero
-    probe = max(evals["alpha"], key=lambda e: abs(e["alphadot"]))
-    G = probe["F_adot"] / probe["alphadot"] if abs(probe["alphadot"]) > 1e-9 else np.zeros(6)
-    qs = probe["qbar"] * S
-    chat = c / (2 * probe["V"])
-    nd["CLadot"] = (G[0] * math.sin(probe["alpha"]) - G[2] * math.cos(probe["alpha"])) / (qs * chat)
-    nd["Cmadot"] = G[4] / (qs * c * chat)
+    # α̇ and β̇ terms: the frozen-rate properties moved about 0 at the trim state (non-dimensional step h)
+    for key, var, dv, scale in (("adot", "alphadot", h * 2 * V / c, c / (2 * V)),
+                                ("betadot", "betadot", h * 2 * V / b, b / (2 * V))):
+        plus = ev.evaluate({}, rates=(dv, 0.0) if var == "alphadot" else (0.0, dv))
+        minus = ev.evaluate({}, rates=(-dv, 0.0) if var == "alphadot" else (0.0, -dv))
+        central(key, plus, minus, var, scale)
+    G = dim_raw["alphadot"]
     a0 = base["alpha"]
 
     # keep the conventional names only
     keep = {"CLalpha", "CDalpha", "Cmalpha", "CLq", "Cmq", "CLadot", "Cmadot", "CLde", "CDde", "Cmde",
+            "CDadot", "CYbetadot", "Clbetadot", "Cnbetadot",
             "CYbeta", "Clbeta", "Cnbeta", "CYp", "Clp", "Cnp", "CYr", "Clr", "Cnr",
             "CYda", "Clda", "Cnda", "CYdr", "Cldr", "Cndr"}
     out_nd = {k: float(v) for k, v in nd.items() if k in keep}
@@ -238,7 +221,10 @@ def truth(trim: TrimPoint, *, step: float | None = None) -> Truth:
 
     dim = _dimensional(dim_raw, G, base, m, Ixx, Iyy, Izz, Ixz_js)
     notes = [
-        "alpha-dot terms removed from the finite differences and reported separately (CLadot, Cmadot, Zwdot, Mwdot)",
+        "alpha-dot and beta-dot terms held at zero in the finite differences (the model's readings of JSBSim's "
+        "alphadot/betadot replaced by properties of the truth) and differenced on their own: CLadot, CDadot, "
+        "Cmadot, CYbetadot, Clbetadot, Cnbetadot, Zwdot, Mwdot; found in "
+        + (_describe_terms(ev.rate_terms) or "no function of the model"),
         "lateral moment derivatives include the inertia coupling with Ixz (primed derivatives)",
         f"central differences with step {h} (rad, non-dimensional rate, relative speed)",
     ]
@@ -249,8 +235,13 @@ def truth(trim: TrimPoint, *, step: float | None = None) -> Truth:
                       "Ixz": -Ixz_js * SLUG_FT2},
         geometry={"S_m2": S * FT**2, "b_m": b * FT, "cbar_m": c * FT},
         trim_state=dict(trim.state), trim_controls=dict(trim.controls), step=h, notes=notes,
-        gravity_mps2=trim.gravity_mps2,
+        gravity_mps2=trim.gravity_mps2, rate_terms=ev.rate_terms,
     )
+
+
+def _describe_terms(terms: dict[str, dict[str, list[str]]]) -> str:
+    return "; ".join(f"{var} {axis}: {', '.join(names)}" for var, by_axis in terms.items()
+                     for axis, names in by_axis.items())
 
 
 def _dimensional(raw: dict[str, np.ndarray], G: np.ndarray, base: dict[str, Any], m: float, Ixx: float,
