@@ -19,7 +19,15 @@ import jsbsim
 
 from toolkit.aircraft import Aircraft, find_aircraft
 from toolkit.errors import InputError, TrimError
-from toolkit.simulate.fdm import Props, apply_parameters, captured_log, jsbsim_version, new_fdm, surface_map
+from toolkit.simulate.fdm import (
+    Props,
+    apply_parameters,
+    captured_log,
+    jsbsim_version,
+    model_source,
+    new_fdm,
+    surface_map,
+)
 from toolkit.units import DEG, FT, G0, KT, LBF, PSF, SLUG, SLUG_FT2
 
 # FGTrim tolerances: 1e-3 ft/s^2 on translational, 1e-4 rad/s^2 on angular accelerations (FGTrim.cpp).
@@ -292,12 +300,14 @@ def _versions() -> dict[str, str]:
             "python": platform.python_version()}
 
 
-_SURFACE_CACHE: dict[tuple[str, float], dict[str, Any]] = {}
+_SURFACE_CACHE: dict[tuple[str, str, int, float], dict[str, Any]] = {}
 
 
 def surface_map_cached(fdm: jsbsim.FGFDMExec, ac: Aircraft) -> dict[str, Any]:
-    """Surface map per aircraft (the probe runs run_ic(); do it on a separate FDM so the trim is untouched)."""
-    key = (ac.name, fdm.get_delta_t())
+    """Surface map per aircraft (the probe runs run_ic(); do it on a separate FDM so the trim is untouched).
+    Keyed by the model file and its modification time: an edited XML is probed again."""
+    xml = model_source(ac)
+    key = (ac.name, str(xml), xml.stat().st_mtime_ns, fdm.get_delta_t())
     if key not in _SURFACE_CACHE:
         probe = new_fdm(ac, 1.0 / fdm.get_delta_t())
         probe["propulsion/set-running"] = -1
