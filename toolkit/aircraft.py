@@ -22,7 +22,9 @@ from toolkit.paths import aircraft_dir
 # Command map of the stock JSBSim light aircraft (c172p, c182, pa28, J3Cub): normalised commands summed with
 # the trim commands, then a zero-centred aerosurface_scale to radians (jsbsim.md section 2).
 DEFAULT_STOCK_SETTINGS: dict[str, Any] = {
-    "jsbsim": {"stock": True, "rate_hz": 120.0, "mixture": 0.87, "gravity_model": 0},
+    # mixtures tried in order (trim adjusts the throttle only): 0.87 trims the c172p at 3000 ft, the pa28's governed
+    # propeller needs 1.0, leaner mixtures trim at altitude (jsbsim.md section 1)
+    "jsbsim": {"stock": True, "rate_hz": 120.0, "mixture": [0.87, 1.0, 0.7, 0.5], "gravity_model": 0},
     "surfaces": {
         "elevator": {"channel": "de", "position": "fcs/elevator-pos-rad", "command": "fcs/elevator-cmd-norm",
                      "kind": "norm", "sum_with": ["fcs/pitch-trim-cmd-norm"]},

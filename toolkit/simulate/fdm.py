@@ -257,8 +257,37 @@ class Surface:
         return n - others
 
 
+# run_ic() passes until the surfaces settle: a rate-limited actuator moves rate·dt per FCS frame (c172x aileron:
+# 0.026 rad per pass, ~25 passes from stop to stop; f16: ~20); 400 covers a 16x slower one
+PROBE_PASSES = 400
+PROBE_SETTLED_RAD = 1e-9
+PROBE_DRIFT_RAD = 1e-3  # per pass: slower than this after PROBE_PASSES is an integrator, not an unsettled actuator
+
+
+def _settle(fdm: jsbsim.FGFDMExec, props: Props, positions: list[str]) -> None:
+    """``run_ic()`` until the surface positions stop moving: the command map through the FCS, whatever its actuators
+    (rate limits, lags) do in between. Raises ``InputError`` naming the surfaces that never settle."""
+    last = [math.nan] * len(positions)
+    moving, drift = positions, math.inf
+    for _ in range(PROBE_PASSES):
+        fdm.run_ic()
+        now = [props.get(p) for p in positions]
+        moving = [p for p, a, b in zip(positions, now, last, strict=True) if not abs(a - b) <= PROBE_SETTLED_RAD]
+        if not moving:
+            return
+        drift = max(abs(a - b) for a, b in zip(now, last, strict=True))
+        last = now
+    if drift <= PROBE_DRIFT_RAD:
+        # an integrator in the loop (f16 pitch: 2e-4 rad per pass after 400): the map is what the FCS gives after
+        # PROBE_PASSES frames; the truth and the records use measured positions, so only the inverse map is rough
+        return
+    raise InputError(f"surface positions {', '.join(moving)} do not settle after {PROBE_PASSES} run_ic() passes "
+                     f"of the flight-control system")
+
+
 def surface_map(fdm: jsbsim.FGFDMExec, aircraft: Aircraft) -> dict[str, Surface]:
-    """Surfaces of the aircraft keyed by channel (de, da, dr); normalised maps are probed at ±1 via run_ic()."""
+    """Surfaces of the aircraft keyed by channel (de, da, dr); normalised maps are probed at ±1 through the FCS
+    (``run_ic()`` until the positions settle, so rate-limited actuators reach their stops)."""
     props = Props(fdm)
     out: dict[str, Surface] = {}
     specs = aircraft.settings.get("surfaces", {})
@@ -271,14 +300,14 @@ def surface_map(fdm: jsbsim.FGFDMExec, aircraft: Aircraft) -> dict[str, Surface]
         for sign in (1.0, -1.0):
             for s in norm.values():
                 props.set(s["command"], sign)
-            fdm.run_ic()
+            _settle(fdm, props, [s["position"] for s in norm.values()])
             for k, s in norm.items():
                 lo, hi = probe.get(k, (0.0, 0.0))
                 v = props.get(s["position"])
                 probe[k] = (lo, v) if sign > 0 else (v, hi)
         for p, v in saved.items():
             props.set(p, v)
-        fdm.run_ic()
+        _settle(fdm, props, [s["position"] for s in norm.values()])
     for key, s in specs.items():
         kind = s.get("kind", "rad")
         if kind == "norm":

@@ -167,7 +167,7 @@ def trimmed_fdm(
         if not failed:
             break
         if attempt == 0:
-            first_error = _failing_axes("".join(log))
+            first_error = _failing_axes("".join(log)) + _engine_state(props)
     else:
         tried = f" (mixtures tried: {', '.join(f'{m:g}' for m in mixtures)})" if len(mixtures) > 1 else ""
         raise TrimError(f"trim failed for {cond}: {first_error}{tried}")
@@ -182,6 +182,21 @@ def _engines(props: Props) -> list[str]:
     while props.has(f"propulsion/engine[{len(out)}]/set-running"):
         out.append(f"propulsion/engine[{len(out)}]")
     return out
+
+
+def _engine_state(props: Props) -> str:
+    """What the engines did at the failed trim, so a thrust axis failure names its cause."""
+    engines = _engines(props)
+    if not engines:
+        return ". The model has no engine (no <propulsion>): the udot axis has no control"
+    parts = []
+    for e in engines:
+        running = props.get(f"{e}/set-running") >= 0.5
+        rpm = props.get(f"{e}/engine-rpm") if props.has(f"{e}/engine-rpm") else math.nan
+        thrust = props.get(f"{e}/thrust-lbs") if props.has(f"{e}/thrust-lbs") else math.nan
+        parts.append(f"{e.split('/')[-1]} {'running' if running else 'NOT RUNNING'}, {rpm:.0f} rpm, "
+                     f"thrust {thrust * LBF:.0f} N")
+    return ". Engines at the failed trim: " + "; ".join(parts)
 
 
 def start_engines(fdm: jsbsim.FGFDMExec, props: Props, mixture: float | None) -> None:
