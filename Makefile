@@ -30,6 +30,8 @@ bench: $(STAMP)
 	$(PY) -m benchmarks
 
 study: $(STAMP)
+	@test -f maneuvers/$(AIRCRAFT).toml || { echo "maneuvers/$(AIRCRAFT).toml does not exist; write it with:" \
+	  "$(PY) -m toolkit new-study --aircraft $(AIRCRAFT) [--speed-kts V] [--altitude-ft H]"; exit 2; }
 	$(PY) -m toolkit study maneuvers/$(AIRCRAFT).toml
 
 compare-inputs: $(STAMP)

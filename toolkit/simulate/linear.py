@@ -68,13 +68,34 @@ def truth_modes(t: Truth) -> dict[str, Mode]:
     return _name_modes(np.linalg.eigvals(lon), np.linalg.eigvals(lat))
 
 
+def _overdamped(eig: np.ndarray) -> Mode | None:
+    """The short period of a pair of real roots λ1, λ2 < 0 (ζ > 1): ω_n = √(λ1λ2), ζ = −(λ1+λ2)/(2ω_n) — the
+    second-order factor (s − λ1)(s − λ2) = s² + 2ζω_n s + ω_n²."""
+    real = sorted((float(e.real) for e in eig if abs(e.imag) <= 1e-6 and e.real < 0), key=abs, reverse=True)
+    if len(real) < 2:
+        return None
+    wn = math.sqrt(real[0] * real[1])
+    return Mode("short_period", wn, -(real[0] + real[1]) / (2 * wn), complex(real[0]))
+
+
 def _name_modes(lon_eig: np.ndarray, lat_eig: np.ndarray) -> dict[str, Mode]:
     out: dict[str, Mode] = {}
     lo = _oscillatory(lon_eig)
-    if lo:
-        out["short_period"] = Mode("short_period", *lo[0])
     if len(lo) > 1:
+        out["short_period"] = Mode("short_period", *lo[0])
         out["phugoid"] = Mode("phugoid", *lo[-1])
+    elif lo:
+        # one oscillatory pair: the phugoid when two real roots are faster than it (an overdamped short period,
+        # J3Cub at 60 kt, 2000 ft: roots -6.7 and -9.1 beside a 0.36 rad/s pair), else the short period
+        sp = _overdamped(lon_eig)
+        if sp is not None and sp.omega_n > lo[0][0]:
+            out["short_period"], out["phugoid"] = sp, Mode("phugoid", *lo[0])
+        else:
+            out["short_period"] = Mode("short_period", *lo[0])
+    else:
+        sp = _overdamped(lon_eig)
+        if sp is not None:
+            out["short_period"] = sp
     la = _oscillatory(lat_eig)
     if la:
         out["dutch_roll"] = Mode("dutch_roll", *la[0])

@@ -1,0 +1,42 @@
+"""``new-study``: write a study spec for any aircraft that trims (cruise, maneuvers, models, briefing limits)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from toolkit.errors import InputError
+from toolkit.units import FT, KT
+
+VERB = "new-study"
+HELP = "write a study spec (maneuvers/NAME.toml) for an aircraft from its trim, truth and modes"
+DESCRIPTION = (
+    "Trims the aircraft over a speed ladder to find its level-flight envelope, takes the cruise in the middle of "
+    "it (or --speed-kts), times an elevator 3-2-1-1 and aileron / rudder doublets from the truth's modes, sizes "
+    "each amplitude by flying it in calm air against the linear lift range and the briefing limits, and writes "
+    "the spec with a comment on every number. The spec is validated before it is written."
+)
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--aircraft", required=True, help="our model under aircraft_models/, a folder, or a stock name")
+    p.add_argument("--speed-kts", type=float, default=None, help="cruise true airspeed [kt] (default: envelope)")
+    p.add_argument("--altitude-ft", type=float, default=None, help="altitude ASL [ft] (default 3000)")
+    p.add_argument("--out", type=Path, default=None,
+                   help="spec file to write (default maneuvers/NAME.toml; an existing file is never overwritten)")
+
+
+def run(args: argparse.Namespace) -> dict:
+    from toolkit.paths import project_root
+    from toolkit.simulate.study_template import new_study_text
+
+    out = args.out if args.out is not None else project_root() / "maneuvers" / f"{Path(args.aircraft).name}.toml"
+    if out.exists():
+        raise InputError(f"{out} exists; new-study never overwrites a spec (give --out FILE)")
+    text = new_study_text(args.aircraft, None if args.speed_kts is None else args.speed_kts * KT,
+                          None if args.altitude_ft is None else args.altitude_ft * FT)
+    from toolkit.atomic import write_text
+
+    write_text(out, text)
+    print(f"wrote {out}")
+    return {"aircraft": args.aircraft, "spec": str(out), "text": text}

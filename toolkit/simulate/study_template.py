@@ -1,0 +1,352 @@
+"""A study spec for any aircraft that trims (``new-study``): cruise, maneuvers, models, briefing limits.
+
+Every number is derived from the simulator and says where it came from (a comment beside it in the spec):
+
+- **cruise**: given, or the middle of the level-flight envelope found by trimming a speed ladder at the altitude
+  (speeds that trim with the throttle inside (0, 1) and α in the model's linear lift range);
+- **timing**: the truth's linear model at the cruise (``truth_modes``; roll subsidence from its lateral matrix):
+  Δt = k/ω_n with Jategaonkar's rules (*Flight Vehicle System Identification*, 2nd ed., 2015, Sect. 2.5.2:
+  doublet ω_n·Δt ≈ 2.3, Eq. 2.9; 3-2-1-1 ≈ 1.6, Eq. 2.11; ``toolkit.inputs.OMEGA_DT``);
+- **amplitudes**: each maneuver is flown once in calm air from the trim and scaled until the excursions stay in
+  the linear range (Δα within ``LINEAR_FRACTION`` of the α range where CL(α) stays within ``LINEAR_CL_REL`` of its
+  tangent) and inside the briefing limits (bank, pitch, load factor, airspeed);
+- **briefing limits**: from the envelope (airspeed), the surface travel (probed through the FCS) and the fixed
+  margins below.
+
+No study-layer code runs here; the written text is validated by the study spec loader before it is returned.
+"""
+
+from __future__ import annotations
+
+import math
+import zlib
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from toolkit.errors import InputError, ToolkitError, TrimError
+from toolkit.inputs import OMEGA_DT, Constraints, design_input
+from toolkit.simulate.linear import truth_matrices, truth_modes
+from toolkit.simulate.run import simulate
+from toolkit.simulate.trim import TrimPoint, surface_map_cached, trim, trimmed_fdm
+from toolkit.simulate.truth import Truth, _Evaluator, truth
+from toolkit.timehistory import TimeHistory
+from toolkit.units import DEG, FT, G0, KT
+
+DEFAULT_ALTITUDE_FT = 3000.0  # when not given: a test altitude for a light aircraft (the c172p spec's)
+SPEC_LIMITS = (5.0, 150.0)  # the study spec's airspeed range [m/s] (toolkit/spec.py SCHEMA)
+SPEC_CEILING_M = 6000.0  # the study spec's altitude limit
+LADDER_POINTS = 24  # speeds tried between SPEC_LIMITS (geometric): envelope resolution about 16 %
+ALPHA_TRIM_MAX_DEG = 12.0  # a trim above this α is not cruise (near the stall of most wings)
+LINEAR_CL_REL = 0.05  # CL(α) within 5 % of its tangent: the lift is "linear" (the models are linear in α)
+LINEAR_STEPS_DEG = (0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0)
+LINEAR_FRACTION = 0.7  # use 70 % of that α range: the 3-2-1-1's peak overshoots the calm-air probe's
+BANK_FRACTION = 0.5  # lateral maneuvers stay within half the briefing bank limit
+PITCH_FRACTION = 0.5
+LOAD_MARGIN = 0.5  # load factor excursion at most half the way from 1 g to the briefing limits
+SPEED_FRACTION = 0.05  # airspeed change during a maneuver at most 5 % of the cruise speed (linear model in V)
+MIN_AMPLITUDE_DEG = 0.3
+NOMINAL = {"elevator": 2.0, "aileron": 5.0, "rudder": 5.0}  # start amplitudes [deg] (the c172p spec's 2 / 4 / 5)
+TRAVEL_FRACTION = 0.3  # never more than 30 % of the surface travel
+# briefing margins (a rehearsal card, not an operating limitation: the flight manual's values win)
+BANK_MAX_DEG = 45.0
+PITCH_MAX_DEG = 20.0
+LOAD_FACTOR = (0.0, 2.5)  # inside the normal category's -1.52..3.8 (14 CFR 23.337) with margin
+STALL_MARGIN = 1.2  # lowest card airspeed: 1.2 x the slowest level trim (about 1.3 Vs, the trim sits above Vs)
+
+
+@dataclass
+class Envelope:
+    altitude_m: float
+    trimmed: list[float] = field(default_factory=list)  # speeds [m/s] that trim in cruise
+    failures: dict[float, str] = field(default_factory=dict)
+
+    @property
+    def v_min(self) -> float:
+        return min(self.trimmed)
+
+    @property
+    def v_max(self) -> float:
+        return max(self.trimmed)
+
+
+def level_envelope(aircraft: str, altitude_m: float) -> Envelope:
+    """Speeds of a geometric ladder over ``SPEC_LIMITS`` that trim level with 0 < throttle < 1 and α below
+    ``ALPHA_TRIM_MAX_DEG``."""
+    env = Envelope(altitude_m)
+    for v in np.geomspace(*SPEC_LIMITS, LADDER_POINTS):
+        try:
+            tp = trim(aircraft, float(v), altitude_m)
+        except TrimError as exc:
+            env.failures[float(v)] = str(exc)
+            continue
+        if 0.0 < tp.controls["throttle"] < 1.0 and abs(tp.state["alpha"]) < ALPHA_TRIM_MAX_DEG * DEG:
+            env.trimmed.append(float(v))
+    if not env.trimmed:
+        first = next(iter(env.failures.values()), "no speed trimmed inside the limits")
+        raise TrimError(f"aircraft '{aircraft}' trims at no speed between {SPEC_LIMITS[0]:g} and {SPEC_LIMITS[1]:g} "
+                        f"m/s at {altitude_m:.0f} m; e.g. {first}")
+    return env
+
+
+def linear_alpha_range(tp: TrimPoint) -> float:
+    """Largest Δα [rad] (of ``LINEAR_STEPS_DEG``) over which the model's CL stays within ``LINEAR_CL_REL`` of the
+    tangent at the trim, both ways."""
+    ev = _Evaluator(tp)
+    a0 = tp.state["alpha"]
+    qs = ev.base["qbar"] * ev.props.get("metrics/Sw-sqft")
+
+    def cl(a: float) -> float:
+        e = ev.evaluate({"ic/alpha-rad": a})
+        X, _, Z = e["F"][:3]
+        return float((X * math.sin(e["alpha"]) - Z * math.cos(e["alpha"])) / qs)
+
+    h = 1e-3
+    slope = (cl(a0 + h) - cl(a0 - h)) / (2 * h)
+    c0 = cl(a0)
+    good = 0.0
+    for d in LINEAR_STEPS_DEG:
+        da = d * DEG
+        ok = all(abs(cl(a0 + s * da) - (c0 + s * slope * da)) <= LINEAR_CL_REL * abs(slope * da) for s in (1, -1))
+        if not ok:
+            break
+        good = da
+    return good if good > 0 else LINEAR_STEPS_DEG[0] * DEG
+
+
+@dataclass
+class Maneuver:
+    name: str
+    surface: str
+    design: str
+    target: str
+    omega: float
+    step_s: float
+    amplitude_deg: float
+    use: str
+    repeats: int
+    free_response_s: float
+    peaks: dict[str, float] = field(default_factory=dict)
+    why: str = ""
+
+
+def _roll_mode(t: Truth) -> float:
+    """|λ| of the roll subsidence: the fastest real eigenvalue of the truth's lateral matrix."""
+    _, lat = truth_matrices(t)
+    eig = np.linalg.eigvals(lat)
+    real = [abs(e.real) for e in eig if abs(e.imag) < 1e-9 and abs(e.real) > 1e-6]
+    if not real:
+        raise ToolkitError(f"aircraft '{t.aircraft}': no roll subsidence in the truth's lateral model")
+    return max(real)
+
+
+def _fly(tp: TrimPoint, m: Maneuver, rate_hz: float) -> dict[str, float]:
+    """Peaks of one repeat flown in calm air: Δα, Δθ, |φ| [rad], |Δnz| [g], |ΔV|/V."""
+    ch = {"elevator": "de", "aileron": "da", "rudder": "dr"}[m.surface]
+    d = design_input(m.design, amplitude=m.amplitude_deg * DEG, dt=1.0 / rate_hz, surfaces=(ch,), step_s=m.step_s,
+                     constraints=Constraints(quiet_before_s=1.0, quiet_after_s=m.free_response_s), name=m.name)
+    sig = d.signals[ch]
+    t = d.dt * np.arange(sig.size)
+    chans = {c: (sig if c == ch else np.zeros_like(sig)) for c in ("de", "da", "dr")}
+    rec = simulate(tp, TimeHistory(t, chans, {c: "rad" for c in chans}, {}), float(t[-1]))
+    s = tp.state
+    return {"alpha": float(np.max(np.abs(rec["alpha"] - s["alpha"]))),
+            "theta": float(np.max(np.abs(rec["theta"] - s["theta"]))),
+            "phi": float(np.max(np.abs(rec["phi"]))),
+            "nz": float(np.max(np.abs(-rec["az"] / G0 - tp.gravity_mps2 / G0))),
+            "V": float(np.max(np.abs(rec["V"] - s["V"])) / s["V"])}
+
+
+def _size(tp: TrimPoint, m: Maneuver, travel_deg: float, dalpha_lin: float, rate_hz: float) -> None:
+    """Scale the amplitude down until the flown excursions meet every limit (at most 6 passes)."""
+    limits = {"alpha": LINEAR_FRACTION * dalpha_lin, "theta": PITCH_FRACTION * PITCH_MAX_DEG * DEG,
+              "phi": BANK_FRACTION * BANK_MAX_DEG * DEG, "nz": LOAD_MARGIN * (LOAD_FACTOR[1] - 1.0),
+              "V": SPEED_FRACTION}
+    m.amplitude_deg = min(NOMINAL[m.surface], TRAVEL_FRACTION * travel_deg)
+    reason = f"start {m.amplitude_deg:.1f} deg (min of {NOMINAL[m.surface]:g} deg and 30 % of the travel)"
+    for _ in range(6):
+        m.peaks = _fly(tp, m, rate_hz)
+        worst = max(m.peaks[k] / limits[k] for k in limits)
+        if worst <= 1.0:
+            break
+        key = max(limits, key=lambda k: m.peaks[k] / limits[k])
+        m.amplitude_deg = max(MIN_AMPLITUDE_DEG, round(0.9 * m.amplitude_deg / worst, 1))
+        reason = f"scaled to {m.amplitude_deg:.1f} deg by the {key} limit"
+        if m.amplitude_deg == MIN_AMPLITUDE_DEG:
+            break
+    m.why = (f"{reason}; flown in calm air: dalpha {m.peaks['alpha'] / DEG:.2f} deg (linear range "
+             f"{limits['alpha'] / DEG:.2f}), phi {m.peaks['phi'] / DEG:.1f} deg, dnz {m.peaks['nz']:.2f} g, "
+             f"dV {100 * m.peaks['V']:.1f} %")
+
+
+def new_study_text(aircraft: str, speed_mps: float | None = None, altitude_m: float | None = None) -> str:
+    """The TOML text of a study spec for ``aircraft`` (see the module docstring); validated before it is returned."""
+    alt = altitude_m if altitude_m is not None else DEFAULT_ALTITUDE_FT * FT
+    if not 0.0 <= alt <= SPEC_CEILING_M:
+        raise InputError(f"altitude {alt:.0f} m is outside the study spec's 0..{SPEC_CEILING_M:g} m")
+    env = level_envelope(aircraft, alt)
+    if speed_mps is None:
+        v = round((env.v_min + env.v_max) / 2 / KT) * KT
+        v_src = (f"middle of the level-flight envelope {env.v_min / KT:.0f}-{env.v_max / KT:.0f} KTAS found by "
+                 f"trimming {LADDER_POINTS} speeds at this altitude")
+    else:
+        v = speed_mps
+        v_src = "given (--speed-kts)"
+        if not SPEC_LIMITS[0] <= v <= SPEC_LIMITS[1]:
+            raise InputError(f"speed {v:.1f} m/s is outside the study spec's {SPEC_LIMITS[0]:g}..{SPEC_LIMITS[1]:g}")
+    tp = trim(aircraft, v, alt)
+    th = truth(tp)
+    modes = truth_modes(th)
+    for need in ("short_period", "dutch_roll"):
+        if need not in modes:
+            raise ToolkitError(f"aircraft '{aircraft}': the truth's linear model at {v / KT:.0f} KTAS has no {need} "
+                               f"mode (modes: {', '.join(modes) or 'none'}); cannot time the maneuvers")
+    roll = _roll_mode(th)
+    dalpha = linear_alpha_range(tp)
+    fdm, _, ac = trimmed_fdm(aircraft, tp.speed_mps, tp.altitude_m, rate_hz=tp.rate_hz)
+    surfaces = surface_map_cached(fdm, ac)
+    travel = {name: min(abs(s.min_rad), abs(s.max_rad)) / DEG for s in surfaces.values()
+              for name in [{"de": "elevator", "da": "aileron", "dr": "rudder"}[s.channel]]}
+    sp, dr = modes["short_period"], modes["dutch_roll"]
+    plan = [("elevator_3211", "elevator", "3211", "short_period", sp.omega_n, "estimation", 2, 4.0),
+            ("elevator_doublet_check", "elevator", "doublet", "short_period", sp.omega_n, "validation", 1, 4.0),
+            ("aileron_doublet", "aileron", "doublet", "roll", roll, "estimation", 2, 4.0),
+            ("rudder_doublet", "rudder", "doublet", "dutch_roll", dr.omega_n, "estimation", 2, 6.0),
+            ("rudder_doublet_check", "rudder", "doublet", "dutch_roll", dr.omega_n, "validation", 1, 6.0)]
+    rate = tp.rate_hz
+    maneuvers = []
+    for name, surface, design, target, omega, use, repeats, free in plan:
+        m = Maneuver(name, surface, design, target, omega, round(OMEGA_DT[design] / omega, 3), 0.0, use, repeats,
+                     free)
+        _size(tp, m, travel[surface], dalpha, rate)
+        maneuvers.append(m)
+    text = _render(aircraft, ac.geometry_path is not None, tp, th, env, v_src, modes, roll, dalpha, travel,
+                   maneuvers)
+    from toolkit.spec import validate_text  # the study layer validates its own schema (late: layering)
+
+    validate_text(text, f"<new-study {aircraft}>")
+    return text
+
+
+def _render(aircraft: str, has_geometry: bool, tp: TrimPoint, th: Truth, env: Envelope, v_src: str,
+            modes: dict, roll: float, dalpha: float, travel: dict[str, float], maneuvers: list[Maneuver]) -> str:
+    v, h = tp.speed_mps, tp.altitude_m
+    v_lo = max(STALL_MARGIN * env.v_min, SPEC_LIMITS[0])
+    v_hi = max(env.v_max, v * 1.05)
+    sp, dr, ph = modes["short_period"], modes["dutch_roll"], modes.get("phugoid")
+    seed = zlib.crc32(aircraft.encode()) & 0x7FFFFFFF
+    lines = [
+        f"# Study spec for '{aircraft}', written by `python -m toolkit new-study` from the simulator (toolkit",
+        "# /simulate/study_template.py): every number says where it came from. Edit freely; run with",
+        f"# `make study AIRCRAFT={aircraft}` (or `python -m toolkit study THIS_FILE`). Schema: docs/study.md.",
+        f"# Trim at the cruise: alpha {tp.state['alpha'] / DEG:.2f} deg, elevator {tp.controls['de'] / DEG:.2f} deg, "
+        f"throttle {tp.controls['throttle']:.2f}.",
+        f"# Truth's modes: short period {sp.omega_n:.2f} rad/s zeta {sp.zeta:.2f}; dutch roll {dr.omega_n:.2f} rad/s "
+        f"zeta {dr.zeta:.2f}; roll subsidence {roll:.2f} 1/s"
+        + (f"; phugoid {ph.omega_n:.3f} rad/s" if ph else "") + ".",
+        f"# Linear lift range: CL(alpha) within {LINEAR_CL_REL:.0%} of its tangent for +-{dalpha / DEG:.1f} deg "
+        "about the trim.",
+        "",
+        "[study]",
+        f'aircraft = "{aircraft}"',
+        f'title = "{aircraft}: longitudinal and lateral-directional identification rehearsal"',
+        f'description = "Cruise at {v:.1f} m/s ({v / KT:.0f} KTAS), {h:.0f} m ({h / FT:.0f} ft). Elevator 3-2-1-1, '
+        'aileron and rudder doublets timed from the truth\'s modes; one elevator and one rudder doublet kept back '
+        'for validation."',
+        "",
+        "[[conditions]]",
+        'name = "cruise"',
+        f"airspeed_mps = {v:.2f}        # {v / KT:.1f} KTAS: {v_src}",
+        f"altitude_m = {h:.1f}          # {h / FT:.0f} ft above sea level",
+        "ground_elevation_m = 0.0",
+        "flight_path_deg = 0.0",
+        'configuration = "as the model loads (gear and flaps as defined), throttle for level flight"',
+        "",
+        "[sensors]",
+        'suite = "fti"                 # air-data boom with alpha/beta vanes: the lateral model needs beta',
+        "rate_hz = 50.0",
+        "",
+        "[turbulence]",
+        'level = "light"               # MIL-F-8785C light (W20 15 kt); set "none" for calm air',
+        "",
+    ]
+    for m in maneuvers:
+        lines += [
+            "[[maneuvers]]",
+            f'name = "{m.name}"',
+            f'surface = "{m.surface}"',
+            f'design = "{m.design}"',
+            f"amplitude_deg = {m.amplitude_deg:.1f}   # {m.why}",
+            f'target_mode = "{m.target}"',
+            f"step_s = {m.step_s:.3f}          # omega_n dt = {OMEGA_DT[m.design]:g} (Jategaonkar 2015, Sect. 2.5.2) "
+            f"on the truth's {m.target.replace('_', ' ')} ({m.omega:.2f} rad/s)",
+            f"repeats = {m.repeats}",
+            f"free_response_s = {m.free_response_s:.1f}",
+            f'use = "{m.use}"',
+            "",
+        ]
+    priors = ("prediction" if has_geometry else None)
+    lon_priors = (["# the alpha-dot terms can hardly be told from the q terms with multistep elevator inputs, and CLq",
+                   "# is swamped by CLalpha: they lean on the DATCOM-style prediction (geometry.toml) with 30 %",
+                   "[models.priors]",
+                   'CLq = { source = "prediction", rel_std = 0.3 }',
+                   'CLadot = { source = "prediction", rel_std = 0.3 }',
+                   'Cmadot = { source = "prediction", rel_std = 0.3 }']
+                  if priors else ["priors = {}                        # no geometry.toml: no prediction to lean on"])
+    lines += [
+        "# Models and primaries: what a short-period 3-2-1-1 and roll / dutch-roll doublets excite (Jategaonkar",
+        "# 2015, Sect. 2.5): the static and damping derivatives of each axis and the primary control terms.",
+        "[[models]]",
+        'name = "longitudinal"',
+        'structure = "lon_nonlinear"',
+        'maneuvers = ["elevator_3211", "elevator_doublet_check"]',
+        'methods = ["fem", "oem"]',
+        'primary = ["CLalpha", "Cmalpha", "Cmq", "Cmde"]',
+        *lon_priors,
+        "",
+        "[[models]]",
+        'name = "lateral"',
+        'structure = "lat_linear"',
+        'maneuvers = ["aileron_doublet", "rudder_doublet", "rudder_doublet_check"]',
+        'methods = ["fem", "oem"]',
+        'primary = ["Lp", "Lda", "Nv", "Ndr"]',
+        "priors = {}",
+        "",
+        "[estimation]",
+        "max_iterations = 15",
+        "tolerance = 1e-4",
+        'start = "eem"',
+        "",
+        "[monte_carlo]",
+        "runs = 0",
+        "",
+        "[seeds]",
+        f"master = {seed}            # crc32 of the aircraft name: a fixed, per-aircraft seed",
+        "",
+        "# Briefing limits: a rehearsal card, not an operating limitation (the flight manual's values win).",
+        "[briefing]",
+        f'card_prefix = "{"".join(ch for ch in aircraft.upper() if ch.isalnum())[:6] or "ST"}"',
+        'control_mode = "MANUAL"',
+        'recovery_mode = "MANUAL"',
+        'trigger = "pilot-flown, counted inputs; event marker on the stick button"',
+        "log_rate_hz = 50.0",
+        "first_run_amplitude_pct = 50.0",
+        f"airspeed_min_mps = {v_lo:.1f}         # {STALL_MARGIN:g} x the slowest level trim found "
+        f"({env.v_min / KT:.0f} KTAS)",
+        f"airspeed_max_mps = {min(v_hi, 200.0):.1f}         # the fastest level trim found ({env.v_max / KT:.0f} KTAS)",
+        f"altitude_floor_m = {min(300.0, 0.5 * h):.0f}           # AGL: 1000 ft, or half the test altitude below it",
+        f"altitude_ceiling_m = {min(SPEC_CEILING_M, h + 1000.0):.0f}       # the test altitude + 1000 m",
+        f"bank_max_deg = {BANK_MAX_DEG:g}",
+        f"pitch_max_deg = {PITCH_MAX_DEG:g}",
+        f"load_factor_min = {LOAD_FACTOR[0]:g}",
+        f"load_factor_max = {LOAD_FACTOR[1]:g}            # inside the normal category's 3.8 (14 CFR 23.337)",
+        "wind_max_mps = 12.0",
+        'turbulence_max = "light"',
+        "vlos_range_m = 3000.0",
+        "battery_min_pct = 0.0",
+        "",
+        "[briefing.surface_throw_deg]            # the smaller of the two stops, probed through the FCS",
+        *(f"{k} = {min(60.0, max(1.0, travel[k])):.1f}" for k in ("elevator", "aileron", "rudder")),
+        "",
+    ]
+    return "\n".join(lines)
