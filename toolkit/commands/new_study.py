@@ -10,12 +10,10 @@ from toolkit.units import FT, KT
 
 VERB = "new-study"
 HELP = "write a study spec (maneuvers/NAME.toml) for an aircraft from its trim, truth and modes"
-DESCRIPTION = (
-    "Trims the aircraft over a speed ladder to find its level-flight envelope, takes the cruise in the middle of "
-    "it (or --speed-kts), times an elevator 3-2-1-1 and aileron / rudder doublets from the truth's modes, sizes "
-    "each amplitude by flying it in calm air against the linear lift range and the briefing limits, and writes "
-    "the spec with a comment on every number. The spec is validated before it is written."
-)
+# the method, for --help: toolkit/simulate/study_template.py says the same with its sources
+DESCRIPTION = ("Trim a speed ladder for the level envelope, take its middle (or --speed-kts) as the cruise, time a "
+               "3-2-1-1 and doublets from the truth's modes, size each amplitude by flying it in calm air against "
+               "the linear lift range and the briefing limits; write the validated spec, a comment on every number.")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

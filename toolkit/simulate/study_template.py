@@ -61,13 +61,9 @@ class Envelope:
     trimmed: list[float] = field(default_factory=list)  # speeds [m/s] that trim in cruise
     failures: dict[float, str] = field(default_factory=dict)
 
-    @property
-    def v_min(self) -> float:
-        return min(self.trimmed)
-
-    @property
-    def v_max(self) -> float:
-        return max(self.trimmed)
+    def span(self) -> tuple[float, float]:
+        """Slowest and fastest speed [m/s] that trimmed."""
+        return min(self.trimmed), max(self.trimmed)
 
 
 def level_envelope(aircraft: str, altitude_m: float) -> Envelope:
@@ -185,9 +181,10 @@ def new_study_text(aircraft: str, speed_mps: float | None = None, altitude_m: fl
     if not 0.0 <= alt <= SPEC_CEILING_M:
         raise InputError(f"altitude {alt:.0f} m is outside the study spec's 0..{SPEC_CEILING_M:g} m")
     env = level_envelope(aircraft, alt)
+    lo, hi = env.span()
     if speed_mps is None:
-        v = round((env.v_min + env.v_max) / 2 / KT) * KT
-        v_src = (f"middle of the level-flight envelope {env.v_min / KT:.0f}-{env.v_max / KT:.0f} KTAS found by "
+        v = round((lo + hi) / 2 / KT) * KT
+        v_src = (f"middle of the level-flight envelope {lo / KT:.0f}-{hi / KT:.0f} KTAS found by "
                  f"trimming {LADDER_POINTS} speeds at this altitude")
     else:
         v = speed_mps
@@ -231,8 +228,9 @@ def new_study_text(aircraft: str, speed_mps: float | None = None, altitude_m: fl
 def _render(aircraft: str, has_geometry: bool, tp: TrimPoint, th: Truth, env: Envelope, v_src: str,
             modes: dict, roll: float, dalpha: float, travel: dict[str, float], maneuvers: list[Maneuver]) -> str:
     v, h = tp.speed_mps, tp.altitude_m
-    v_lo = max(STALL_MARGIN * env.v_min, SPEC_LIMITS[0])
-    v_hi = max(env.v_max, v * 1.05)
+    slow, fast = env.span()
+    v_lo = max(STALL_MARGIN * slow, SPEC_LIMITS[0])
+    v_hi = max(fast, v * 1.05)
     sp, dr, ph = modes["short_period"], modes["dutch_roll"], modes.get("phugoid")
     seed = zlib.crc32(aircraft.encode()) & 0x7FFFFFFF
     lines = [
@@ -332,8 +330,8 @@ def _render(aircraft: str, has_geometry: bool, tp: TrimPoint, th: Truth, env: En
         "log_rate_hz = 50.0",
         "first_run_amplitude_pct = 50.0",
         f"airspeed_min_mps = {v_lo:.1f}         # {STALL_MARGIN:g} x the slowest level trim found "
-        f"({env.v_min / KT:.0f} KTAS)",
-        f"airspeed_max_mps = {min(v_hi, 200.0):.1f}         # the fastest level trim found ({env.v_max / KT:.0f} KTAS)",
+        f"({slow / KT:.0f} KTAS)",
+        f"airspeed_max_mps = {min(v_hi, 200.0):.1f}         # the fastest level trim found ({fast / KT:.0f} KTAS)",
         f"altitude_floor_m = {min(300.0, 0.5 * h):.0f}           # AGL: 1000 ft, or half the test altitude below it",
         f"altitude_ceiling_m = {min(SPEC_CEILING_M, h + 1000.0):.0f}       # the test altitude + 1000 m",
         f"bank_max_deg = {BANK_MAX_DEG:g}",
