@@ -92,3 +92,35 @@ def test_geometry_file_disagreeing_with_the_xml_is_a_warning(tmp_path: Path) -> 
     with warnings.catch_warnings():
         warnings.simplefilter("error", ToolkitWarning)
         trim("trainer", 35 * KT, 400 * FT)  # the shipped trainer agrees with its geometry.toml
+
+
+# A β̇ yawing moment nested two functions deep (the inner one outside the axes), inside a sum with a term that does not read β̇, in degrees per
+# second: Cn = CNBDOT · β̇ b/2V through aero/betadot-deg_sec · π/180 (the truth must find it and give CNBDOT)
+CNBDOT = -0.25
+INNER = """    <function name="aero/test/betadot-inner">
+      <product><property>aero/betadot-deg_sec</property><value>0.017453292519943295</value></product>
+    </function>
+    <axis name="YAW">"""
+NESTED = f"""
+      <function name="aero/coefficient/Cn-betadot">
+        <description>nested beta-dot term</description>
+        <product><property>aero/qbar-area</property><property>metrics/bw-ft</property><property>aero/bi2vel</property>
+          <sum><property>aero/test/betadot-inner</property><value>0.0</value></sum>
+          <value>{CNBDOT}</value></product>
+      </function>
+    </axis>
+  </aerodynamics>"""
+
+
+def test_nested_betadot_term_on_the_yaw_axis_is_found_and_held_apart(tmp_path: Path) -> None:
+    from toolkit.simulate import truth
+
+    folder = _copy(tmp_path)
+    _edit(folder / "trainer.xml", "    </axis>\n  </aerodynamics>", NESTED)
+    _edit(folder / "trainer.xml", '    <axis name="YAW">', INNER)  # outside the axes: not summed into a moment
+    base = truth(trim("trainer", 35 * KT, 400 * FT))
+    t = truth(trim(str(folder), 35 * KT, 400 * FT))
+    assert t.rate_terms["betadot"] == {"YAW": ["aero/coefficient/Cn-betadot"]}
+    assert t.nondimensional["Cnbetadot"] == pytest.approx(CNBDOT, rel=1e-6)
+    for name in ("Cnbeta", "Cnr", "Cnp", "Cndr"):  # the β̇ term does not leak into the other derivatives
+        assert t.nondimensional[name] == pytest.approx(base.nondimensional[name], rel=1e-6, abs=1e-9), name

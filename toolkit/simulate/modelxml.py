@@ -5,7 +5,7 @@
   a property of ours instead (``FROZEN_PREFIX``). The truth loads that copy: it holds α̇ = β̇ = 0 while it
   differences the other variables, and sets them itself to difference the α̇ and β̇ terms — whatever functions,
   tables or nesting the aircraft uses, on every axis, with the transfer to the c.g. done by JSBSim.
-- ``rate_terms(folder)``: which ``<axis>`` functions read α̇ or β̇ (directly or through other functions), for the
+- ``rate_terms(folder, model)``: which ``<axis>`` functions read α̇ or β̇ (directly or through other functions), for the
   truth's report.
 - ``metric_line(xml, tag)``: the line of an element, for error messages.
 
@@ -85,12 +85,14 @@ def _reads(fn: ET.Element) -> set[str]:
     return out
 
 
-def rate_terms(folder: Path) -> dict[str, dict[str, list[str]]]:
-    """``{"alphadot": {"LIFT": [function names], "PITCH": [...]}, "betadot": {...}}`` over the XML files of
-    ``folder``: axis functions that read α̇ or β̇ directly or through other functions (transitively)."""
+def rate_terms(folder: Path, model: str) -> dict[str, dict[str, list[str]]]:
+    """``{"alphadot": {"LIFT": [function names], "PITCH": [...]}, "betadot": {...}}`` over ``<model>.xml`` and the
+    XML files in the subfolders of ``folder`` (Systems, Engines; not sibling models such as fokker100's
+    fokker70.xml): axis functions that read α̇ or β̇ directly or through other functions (transitively)."""
     functions: dict[str, set[str]] = {}
     axes: list[tuple[str, str]] = []
-    for path in sorted(folder.rglob("*.xml")):
+    files = [p for p in folder.rglob("*.xml") if p.parent != folder or p.name == f"{model}.xml"]
+    for path in sorted(files):
         try:
             root = ET.parse(path).getroot()
         except ET.ParseError:

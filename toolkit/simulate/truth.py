@@ -108,7 +108,7 @@ class _Evaluator:
         for s in self.surfaces.values():
             if s.kind == "rad":
                 self.base_cmd[s.command] = 0.0
-        self.rate_terms = rate_terms(model_source(self.ac).parent)
+        self.rate_terms = rate_terms(model_source(self.ac).parent, self.ac.model)
         self.base = self.evaluate({})
 
     def evaluate(self, ic: dict[str, float], surface: tuple[str, float] | None = None,
