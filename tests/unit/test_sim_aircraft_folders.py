@@ -94,8 +94,9 @@ def test_geometry_file_disagreeing_with_the_xml_is_a_warning(tmp_path: Path) -> 
         trim("trainer", 35 * KT, 400 * FT)  # the shipped trainer agrees with its geometry.toml
 
 
-# A β̇ yawing moment nested two functions deep (the inner one outside the axes), inside a sum with a term that does not read β̇, in degrees per
-# second: Cn = CNBDOT · β̇ b/2V through aero/betadot-deg_sec · π/180 (the truth must find it and give CNBDOT)
+# A β̇ yawing moment nested two functions deep (the inner one outside the axes), inside a sum with a term that
+# does not read β̇, in degrees per second: Cn = CNBDOT · β̇ b/2V through aero/betadot-deg_sec · π/180 (the truth
+# must find it and give CNBDOT)
 CNBDOT = -0.25
 INNER = """    <function name="aero/test/betadot-inner">
       <product><property>aero/betadot-deg_sec</property><value>0.017453292519943295</value></product>
