@@ -229,8 +229,12 @@ def _render(aircraft: str, has_geometry: bool, tp: TrimPoint, th: Truth, env: En
             modes: dict, roll: float, dalpha: float, travel: dict[str, float], maneuvers: list[Maneuver]) -> str:
     v, h = tp.speed_mps, tp.altitude_m
     slow, fast = env.span()
-    v_lo = max(STALL_MARGIN * slow, SPEC_LIMITS[0])
-    v_hi = max(fast, v * 1.05)
+    # the card's band must hold the cruise: a jet whose slowest trim inside SPEC_LIMITS is near the top of them
+    # gets the band clipped below the cruise (the comment says so)
+    v_lo = min(max(STALL_MARGIN * slow, SPEC_LIMITS[0]), 0.95 * v)
+    v_hi = min(max(fast, v * 1.05), 200.0)
+    lo_src = (f"{STALL_MARGIN:g} x the slowest level trim found ({slow / KT:.0f} KTAS)"
+              if v_lo < 0.95 * v else f"5 % below the cruise ({STALL_MARGIN:g} x the slowest trim is above it)")
     sp, dr, ph = modes["short_period"], modes["dutch_roll"], modes.get("phugoid")
     seed = zlib.crc32(aircraft.encode()) & 0x7FFFFFFF
     lines = [
@@ -329,9 +333,9 @@ def _render(aircraft: str, has_geometry: bool, tp: TrimPoint, th: Truth, env: En
         'trigger = "pilot-flown, counted inputs; event marker on the stick button"',
         "log_rate_hz = 50.0",
         "first_run_amplitude_pct = 50.0",
-        f"airspeed_min_mps = {v_lo:.1f}         # {STALL_MARGIN:g} x the slowest level trim found "
-        f"({slow / KT:.0f} KTAS)",
-        f"airspeed_max_mps = {min(v_hi, 200.0):.1f}         # the fastest level trim found ({fast / KT:.0f} KTAS)",
+        f"airspeed_min_mps = {v_lo:.1f}         # {lo_src}",
+        f"airspeed_max_mps = {v_hi:.1f}         # the fastest level trim found ({fast / KT:.0f} KTAS) or the cruise"
+        " + 5 %",
         f"altitude_floor_m = {min(300.0, 0.5 * h):.0f}           # AGL: 1000 ft, or half the test altitude below it",
         f"altitude_ceiling_m = {min(SPEC_CEILING_M, h + 1000.0):.0f}       # the test altitude + 1000 m",
         f"bank_max_deg = {BANK_MAX_DEG:g}",
