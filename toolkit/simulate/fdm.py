@@ -264,7 +264,7 @@ PROBE_SETTLED_RAD = 1e-9
 PROBE_DRIFT_RAD = 1e-3  # per pass: slower than this after PROBE_PASSES is an integrator, not an unsettled actuator
 
 
-def _settle(fdm: jsbsim.FGFDMExec, props: Props, positions: list[str]) -> None:
+def settle_fcs(fdm: jsbsim.FGFDMExec, props: Props, positions: list[str]) -> None:
     """``run_ic()`` until the surface positions stop moving: the command map through the FCS, whatever its actuators
     (rate limits, lags) do in between. Raises ``InputError`` naming the surfaces that never settle."""
     last = [math.nan] * len(positions)
@@ -300,14 +300,14 @@ def surface_map(fdm: jsbsim.FGFDMExec, aircraft: Aircraft) -> dict[str, Surface]
         for sign in (1.0, -1.0):
             for s in norm.values():
                 props.set(s["command"], sign)
-            _settle(fdm, props, [s["position"] for s in norm.values()])
+            settle_fcs(fdm, props, [s["position"] for s in norm.values()])
             for k, s in norm.items():
                 lo, hi = probe.get(k, (0.0, 0.0))
                 v = props.get(s["position"])
                 probe[k] = (lo, v) if sign > 0 else (v, hi)
         for p, v in saved.items():
             props.set(p, v)
-        _settle(fdm, props, [s["position"] for s in norm.values()])
+        settle_fcs(fdm, props, [s["position"] for s in norm.values()])
     for key, s in specs.items():
         kind = s.get("kind", "rad")
         if kind == "norm":

@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from toolkit.errors import InputError
-from toolkit.simulate.fdm import model_source, set_frozen_rates
+from toolkit.simulate.fdm import model_source, set_frozen_rates, settle_fcs
 from toolkit.simulate.modelxml import rate_terms
 from toolkit.simulate.trim import TrimPoint, surface_map_cached, trimmed_fdm
 from toolkit.units import FT, G0, LBF, SLUG, SLUG_FT2
@@ -39,6 +39,8 @@ _FORCES = ("forces/fbx-aero-lbs", "forces/fby-aero-lbs", "forces/fbz-aero-lbs",
 SERVO_PROPERTY = "fcs/servo/enabled"  # the trainer's optional servo model (trainer.xml)
 # Default central-difference steps: angles and surfaces [rad], non-dimensional rates, relative speed.
 DEFAULT_STEP = 1e-3
+# surface steps tried in turn (x DEFAULT_STEP): c172x's actuators have a hysteresis wider than 2e-3 rad
+SURFACE_STEP_GROWTH = (1.0, 10.0, 40.0)
 
 
 @dataclass(frozen=True)
@@ -112,9 +114,10 @@ class _Evaluator:
         self.base = self.evaluate({})
 
     def evaluate(self, ic: dict[str, float], surface: tuple[str, float] | None = None,
-                 rates: tuple[float, float] = (0.0, 0.0)) -> dict[str, Any]:
+                 rates: tuple[float, float] = (0.0, 0.0), settle: bool = False) -> dict[str, Any]:
         """The aerodynamic model at the trim with ``ic`` overrides, one surface moved, and α̇, β̇ = ``rates``
-        [rad/s] (the frozen-rate copy of the model: JSBSim's own α̇ after ``run_ic`` is not seen)."""
+        [rad/s] (the frozen-rate copy of the model: JSBSim's own α̇ after ``run_ic`` is not seen). ``settle``:
+        ``run_ic()`` until the surface positions stop moving (rate-limited actuators: c172x)."""
         p = self.props
         for k, v in {**self.base_ic, **ic}.items():
             self.fdm[k] = v
@@ -129,7 +132,10 @@ class _Evaluator:
                 others = sum(self.base_cmd.get(x, 0.0) for x in s.sum_with)
                 p.set(s.command, s.command_for(pos, others))
         set_frozen_rates(self.fdm, *rates)
-        self.fdm.run_ic()
+        if settle:
+            settle_fcs(self.fdm, p, [x.position for x in self.surfaces.values()])
+        else:
+            self.fdm.run_ic()
         out = {
             "F": np.array([p.get(n) for n in _FORCES]), "alphadot": rates[0], "betadot": rates[1],
             "alpha": p.get("aero/alpha-rad"), "beta": p.get("aero/beta-rad"), "V": p.get("velocities/vt-fps"),
@@ -189,9 +195,16 @@ def truth(trim: TrimPoint, *, step: float | None = None) -> Truth:
         evals[key] = (plus, minus)
         central(key, plus, minus, var, scale)
     for ch in ev.surfaces:
+        # through the FCS until the surface settles; a larger step when an actuator's hysteresis swallows this one
         x0 = trim.controls[ch]
-        plus, minus = ev.evaluate({}, (ch, x0 + h)), ev.evaluate({}, (ch, x0 - h))
+        for grow in SURFACE_STEP_GROWTH:
+            plus = ev.evaluate({}, (ch, x0 + h * grow), settle=True)
+            minus = ev.evaluate({}, (ch, x0 - h * grow), settle=True)
+            if plus[ch] != minus[ch]:
+                break
         central(ch, plus, minus, ch)
+    if ev.surfaces:
+        ev.evaluate({}, settle=True)  # the surfaces back at their trim positions before the other differences
     # speed (for the dimensional u derivatives): relative step
     vplus = ev.evaluate({"ic/vt-fps": bic["ic/vt-fps"] * (1 + h)})
     vminus = ev.evaluate({"ic/vt-fps": bic["ic/vt-fps"] * (1 - h)})
