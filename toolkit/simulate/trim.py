@@ -19,7 +19,15 @@ import jsbsim
 
 from toolkit.aircraft import Aircraft, find_aircraft
 from toolkit.errors import InputError, TrimError
-from toolkit.simulate.fdm import Props, apply_parameters, captured_log, jsbsim_version, new_fdm, surface_map
+from toolkit.simulate.fdm import (
+    Props,
+    apply_parameters,
+    captured_log,
+    jsbsim_version,
+    model_source,
+    new_fdm,
+    surface_map,
+)
 from toolkit.units import DEG, FT, G0, KT, LBF, PSF, SLUG, SLUG_FT2
 
 # FGTrim tolerances: 1e-3 ft/s^2 on translational, 1e-4 rad/s^2 on angular accelerations (FGTrim.cpp).
@@ -112,8 +120,12 @@ def trimmed_fdm(
     *,
     rate_hz: float | None = None,
     parameters: Mapping[str, float] | None = None,
+    frozen_rates: bool = False,
 ) -> tuple[jsbsim.FGFDMExec, Props, Aircraft]:
-    """An FDM trimmed at the condition (internal to toolkit.simulate; the FDM does not leave this package)."""
+    """An FDM trimmed at the condition (internal to toolkit.simulate; the FDM does not leave this package).
+
+    ``frozen_rates``: the model copy whose α̇, β̇ are properties of ours, at 0 (the truth's FDM, ``new_fdm``).
+    """
     ac = find_aircraft(aircraft) if isinstance(aircraft, str) else aircraft
     for label, value in (("speed", speed_mps), ("altitude", altitude_m), ("flight-path angle", gamma_rad)):
         if not math.isfinite(value):
@@ -130,7 +142,7 @@ def trimmed_fdm(
                                                                 else [float(mix)])
     first_error = ""
     for attempt, mixture in enumerate(mixtures):
-        fdm = new_fdm(ac, rate_hz)
+        fdm = new_fdm(ac, rate_hz, frozen_rates=frozen_rates)
         props = Props(fdm)
         try:
             apply_parameters(fdm, params)
@@ -146,6 +158,7 @@ def trimmed_fdm(
         if mixture is not None:
             fdm["fcs/mixture-cmd-norm"] = mixture  # after set-running, which forces 1
         fdm.run_ic()
+        start_engines(fdm, props, mixture)
         with captured_log() as log:
             solver = jsbsim.FGTrim(fdm, jsbsim.TrimMode.FULL)
             failed = not solver.do_trim()
@@ -154,7 +167,7 @@ def trimmed_fdm(
         if not failed:
             break
         if attempt == 0:
-            first_error = _failing_axes("".join(log))
+            first_error = _failing_axes("".join(log)) + _engine_state(props)
     else:
         tried = f" (mixtures tried: {', '.join(f'{m:g}' for m in mixtures)})" if len(mixtures) > 1 else ""
         raise TrimError(f"trim failed for {cond}: {first_error}{tried}")
@@ -162,6 +175,43 @@ def trimmed_fdm(
     if bad:
         raise TrimError(f"trim for {cond} left residual accelerations on {', '.join(bad)}")
     return fdm, props, ac
+
+
+def _engines(props: Props) -> list[str]:
+    out = []
+    while props.has(f"propulsion/engine[{len(out)}]/set-running"):
+        out.append(f"propulsion/engine[{len(out)}]")
+    return out
+
+
+def _engine_state(props: Props) -> str:
+    """What the engines did at the failed trim, so a thrust axis failure names its cause."""
+    engines = _engines(props)
+    if not engines:
+        return ". The model has no engine (no <propulsion>): the udot axis has no control"
+    parts = []
+    for e in engines:
+        running = props.get(f"{e}/set-running") >= 0.5
+        rpm = props.get(f"{e}/engine-rpm") if props.has(f"{e}/engine-rpm") else math.nan
+        thrust = props.get(f"{e}/thrust-lbs") if props.has(f"{e}/thrust-lbs") else math.nan
+        parts.append(f"{e.split('/')[-1]} {'running' if running else 'NOT RUNNING'}, {rpm:.0f} rpm, "
+                     f"thrust {thrust * LBF:.0f} N")
+    return ". Engines at the failed trim: " + "; ".join(parts)
+
+
+def start_engines(fdm: jsbsim.FGFDMExec, props: Props, mixture: float | None) -> None:
+    """Engines that ``run_ic()`` left stopped are started again (c182, c310: the IC pass stops a piston engine
+    whose constant-speed propeller has not spun up), magnetos on, the mixture set again; a second ``run_ic()``
+    brings them to steady state."""
+    stopped = [e for e in _engines(props) if props.get(f"{e}/set-running") < 0.5]
+    if not stopped:
+        return
+    fdm["propulsion/set-running"] = -1
+    if props.has("propulsion/magneto_cmd"):
+        props.set("propulsion/magneto_cmd", 3.0)
+    if mixture is not None:
+        fdm["fcs/mixture-cmd-norm"] = mixture
+    fdm.run_ic()
 
 
 def trim_commands(props: Props, ac: Aircraft) -> dict[str, float]:
@@ -265,12 +315,14 @@ def _versions() -> dict[str, str]:
             "python": platform.python_version()}
 
 
-_SURFACE_CACHE: dict[tuple[str, float], dict[str, Any]] = {}
+_SURFACE_CACHE: dict[tuple[str, str, int, float], dict[str, Any]] = {}
 
 
 def surface_map_cached(fdm: jsbsim.FGFDMExec, ac: Aircraft) -> dict[str, Any]:
-    """Surface map per aircraft (the probe runs run_ic(); do it on a separate FDM so the trim is untouched)."""
-    key = (ac.name, fdm.get_delta_t())
+    """Surface map per aircraft (the probe runs run_ic(); do it on a separate FDM so the trim is untouched).
+    Keyed by the model file and its modification time: an edited XML is probed again."""
+    xml = model_source(ac)
+    key = (ac.name, str(xml), xml.stat().st_mtime_ns, fdm.get_delta_t())
     if key not in _SURFACE_CACHE:
         probe = new_fdm(ac, 1.0 / fdm.get_delta_t())
         probe["propulsion/set-running"] = -1
