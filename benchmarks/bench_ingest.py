@@ -115,10 +115,10 @@ def fem_agreement(seed: int, setup: str, source: str = "aetr", tolerance: float 
 
     import numpy as np
 
-    from toolkit import study_stages as stages
-    from toolkit.experiment import fly, identify, prepare
     from toolkit.io import export_record, ingest
-    from toolkit.spec import load_study_spec
+    from toolkit.study import stages
+    from toolkit.study.experiment import fly, identify, prepare
+    from toolkit.study.spec import load_study_spec
 
     spec = load_study_spec(Path(__file__).resolve().parents[1] / "maneuvers" / "trainer.toml")
     spec = dataclasses.replace(spec, models=tuple(dataclasses.replace(m, methods=("fem",)) for m in spec.models))
@@ -162,9 +162,9 @@ def fem_sensitivity(seed: int, amp_deg: float = 0.005, model: str = "longitudina
 
     import numpy as np
 
-    from toolkit import study_stages as stages
-    from toolkit.experiment import fly, identify, prepare
-    from toolkit.spec import load_study_spec
+    from toolkit.study import stages
+    from toolkit.study.experiment import fly, identify, prepare
+    from toolkit.study.spec import load_study_spec
     from toolkit.units import DEG
 
     spec = load_study_spec(Path(__file__).resolve().parents[1] / "maneuvers" / "trainer.toml")

@@ -7,7 +7,7 @@ import time
 from pathlib import Path
 
 from toolkit.pipeline import run_study
-from toolkit.spec import load_study_spec
+from toolkit.study.spec import load_study_spec
 
 ROOT = Path(__file__).resolve().parent.parent
 TARGET_S = 180.0

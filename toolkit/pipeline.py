@@ -26,16 +26,16 @@ from typing import Any
 
 import numpy as np
 
-from toolkit import experiment
 from toolkit.atomic import write_text
 from toolkit.errors import InputError
 from toolkit.jsonutil import json_default
 from toolkit.manifest import build_manifest, write_manifest
 from toolkit.paths import project_root
 from toolkit.report.content import ManeuverRecord, Mode, StudyReport, response_excursions
-from toolkit.scoring import BIAS_SIGMA, Scorecard, score, scorecard_table
-from toolkit.spec import StudySpec
-from toolkit.study_stages import SURFACE_CHANNEL
+from toolkit.study import experiment
+from toolkit.study.scoring import BIAS_SIGMA, Scorecard, score, scorecard_table
+from toolkit.study.spec import StudySpec
+from toolkit.study.stages import SURFACE_CHANNEL
 
 Progress = Callable[[str], None]
 STAGES = ("trim, prediction, truth, input design", "simulate + sensors", "estimation", "scoring", "report",

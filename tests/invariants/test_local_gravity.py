@@ -17,9 +17,10 @@ import numpy as np
 import pytest
 
 from toolkit.simulate.trim import TrimPoint, trim, trimmed_fdm
-from toolkit.spec import load_study_spec
-from toolkit.study_stages import truth
-from toolkit.study_structures import STRUCTURES, local_gravity
+from toolkit.study import catalog
+from toolkit.study.blocks import local_gravity
+from toolkit.study.spec import load_study_spec
+from toolkit.study.stages import truth
 from toolkit.units import FT, G0
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -65,7 +66,7 @@ def test_local_gravity_falls_back_to_standard_gravity() -> None:
 @pytest.mark.parametrize("name", ["lon_nonlinear", "lon_gust"])
 def test_trim_is_an_equilibrium_of_the_longitudinal_structures(trainer_trim: TrimPoint, name: str) -> None:
     spec = load_study_spec(ROOT / "maneuvers" / "trainer.toml")
-    st = STRUCTURES[name](trainer_trim, spec, ())
+    st = catalog.build(name, trainer_trim, spec.scenario(), ())
     model = st.model
     tru, _ = truth("trainer", trainer_trim)
     th = np.array([tru.get(n, 0.0) for n in model.parameters])
@@ -79,5 +80,5 @@ def test_trim_is_an_equilibrium_of_the_longitudinal_structures(trainer_trim: Tri
     assert np.max(np.abs(xdot[rigid])) < TOL_EQUILIBRIUM, dict(zip(model.states, xdot, strict=True))
     # and with standard gravity it would not be one (the test can fail)
     trainer_trim_g0 = TrimPoint(**{**trainer_trim.to_dict(), "gravity_mps2": G0})
-    xdot0 = STRUCTURES[name](trainer_trim_g0, spec, ()).model.f(0.0, x, u, th)
+    xdot0 = catalog.build(name, trainer_trim_g0, spec.scenario(), ()).model.f(0.0, x, u, th)
     assert np.max(np.abs(xdot0[rigid])) > 10 * np.max(np.abs(xdot[rigid]))

@@ -17,11 +17,11 @@ import numpy as np
 import pytest
 
 from toolkit import milspec
-from toolkit import study_lon_gust as lg
 from toolkit.errors import InputError
 from toolkit.io.airdata import ned_from_body
-from toolkit.spec import load_study_spec
-from toolkit.study_stages import SERVO_PROPERTY
+from toolkit.study import lon_gust as lg
+from toolkit.study.records import SERVO_PROPERTY
+from toolkit.study.spec import load_study_spec
 
 ROOT = Path(__file__).resolve().parents[2]
 SEED = 7
@@ -77,7 +77,7 @@ def _spec() -> object:
 def test_equations_reproduce_jsbsim_turbulence(flights: dict, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(lg, "LON_GUST_STATES", lg.GUST_STATES)  # the full gust field, to test the equations
     tp, rec = flights["trim"], flights[False]
-    model = lg.lon_gust(tp, _spec()).model
+    model = lg.LonGust(tp, _spec().scenario()).build().model
     t = rec
     ang = (t["phi"], t["theta"], t["psi"])
     uN, vE, wD = ned_from_body(t["ug"], t["vg"], t["wg"], *ang)
@@ -152,11 +152,11 @@ def test_scale_lengths_and_gust_noise_follow_mil_f_8785c() -> None:
     assert lu == pytest.approx(h_ft / (0.177 + 0.000823 * h_ft) ** 1.2 * 0.3048)
     spec = _spec()
     V, b = 17.9, 1.575
-    f = lg.gust_noise(spec, h, V, b)
+    f = lg.gust_noise(spec.scenario(), h, V, b)
     sw = 0.1 * 30.0 * 1852.0 / 3600.0  # moderate: W20 = 30 kt
     su = sw / (0.177 + 0.000823 * h_ft) ** 0.4
     assert f["wg"] == pytest.approx(sw * math.sqrt(4.0 * V / lw))
     assert f["ug"] == pytest.approx(su * math.sqrt(2.0 * V / lu))
     assert f["vg"] == pytest.approx(su * math.sqrt(4.0 * V / lu))
     with pytest.raises(InputError, match="1000 ft"):
-        lg.gust_noise(spec, 2000.0, V, b)
+        lg.gust_noise(spec.scenario(), 2000.0, V, b)

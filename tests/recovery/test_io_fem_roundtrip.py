@@ -4,8 +4,8 @@ those from the direct record within 0.2σ, for every free parameter, longitudina
 The trainer study (maneuvers/trainer.toml: fti sensor suite at 100 Hz, light turbulence) is flown once
 (seed 1). Every measured record is exported as a DataFlash log with every message at the record's 100 Hz,
 ingested with the trainer's servo calibration, time-aligned like the direct record (study_stages.align with
-the suite's known delays, as toolkit.experiment.fly does) and estimated again on the same code path
-(toolkit.experiment.identify): the longitudinal model (lon_gust, elevator 3-2-1-1 and doublet flown with the
+the suite's known delays, as toolkit.study.experiment.fly does) and estimated again on the same code path
+(toolkit.study.experiment.identify): the longitudinal model (lon_gust, elevator 3-2-1-1 and doublet flown with the
 wings held) and the lateral-directional model (lat_gust, aileron and rudder doublets; derivatives, output biases
 and the process noise are all free).
 
@@ -51,10 +51,10 @@ ROOT = Path(__file__).resolve().parents[2]
 @pytest.fixture(scope="module")
 def flown(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
     """The study flown once; every record also as exported-and-ingested from a DataFlash log."""
-    from toolkit import study_stages as stages
-    from toolkit.experiment import fly, prepare
     from toolkit.io import export_record, ingest
-    from toolkit.spec import load_study_spec
+    from toolkit.study import stages
+    from toolkit.study.experiment import fly, prepare
+    from toolkit.study.spec import load_study_spec
 
     spec = load_study_spec(ROOT / "maneuvers" / "trainer.toml")
     spec = dataclasses.replace(spec, models=tuple(dataclasses.replace(m, methods=("fem",)) for m in spec.models))
@@ -77,7 +77,7 @@ def flown(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
 
 @pytest.mark.parametrize("model", ["longitudinal", "lateral"])
 def test_fem_estimates_from_the_log_agree_with_the_direct_record(model: str, flown: dict[str, Any]) -> None:
-    from toolkit.experiment import identify
+    from toolkit.study.experiment import identify
 
     spec = flown["spec"]
     spec = dataclasses.replace(spec, models=tuple(m for m in spec.models if m.name == model))

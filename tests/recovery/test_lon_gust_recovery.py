@@ -18,10 +18,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from toolkit import experiment as ex
 from toolkit.estimation import FEMOptions, Maneuver, build_problem, filter_error
-from toolkit.spec import load_study_spec
-from toolkit.study_structures import STRUCTURES
+from toolkit.study import catalog
+from toolkit.study import experiment as ex
+from toolkit.study.spec import load_study_spec
 
 pytestmark = pytest.mark.jsbsim
 ROOT = Path(__file__).resolve().parents[2]
@@ -41,8 +41,8 @@ def test_lon_gust_recovers_its_own_data(model_sde: Callable[..., np.ndarray]) ->
     ctx = ex.prepare(spec)
     rec = ex.fly(spec, ctx, 2)[mans[0].name]
     trim = ctx.trims[mans[0].condition]
-    st = STRUCTURES["lon_gust"](trim, spec, tuple(rec.measured.names))
-    m0 = ex._segment(st, rec, trim)
+    st = catalog.build("lon_gust", trim, spec.scenario(), tuple(rec.measured.names))
+    m0 = st.segment(rec, trim)
     model = st.model
     truth = np.array([ctx.truth.get(n, ctx.prediction.get(n, 0.0)) for n in model.parameters])
     f = np.zeros(model.nx)

@@ -15,8 +15,10 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from toolkit.spec import load_study_spec
-from toolkit.study_structures import binomial_smooth, lat_gust, roll_gust_time_constant
+from toolkit.milspec import roll_gust_time_constant
+from toolkit.study.blocks import binomial_smooth
+from toolkit.study.spec import load_study_spec
+from toolkit.study.structures import LatGust
 from toolkit.units import G0
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -35,7 +37,7 @@ def _trim(V: float = 17.9, b: float = 1.575) -> SimpleNamespace:
 def _structure(turbulence: str) -> object:
     spec = load_study_spec(ROOT / "maneuvers" / "trainer.toml")
     spec = dataclasses.replace(spec, turbulence_level=turbulence)
-    return lat_gust(_trim(), spec)
+    return LatGust(_trim(), spec.scenario()).build()
 
 
 def test_roll_gust_time_constant_is_yeager_mil_std_1797a_form() -> None:

@@ -13,8 +13,8 @@ from pathlib import Path
 
 import pytest
 
-from toolkit import experiment
-from toolkit.spec import load_study_spec
+from toolkit.study import experiment
+from toolkit.study.spec import load_study_spec
 
 pytestmark = pytest.mark.jsbsim
 ROOT = Path(__file__).resolve().parents[2]
@@ -49,7 +49,7 @@ def test_noise_free_estimate_equals_truth(fits: dict, model: str) -> None:
 
 def test_inertia_coupling_solves_the_euler_moment_equations() -> None:
     """Analytic: with L = N = 0 the coefficients reproduce ṗ, ṙ of Euler's equations solved by hand."""
-    from toolkit.study_structures import inertia_coupling
+    from toolkit.study.blocks import inertia_coupling
 
     ixx, iyy, izz, ixz = 0.3, 0.5, 0.7, 0.05
     cpq, cqr, dpq, dqr = inertia_coupling({"Ixx": ixx, "Iyy": iyy, "Izz": izz, "Ixz": ixz})
@@ -63,7 +63,7 @@ def test_inertia_coupling_solves_the_euler_moment_equations() -> None:
 @pytest.mark.parametrize(("aircraft_hz", "sensor_hz"), [(480.0, 100.0), (120.0, 50.0), (480.0, 120.0)])
 def test_integration_and_record_rates_contain_the_sensor_grid(aircraft_hz: float, sensor_hz: float) -> None:
     """Designed steps (on the sensor grid) fall on integration steps; the sensor grid falls on record samples."""
-    from toolkit.study_stages import MAX_RECORD_HZ, STUDY_MIN_RATE_HZ, integration_rate, record_rate
+    from toolkit.study.stages import MAX_RECORD_HZ, STUDY_MIN_RATE_HZ, integration_rate, record_rate
 
     rate = integration_rate(aircraft_hz, sensor_hz)
     rec = record_rate(rate, sensor_hz)

@@ -21,7 +21,7 @@ import matplotlib.image
 import pytest
 
 from toolkit.pipeline import StudyRun, run_study
-from toolkit.spec import load_study_spec
+from toolkit.study.spec import load_study_spec
 
 pytestmark = pytest.mark.jsbsim
 ROOT = Path(__file__).resolve().parents[2]

@@ -3,7 +3,7 @@
 One rehearsal flight of ``maneuvers/trainer.toml`` (calm air, the spec's master seed) through the study's
 ``experiment.prepare``/``fly``/``identify``; every filter-error and output-error result is then validated with
 ``toolkit.estimation.validation.validate`` on the spec's validation maneuvers. About a minute: marked long.
-Uses ``experiment._segment`` (the study's maneuver builder) so that the validation data are exactly what the
+Uses ``Structure.segment`` (the study's maneuver builder) so that the validation data are exactly what the
 study feeds the estimators.
 """
 
@@ -23,13 +23,12 @@ TOL_EIGENVALUE = 0.10  # acceptance 2: |λ̂ − λ| / |λ| within 10 % of the t
 
 @pytest.fixture(scope="module")
 def reports() -> dict:
-    from toolkit import experiment as ex
-    from toolkit import study_stages as stages
     from toolkit.estimation import build_problem
     from toolkit.estimation.problem import Problem
     from toolkit.estimation.validation import validate
-    from toolkit.spec import load_study_spec
-    from toolkit.study_structures import STRUCTURES
+    from toolkit.study import catalog, stages
+    from toolkit.study import experiment as ex
+    from toolkit.study.spec import load_study_spec
 
     spec = load_study_spec(ROOT / "maneuvers" / "trainer.toml")
     with warnings.catch_warnings():
@@ -42,9 +41,9 @@ def reports() -> dict:
         for model in spec.models:
             trim = ctx.trims[spec.maneuver(model.maneuvers[0]).condition]
             first = records[spec.estimation_maneuvers(model)[0].name]
-            st = STRUCTURES[model.structure](trim, spec, tuple(first.measured.names))
-            est = [ex._segment(st, records[m.name], ctx.trims[m.condition]) for m in spec.estimation_maneuvers(model)]
-            val = [ex._segment(st, records[m.name], ctx.trims[m.condition]) for m in spec.validation_maneuvers(model)]
+            st = catalog.build(model.structure, trim, spec.scenario(), tuple(first.measured.names))
+            est = [st.segment(records[m.name], ctx.trims[m.condition]) for m in spec.estimation_maneuvers(model)]
+            val = [st.segment(records[m.name], ctx.trims[m.condition]) for m in spec.validation_maneuvers(model)]
             for method in model.methods:
                 res = result.results.get((model.name, method))
                 if res is None:

@@ -15,12 +15,12 @@ PASS_RTOL = 1e-11
 
 
 def _structure(measured: tuple[str, ...]):
-    from toolkit.study_structures import lon_nonlinear
+    from toolkit.study.structures import LonNonlinear
 
     # lift ≈ weight and thrust ≈ drag with GENERIC_START at 17.9 m/s (Cm0 set for zero pitching moment below)
     trim = SimpleNamespace(mass_kg=5.3, inertia_kgm2={"Iyy": 0.25}, state={"alpha": 0.054},
                            geometry={"S_m2": 0.5, "cbar_m": 0.27}, rho_kgm3=1.21)
-    return lon_nonlinear(trim, SimpleNamespace(aircraft="trainer"), measured)
+    return LonNonlinear(trim, SimpleNamespace(aircraft="trainer"), measured).build()
 
 
 @pytest.mark.parametrize("measured", [("V", "alpha", "theta", "q", "ax", "az"),
@@ -29,7 +29,7 @@ def test_compiled_pass_equals_the_numpy_filter_pass(measured: tuple[str, ...]) -
     pytest.importorskip("numba")
     from toolkit.design.kernels import lon_filter_pass
     from toolkit.estimation.simulate import filter_pass
-    from toolkit.study_structures import GENERIC_START
+    from toolkit.study.structures import GENERIC_START
 
     model = _structure(measured).model
     rng = np.random.default_rng(5)

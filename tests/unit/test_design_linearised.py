@@ -94,10 +94,10 @@ def _trainer_like_trim() -> SimpleNamespace:
 def test_lon_nonlinear_linearised_matches_its_finite_difference_jacobian() -> None:
     """The study's lon structure with CLα̇, Cmα̇ held: affine in the rest; A and C equal the central-difference
     Jacobians of the nonlinear model (the filter error's own linearisation) at other parameter values."""
-    from toolkit.study_structures import GENERIC_START, lon_nonlinear
+    from toolkit.study.structures import GENERIC_START, LonNonlinear
 
     trim = _trainer_like_trim()
-    st = lon_nonlinear(trim, SimpleNamespace(aircraft="trainer"), ("V", "alpha", "theta", "q", "ax", "az", "de"))
+    st = LonNonlinear(trim, SimpleNamespace(aircraft="trainer"), ("V", "alpha", "theta", "q", "ax", "az", "de")).build()
     x_r = [17.9, 0.054, 0.054, 0.0]
     u_r = [-0.02, 4.6]
     lin = linearise(st.model, x_r, u_r, GENERIC_START, held=("CLadot", "Cmadot"))

@@ -46,9 +46,9 @@ def _doublet(n: int = 601) -> np.ndarray:
 @pytest.mark.jsbsim
 def test_fly_at_the_study_rate_is_the_studys_own_record() -> None:
     pytest.importorskip("jsbsim")
-    from toolkit import experiment as ex
     from toolkit.design.runner import run_seed
     from toolkit.design.study_flight import FlightSettings, fly
+    from toolkit.study import experiment as ex
 
     plant = _plant(turbulence="light")
     run_spec, ctx = plant._run_spec(_doublet(), ("fem",))

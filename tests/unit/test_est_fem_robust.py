@@ -54,8 +54,8 @@ def test_trainer_lateral_filter_error_without_turbulence_converges() -> None:
     import dataclasses
     from pathlib import Path
 
-    from toolkit import experiment
-    from toolkit.spec import load_study_spec
+    from toolkit.study import experiment
+    from toolkit.study.spec import load_study_spec
 
     spec = load_study_spec(Path(__file__).resolve().parents[2] / "maneuvers" / "trainer.toml")
     spec = dataclasses.replace(spec, turbulence_level="none", windspeed_20ft_mps=None)

@@ -9,8 +9,8 @@ import math
 import numpy as np
 import pytest
 
-from toolkit.experiment import FlightRecord
-from toolkit.study_structures import _pick
+from toolkit.study.blocks import pick
+from toolkit.study.records import FlightRecord
 from toolkit.timehistory import TimeHistory
 
 # A heading step between two samples of a continuous heading: the rates of an aircraft stay below ~3 rad/s, so at
@@ -23,10 +23,10 @@ def test_models_take_the_heading_unwrapped() -> None:
     psi = np.array([0.002, 2 * math.pi - 0.001, 0.001, 2 * math.pi - 0.003, 0.0, 0.004])
     th = TimeHistory(t, {"psi": psi, "theta": psi}, {"psi": "rad", "theta": "rad"}, {})
     rec = FlightRecord("m", th, th, {})
-    got = _pick(rec, "psi")
+    got = pick(rec, "psi")
     assert np.max(np.abs(np.diff(got))) < 0.01
     np.testing.assert_allclose(np.cos(got), np.cos(psi), atol=1e-12)
-    assert np.array_equal(_pick(rec, "theta"), psi)  # only the circular channels are unwrapped
+    assert np.array_equal(pick(rec, "theta"), psi)  # only the circular channels are unwrapped
 
 
 @pytest.mark.jsbsim

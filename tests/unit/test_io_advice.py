@@ -16,7 +16,7 @@ from scipy import signal
 from toolkit.io import check_logging, export_record, format_listing, logging_advice, logging_parameters, read_log
 from toolkit.io.advice import LOG_BITS, log_bitmask, loop_rate_for, lowpass_delay_s, setup_params
 from toolkit.io.demo import synthetic_record
-from toolkit.spec import load_study_spec
+from toolkit.study.spec import load_study_spec
 
 
 def test_bitmask_sets_exactly_the_named_bits() -> None:

@@ -14,8 +14,8 @@ import numpy as np
 
 from toolkit.manifest import build_manifest
 from toolkit.report.content import ManeuverRecord, Mode, StudyReport, response_excursions
-from toolkit.scoring import Fit, ValidationRecord, score
-from toolkit.spec import load_study_spec
+from toolkit.study.scoring import Fit, ValidationRecord, score
+from toolkit.study.spec import load_study_spec
 from toolkit.timehistory import TimeHistory
 from toolkit.units import DEG, G0
 

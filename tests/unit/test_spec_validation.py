@@ -8,8 +8,8 @@ from pathlib import Path
 import pytest
 
 from toolkit.errors import SpecError
-from toolkit.spec import load_study_spec, validate_text
-from toolkit.spec_lines import key_lines
+from toolkit.study.spec import load_study_spec, validate_text
+from toolkit.study.spec_lines import key_lines
 from toolkit.units import deg_to_rad
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -130,7 +130,7 @@ def test_key_lines_follow_arrays_of_tables_and_multiline_values() -> None:
 
 def test_docs_list_every_schema_key() -> None:
     """docs/study.md carries the schema: every table and key of the validator appears there."""
-    from toolkit.spec import SCHEMA
+    from toolkit.study.spec import SCHEMA
 
     doc = (ROOT / "docs" / "study.md").read_text(encoding="utf-8")
     for table, keys in SCHEMA.items():
@@ -142,7 +142,8 @@ def test_docs_list_every_schema_key() -> None:
 # ---------------------------------------------------------------------------------------------- priors (issue 8)
 def test_shipped_specs_state_the_structure_default_priors() -> None:
     """The lon priors in the shipped specs are exactly the structure's defaults (same estimates as without them)."""
-    from toolkit.study_structures import LON_PRIORS, PRIOR_REL_STD
+    from toolkit.study.registry import PRIOR_REL_STD
+    from toolkit.study.structures import LON_PRIORS
 
     for name in ("trainer", "c172p"):
         spec = load_study_spec(ROOT / "maneuvers" / f"{name}.toml")
@@ -153,7 +154,7 @@ def test_shipped_specs_state_the_structure_default_priors() -> None:
 
 
 def test_absent_priors_mean_the_defaults_and_typed_values_resolve() -> None:
-    from toolkit.spec import PriorSpec
+    from toolkit.study.priors import PriorSpec
 
     text = TRAINER.read_text()
     start = text.index("[models.priors]")
@@ -214,8 +215,9 @@ def test_bias_prior_must_be_typed() -> None:
 
 def test_prior_parameters_are_the_structure_parameters() -> None:
     """The names a prior may take are the model's own parameters, built from a trim point."""
-    from toolkit.spec import model_parameters
-    from toolkit.study_structures import LAT_BIASES, LAT_DERIVATIVES, LON_PARAMETERS
+    from toolkit.study.blocks import LAT_DERIVATIVES, LON_PARAMETERS
+    from toolkit.study.spec import model_parameters
+    from toolkit.study.structures import LAT_BIASES
 
     assert model_parameters("lon_nonlinear") == LON_PARAMETERS
     assert model_parameters("lat_linear") == LAT_DERIVATIVES + LAT_BIASES

@@ -9,8 +9,11 @@ from types import SimpleNamespace
 
 import pytest
 
-from toolkit.spec import PriorSpec, load_study_spec
-from toolkit.study_structures import LON_PARAMETERS, LON_PRIORS, PRIOR_REL_STD, lon_nonlinear
+from toolkit.study.blocks import LON_PARAMETERS
+from toolkit.study.priors import PriorSpec
+from toolkit.study.registry import PRIOR_REL_STD
+from toolkit.study.spec import load_study_spec
+from toolkit.study.structures import LON_PRIORS, LonNonlinear
 
 ROOT = Path(__file__).resolve().parents[2]
 # A trim point as the simulator returns it (the numbers of the trainer at cruise, rounded; only the constants
@@ -30,7 +33,7 @@ def _starts() -> dict[str, float]:
 
 
 def test_spec_priors_give_the_default_table(spec) -> None:
-    base = lon_nonlinear(TRIM, spec)
+    base = LonNonlinear(TRIM, spec.scenario()).build()
     stated = base.with_priors(spec.models[0].priors)
     assert base.with_priors(None) is base
     table = stated.parameter_table(_starts(), PREDICTION)
@@ -42,7 +45,7 @@ def test_spec_priors_give_the_default_table(spec) -> None:
 
 
 def test_typed_priors_none_and_missing_predictions(spec) -> None:
-    st = lon_nonlinear(TRIM, spec).with_priors((PriorSpec("Cmde", "value", -1.1, 0.2),
+    st = LonNonlinear(TRIM, spec.scenario()).build().with_priors((PriorSpec("Cmde", "value", -1.1, 0.2),
                                                PriorSpec("Cmq", "prediction", std=2.0),
                                                PriorSpec("CD0", "prediction", rel_std=0.3)))
     table = st.parameter_table(_starts(), PREDICTION)
@@ -51,13 +54,13 @@ def test_typed_priors_none_and_missing_predictions(spec) -> None:
     assert isinstance(table["CD0"], float)  # no predicted CD0: no prior
     assert all(isinstance(table[n], float) for n in LON_PRIORS)  # the spec's table replaces the defaults
     assert st.parameter_table(_starts()) == _starts()  # the equation-error start: no priors
-    none = lon_nonlinear(TRIM, spec).with_priors(())
+    none = LonNonlinear(TRIM, spec.scenario()).build().with_priors(())
     assert none.a_priori() == () and none.prior_values(PREDICTION) == {}
     held = replace(st, fixed=("Cmde",))
     assert held.parameter_table(_starts(), PREDICTION)["Cmde"] == {"start": _starts()["Cmde"], "free": False}
 
 
 def test_fit_settings_name_the_priors(spec) -> None:
-    st = lon_nonlinear(TRIM, spec).with_priors((PriorSpec("Cmde", "value", -1.1, 0.2),
+    st = LonNonlinear(TRIM, spec.scenario()).build().with_priors((PriorSpec("Cmde", "value", -1.1, 0.2),
                                                PriorSpec("CLq", "prediction", rel_std=0.3)))
     assert [p.describe() for p in st.a_priori()] == ["-1.1, σ 0.2", "prediction, σ 30 %"]

@@ -7,9 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from toolkit.experiment import maneuver_seeds, zoh_inputs
-from toolkit.scoring import Fit, score, theil_inequality
-from toolkit.study_stages import align, full_input, record_rate
+from toolkit.study.experiment import maneuver_seeds
+from toolkit.study.records import zoh_inputs
+from toolkit.study.scoring import Fit, score, theil_inequality
+from toolkit.study.stages import align, full_input, record_rate
 from toolkit.timehistory import TimeHistory
 
 
@@ -77,7 +78,7 @@ def test_align_advances_each_channel_by_its_delay() -> None:
 
 def test_full_input_repeats_with_alternating_polarity() -> None:
     from toolkit.inputs import design_input
-    from toolkit.spec import load_study_spec
+    from toolkit.study.spec import load_study_spec
 
     spec = load_study_spec("maneuvers/trainer.toml")
     m = spec.maneuver("elevator_3211")

@@ -27,7 +27,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> dict[str, Any]:
-    from toolkit.spec import load_study_spec
+    from toolkit.study.spec import load_study_spec
 
     spec = load_study_spec(args.spec)
     if args.check:

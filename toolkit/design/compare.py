@@ -157,10 +157,11 @@ STUDY_RECORD_S = 20.0
 
 
 def config_from_study(path: Path, data: Mapping[str, Any]) -> CompareConfig:
-    """The default comparison of a study spec: its first model, its [monte_carlo] runs and normalization, its
-    master seed, the amplitude of the model's first estimation maneuver as the reference peak."""
+    """The default comparison of a study spec: its first model, its [monte_carlo] runs, the comparison's default
+    normalization (equal peak input; a study spec has none of its own), its master seed, the amplitude of the
+    model's first estimation maneuver as the reference peak."""
     from toolkit.design.plants import plant_from_mapping
-    from toolkit.spec import load_study_spec
+    from toolkit.study.spec import load_study_spec
 
     spec = load_study_spec(path)
     model = spec.models[0]
@@ -173,7 +174,7 @@ def config_from_study(path: Path, data: Mapping[str, Any]) -> CompareConfig:
     designs = ({"name": "doublet", "kind": "doublet"}, {"name": "3211", "kind": "3211"},
                {"name": "multisine", "kind": "multisine", "band_hz": band, "duration_s": STUDY_MULTISINE_PERIOD_S})
     return CompareConfig(
-        plant=plant_table, designs=designs, normalization=spec.monte_carlo.normalization, runs=spec.monte_carlo.runs,
+        plant=plant_table, designs=designs, runs=spec.monte_carlo.runs,
         seed=spec.seed, dt=dt, record_s=STUDY_RECORD_S, reference_peak_rad=first.amplitude_rad,
         reference_output="alpha", primary=tuple(model.primary), methods=tuple(model.methods),
         source=f"{path} (default comparison of the study)",

@@ -4,7 +4,7 @@ Gauss-Newton step unchanged), with its constant-gain filter passes (``toolkit.es
 RK4 with the textbook input rule, Kalman update y → x̂ = x̃ + K(z − y)) run by a compiled loop over the batch rows
 and samples instead of numpy on small arrays.
 
-The model equations are those of ``toolkit.study_structures.lon_nonlinear`` (point-mass longitudinal model in
+The model equations are those of ``toolkit.study.structures.lon_nonlinear`` (point-mass longitudinal model in
 stability axes, Jategaonkar 2015, Eqs. 5.86-5.89, with the α̇ term solved in closed form), written out once more
 for the compiler; ``tests/unit/test_design_kernels.py`` holds them equal to the structure's own functions (the
 passes agree bit for bit on the trainer). A structure whose parameters, states or inputs differ is refused.
@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from toolkit.errors import InputError
+from toolkit.study.blocks import LON_PARAMETERS
 from toolkit.units import G0
 
 LON_STATES = ("V", "alpha", "theta", "q")
@@ -124,8 +125,6 @@ def _compiled() -> Callable[..., np.ndarray]:
 
 def check_lon_model(model: Any) -> tuple[np.ndarray, np.ndarray]:
     """(constants, output pick) of a lon_nonlinear model; InputError when the kernel does not describe it."""
-    from toolkit.study_structures import LON_PARAMETERS
-
     if (model.parameters != LON_PARAMETERS or model.states != LON_STATES or model.inputs != LON_INPUTS
             or any(n not in LON_OUTPUTS for n in model.outputs)):
         raise InputError(f"kernel 'numba' describes the lon_nonlinear structure only ({', '.join(LON_STATES)}; "

@@ -1,7 +1,7 @@
 """One Monte Carlo flight of a study plant: the study's ``experiment.fly`` for its single maneuver, with the
 integration settings of the plant, and the estimation of the one model (no report objects, no validation).
 
-``fly`` draws exactly the seeds of ``toolkit.experiment.fly`` (one child of the run's SeedSequence for the one
+``fly`` draws exactly the seeds of ``toolkit.study.experiment.fly`` (one child of the run's SeedSequence for the one
 maneuver, spawned into the JSBSim turbulence seed and the sensor Generator), so with the study's own integration
 rate (``integration_hz=None``) a record is bit-identical to the study's. A lower rate and other JSBSim integrators
 (``FlightSettings``) trade simulator integration error for speed: docs/inputs.md, "Monte Carlo speed".
@@ -11,14 +11,16 @@ from __future__ import annotations
 
 import functools
 import math
-import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
-from toolkit.errors import InputError
+from toolkit.errors import InputError, ToolkitError
+from toolkit.study import experiment as ex
+from toolkit.study import stages
+from toolkit.study.estimate import estimate
 
 
 @dataclass(frozen=True)
@@ -31,8 +33,6 @@ class FlightSettings:
     integrators: tuple[tuple[str, str], ...] = ()
 
     def rate(self, spec: Any, trim: Any) -> float:
-        from toolkit import study_stages as stages
-
         if self.integration_hz is None:
             return stages.integration_rate(trim.rate_hz, spec.sensor_rate_hz)
         ratio = self.integration_hz / spec.sensor_rate_hz
@@ -60,15 +60,11 @@ def _noise_floor(noise: Mapping[str, Any]) -> dict[str, Any]:
 
 @functools.lru_cache(maxsize=8)
 def _delays(suite: str) -> tuple[tuple[str, float], ...]:
-    from toolkit import study_stages as stages
-
     return tuple(stages.channel_delays(suite).items())
 
 
 def fly(spec: Any, ctx: Any, seed: int | np.random.SeedSequence, settings: FlightSettings) -> Any:
     """Simulate and measure the spec's single maneuver for one seed: an ``experiment.FlightRecord``."""
-    from toolkit import experiment as ex
-
     if len(spec.maneuvers) != 1:
         raise InputError(f"a Monte Carlo flight has one maneuver, the spec has {len(spec.maneuvers)}")
     m = spec.maneuvers[0]
@@ -98,17 +94,6 @@ def identify(spec: Any, ctx: Any, record: Any, methods: Sequence[str], structure
     ``toolkit.design.linearised`` is estimated by the linear filter error). With the defaults this is
     ``experiment.identify`` for the one model, without its validation report.
     """
-    from toolkit import experiment as ex
-    from toolkit.errors import ToolkitError
-    from toolkit.estimation import (
-        FEMOptions,
-        OEMOptions,
-        build_problem,
-        filter_error,
-        filter_error_linear,
-        output_error,
-    )
-
     opt = settings or EstimationSettings()
     m = structure.model if model is None else model
     model_spec = spec.models[0]
@@ -116,35 +101,25 @@ def identify(spec: Any, ctx: Any, record: Any, methods: Sequence[str], structure
     notes: list[str] = []
     out: dict[str, Any] = {}
     try:
-        est = [ex._segment(structure, record, trim)]
+        est = [structure.segment(record, trim)]
     except ToolkitError as exc:
         return {k: f"{type(exc).__name__}: {exc}" for k in methods}
     starts = ex.structure_starts(structure, est, [(record, trim)], ctx, spec, notes)
     e = spec.estimation
+    compiled = None
+    if m.linear is None and opt.kernel == "numba":
+        from toolkit.design.kernels import filter_error_compiled as compiled
     for method in methods:
         s = dict(starts)
         if method == "oem" and opt.oem_start == "truth":
             if truth is None:
                 raise InputError("oem_start = 'truth' needs the truth")
             s.update({n: opt.oem_start_factor * float(v) for n, v in truth.items() if n in s})
-        table = structure.parameter_table(s, ctx.prediction)
-        table = {n: table[n] for n in m.parameters}
+        noise = None if m.linear is None else _noise_floor(structure.process_noise)
         try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                if method == "fem":
-                    noise = structure.process_noise if m.linear is None else _noise_floor(structure.process_noise)
-                    problem = build_problem(m, est, table, process_noise=noise)
-                    fe = filter_error if m.linear is None else filter_error_linear
-                    if m.linear is None and opt.kernel == "numba":
-                        from toolkit.design.kernels import filter_error_compiled as fe
-                    form = {"formulation": opt.fem_formulation} if opt.fem_formulation else {}
-                    res = fe(problem, FEMOptions(max_iterations=e.max_iterations, tolerance=e.tolerance,
-                                                 **{**structure.fem_options, **form}))
-                else:
-                    problem = build_problem(m, est, table)
-                    its = opt.oem_iterations if opt.oem_iterations is not None else max(e.max_iterations, 30)
-                    res = output_error(problem, OEMOptions(max_iterations=its, tolerance=e.tolerance))
+            res = estimate(structure, est, s, method, e.max_iterations, e.tolerance, ctx.prediction, model=m,
+                           process_noise=noise, fem_formulation=opt.fem_formulation,
+                           oem_iterations=opt.oem_iterations, nonlinear_fem=compiled).result
         except (ToolkitError, ArithmeticError, np.linalg.LinAlgError) as exc:
             out[method] = f"estimation failed ({type(exc).__name__}: {exc})"
             continue

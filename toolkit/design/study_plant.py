@@ -1,4 +1,4 @@
-"""The JSBSim plant of a study: a design flown by the study's own experiment (``toolkit.experiment``).
+"""The JSBSim plant of a study: a design flown by the study's own experiment (``toolkit.study.experiment``).
 
 ``[compare.plant] type = "study"`` names a study spec (e.g. ``maneuvers/trainer.toml``) and one of its
 ``[[models]]``. The study's trim point, simulator truth, predicted modes, turbulence and sensor suite are used
@@ -37,7 +37,10 @@ from toolkit.errors import InputError
 from toolkit.estimation import cramer_rao
 from toolkit.estimation.fem import FORMULATIONS
 from toolkit.inputs import InputDesign
-from toolkit.spec import OTHER_AXES, STRUCTURES
+from toolkit.study import catalog, stages
+from toolkit.study.records import FlightRecord
+from toolkit.study.spec import OTHER_AXES
+from toolkit.timehistory import TimeHistory
 
 CRB_STEP = 1e-6  # relative forward-difference step of the OE sensitivities (book Sec. 4.10 default)
 SURFACE_CHANNEL = {"elevator": "de", "aileron": "da", "rudder": "dr"}
@@ -71,7 +74,7 @@ def _load(key: StudyKey) -> Any:
     document, then validated by the spec's own rules (surfaces of the model's maneuvers, its priors and primary
     parameters, other_axes, the suite's name, the airspeed's type)."""
     from toolkit.errors import SpecError
-    from toolkit.spec import load_study_spec, validate_text
+    from toolkit.study.spec import load_study_spec, validate_text
 
     if not (key.structure or key.other_axes or key.sensors or key.airspeed_mps):
         return load_study_spec(key.spec_path)
@@ -107,7 +110,7 @@ def _load(key: StudyKey) -> Any:
 @functools.lru_cache(maxsize=4)
 def _study(key: StudyKey) -> tuple[Any, Any, Any, Any]:
     """(spec with one placeholder maneuver, model spec, its first estimation maneuver, StudyContext), per process."""
-    from toolkit import experiment as ex
+    from toolkit.study import experiment as ex
 
     spec_path, model = key.spec_path, key.model
     spec = _load(key)
@@ -129,7 +132,7 @@ def _study(key: StudyKey) -> tuple[Any, Any, Any, Any]:
 
 @dataclass(frozen=True)
 class StudyPlant:
-    """A study's aircraft, trim, turbulence, sensors and model structure (JSBSim through ``toolkit.experiment``)."""
+    """A study's aircraft, trim, turbulence, sensors and model structure (JSBSim through the study's experiment)."""
 
     spec_path: str
     model: str
@@ -169,8 +172,8 @@ class StudyPlant:
         if turb is not None and turb not in TURBULENCE_LEVELS:
             raise InputError(f"plant.turbulence '{turb}' is not one of {', '.join(TURBULENCE_LEVELS)}")
         structure = s.pop("structure", None)
-        if structure is not None and structure not in STRUCTURES:
-            raise InputError(f"plant.structure '{structure}' is not one of {', '.join(STRUCTURES)}")
+        if structure is not None and structure not in catalog.names():
+            raise InputError(f"plant.structure '{structure}' is not one of {', '.join(catalog.names())}")
         other_axes = s.pop("other_axes", None)
         if other_axes is not None and other_axes not in OTHER_AXES:
             raise InputError(f"plant.other_axes '{other_axes}' is not one of {', '.join(OTHER_AXES)}")
@@ -345,25 +348,20 @@ class StudyPlant:
         return np.column_stack([rec[n] - rec[n][0] for n in self.output_names])
 
     def crb(self, u: np.ndarray) -> tuple[np.ndarray, dict[str, float]]:
-        from toolkit import experiment as ex
-
         spec, _, _, ctx = self._ctx()
         trim = ctx.trims[spec.maneuvers[0].condition]
-        from toolkit import study_stages as stages
-        from toolkit.timehistory import TimeHistory
-
         true = self._fly(u, 0, ideal=True).true
         noisy_spec, _ = self._run_spec(u, ("oem",))
         noisy = stages.measure(noisy_spec, true, np.random.default_rng(0))
         # the noise-free measurement on the suite's own grid: the true channels, no delay, no noise
         clean_th = TimeHistory(noisy.time, {n: np.interp(noisy.time, true.time, true[n]) for n in noisy.names},
                                {n: noisy.units[n] for n in noisy.names}, noisy.meta)
-        clean = ex.FlightRecord("mc", true, clean_th, {}, clean_th)
+        clean = FlightRecord("mc", true, clean_th, {}, clean_th)
         aligned = stages.align(noisy, stages.channel_delays(noisy_spec.sensor_suite))
-        rec = ex.FlightRecord("mc", true, noisy, {}, aligned)
+        rec = FlightRecord("mc", true, noisy, {}, aligned)
         structure = self._structure(self._measured_names())
-        ideal = ex._segment(structure, clean, trim)
-        meas = ex._segment(structure, rec, trim)
+        ideal = structure.segment(clean, trim)
+        meas = structure.segment(rec, trim)
         err = meas.z - ideal.z
         R = np.var(err, axis=0)
         if np.any(R <= 0):
@@ -410,7 +408,7 @@ class StudyPlant:
 @functools.lru_cache(maxsize=8)
 def _measured_names(key: StudyKey) -> tuple[str, ...]:
     """The channels the study's suite delivers (a 1 s flight with zero input, once per process)."""
-    from toolkit import experiment as ex
+    from toolkit.study import experiment as ex
 
     spec, _, base, ctx = _study(key)
     n = round(spec.sensor_rate_hz) + 1
@@ -421,11 +419,10 @@ def _measured_names(key: StudyKey) -> tuple[str, ...]:
 
 @functools.lru_cache(maxsize=8)
 def _structure(key: StudyKey, measured: tuple[str, ...]) -> Any:
-    from toolkit.study_structures import STRUCTURES as BUILDERS
-
     spec, mspec, _, ctx = _study(key)
+    cond = spec.maneuvers[0].condition
     # the model's [models.priors] as the study applies them (experiment.identify); None keeps the structure's
-    return BUILDERS[mspec.structure](ctx.trims[spec.maneuvers[0].condition], spec, measured).with_priors(mspec.priors)
+    return catalog.build(mspec.structure, ctx.trims[cond], spec.scenario(cond), measured).with_priors(mspec.priors)
 
 
 @functools.lru_cache(maxsize=8)

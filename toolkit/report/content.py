@@ -11,8 +11,8 @@ from typing import Any
 
 import numpy as np
 
-from toolkit.scoring import Fit, Scorecard, ValidationRecord
-from toolkit.spec import ManeuverSpec, StudySpec
+from toolkit.study.scoring import Fit, Scorecard, ValidationRecord
+from toolkit.study.spec import ManeuverSpec, StudySpec
 from toolkit.timehistory import TimeHistory
 from toolkit.units import G0
 

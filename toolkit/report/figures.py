@@ -16,7 +16,7 @@ from matplotlib.figure import Figure
 
 from toolkit.report.content import ManeuverRecord, Mode, StudyReport
 from toolkit.report.display import display_unit
-from toolkit.scoring import Fit, Scorecard, ValidationRecord
+from toolkit.study.scoring import Fit, Scorecard, ValidationRecord
 
 MEASURED = dict(color="0.25", lw=1.0, label="measured")
 ESTIMATED = dict(color="tab:red", lw=1.0, ls="--", label="estimated")

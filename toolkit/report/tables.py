@@ -8,7 +8,7 @@ from typing import Any
 
 from toolkit.report.content import ManeuverRecord, StudyReport
 from toolkit.report.display import deg, fmt
-from toolkit.scoring import SMALL_REL_STD_PCT, Fit, Scorecard, ScoreRow, ValidationRecord
+from toolkit.study.scoring import SMALL_REL_STD_PCT, Fit, Scorecard, ScoreRow, ValidationRecord
 
 # A proof-of-match Theil coefficient below 0.3 is the usual "good agreement" threshold (Jategaonkar 2015,
 # Sect. 11.4.2: values of 0.25 to 0.3 indicate good agreement).

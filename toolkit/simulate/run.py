@@ -17,9 +17,9 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from toolkit.errors import InputError
+from toolkit.milspec import KT, TURBULENCE_W20_KT
 from toolkit.simulate.gusts import translational_gusts
 from toolkit.simulate.trim import TrimPoint, surface_map_cached, trimmed_fdm
-from toolkit.spec import KT, TURBULENCE_W20_KT
 from toolkit.timehistory import TimeHistory
 from toolkit.units import DEG, FT, LBF, PSF, SLUG
 
@@ -164,7 +164,7 @@ def simulate(
     after the trim, ``{kind: method}`` with kinds ``INTEGRATOR_KINDS`` and methods ``INTEGRATOR_METHODS``
     (e.g. ``{"rate/rotational": "ab2"}``); None keeps JSBSim's defaults.
     The same (trim, inputs, turbulence, seed) gives a bit-identical record. JSBSim's generator takes seed 0 as 1
-    (measured: the same turbulence); ``toolkit.experiment`` derives 31-bit seeds, where that is a 1-in-2³¹ event.
+    (measured: the same turbulence); ``toolkit.study.experiment`` derives 31-bit seeds, where that is a 1-in-2³¹ event.
     """
     rate = float(rate_hz if rate_hz is not None else trim.rate_hz)
     rec = float(record_hz if record_hz is not None else rate / math.ceil(rate / DEFAULT_RECORD_HZ - 1e-9))

@@ -12,15 +12,19 @@ from __future__ import annotations
 import difflib
 import math
 import tomllib
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from toolkit.errors import SpecError
+from toolkit import milspec
+from toolkit.errors import InputError, SpecError
 from toolkit.manifest import spec_hash
-from toolkit.sensors import available_suites
-from toolkit.spec_lines import KeyPath, key_lines, line_of
+from toolkit.sensors import available_suites, load_suite
+from toolkit.study import catalog
+from toolkit.study.priors import NO_PREDICTION_PREFIXES, PriorSpec
+from toolkit.study.scenario import Scenario, Turbulence
+from toolkit.study.spec_lines import KeyPath, key_lines, line_of
 from toolkit.units import deg_to_rad
 
 # ---------------------------------------------------------------------------------------------- schema
@@ -38,6 +42,11 @@ class Key:
     hi: float | None = None
     lo_open: bool = False
     doc: str = ""
+    # choices asked for at validation time (the registry of model structures grows at run time)
+    dynamic_choices: Callable[[], tuple[str, ...]] | None = None
+
+    def allowed(self) -> tuple[str, ...] | None:
+        return self.dynamic_choices() if self.dynamic_choices is not None else self.choices
 
     def range_text(self) -> str:
         lo = "" if self.lo is None else f"{self.lo:g} {'<' if self.lo_open else '≤'} "
@@ -49,27 +58,10 @@ SURFACES = ("elevator", "aileron", "rudder")
 DESIGNS = ("doublet", "3211", "m3211", "211", "multistep", "pulse", "sweep", "schroeder", "multisine")
 SPECTRAL_DESIGNS = ("sweep", "schroeder", "multisine")
 MODES = ("auto", "short_period", "phugoid", "dutch_roll", "roll")
-STRUCTURES = ("lon_nonlinear", "lon_gust", "lat_linear", "lat_gust")
 METHODS = ("fem", "oem")
 OTHER_AXES = ("free", "wings_level")
-TURBULENCE_LEVELS = ("none", "light", "moderate", "severe")
-# MIL-F-8785C Sect. 3.7.2.1: wind speed at 20 ft [kt] of the named low-altitude turbulence levels (read by the
-# simulator's turbulence and by the gust-state structures alike)
-TURBULENCE_W20_KT = {"light": 15.0, "moderate": 30.0, "severe": 45.0}
-KT = 1852.0 / 3600.0  # m/s per knot
-
-
-def turbulence_w20_mps(level: str, override_mps: float | None = None) -> float:
-    """The wind speed at 20 ft [m/s] of a turbulence level (0 for "none"); ``override_mps`` wins when given."""
-    if override_mps is not None:
-        return float(override_mps)
-    return 0.0 if level == "none" else TURBULENCE_W20_KT[level] * KT
+TURBULENCE_LEVELS = milspec.TURBULENCE_LEVELS
 SENSOR_SUITES = tuple(available_suites())  # the suite files in toolkit/sensors/suites
-LON_PARAMETERS = ("CL0", "CLalpha", "CLq", "CLadot", "CLde", "CD0", "CDalpha", "Cm0", "Cmalpha", "Cmq", "Cmadot",
-                  "Cmde")
-LAT_PARAMETERS = ("Lp", "Lr", "Lda", "Ldr", "Lv", "Np", "Nr", "Nda", "Ndr", "Nv", "Yp", "Yr", "Yda", "Ydr", "Yv",
-                  "CYbeta", "CYp", "CYr", "CYda", "CYdr", "Clbeta", "Clp", "Clr", "Clda", "Cldr", "Cnbeta", "Cnp",
-                  "Cnr", "Cnda", "Cndr")
 # A priori information per model parameter ([models.priors]): where the value comes from and how its σ is given.
 PRIOR_SOURCES = ("prediction", "value")
 PRIOR_KEYS: dict[str, Key] = {
@@ -78,12 +70,6 @@ PRIOR_KEYS: dict[str, Key] = {
     "std": Key("float", None, lo=0.0, lo_open=True, doc="σ in the parameter's unit"),
     "rel_std": Key("float", None, lo=0.0, hi=10.0, lo_open=True, doc="σ as a fraction of |value|"),
 }
-# Biases have no predicted value: a prior on them must be typed in.
-NO_PREDICTION_PREFIXES = ("bx_", "by_")
-STRUCTURE_SURFACES = {"lon_nonlinear": ("elevator",), "lon_gust": ("elevator",), "lat_linear": ("aileron", "rudder"),
-                      "lat_gust": ("aileron", "rudder")}
-STRUCTURE_PARAMETERS = {"lon_nonlinear": LON_PARAMETERS, "lon_gust": LON_PARAMETERS, "lat_linear": LAT_PARAMETERS,
-                        "lat_gust": LAT_PARAMETERS}
 
 SCHEMA: dict[str, dict[str, Key]] = {
     "study": {
@@ -105,7 +91,8 @@ SCHEMA: dict[str, dict[str, Key]] = {
     },
     "turbulence": {
         "level": Key("str", "light", choices=TURBULENCE_LEVELS),
-        "windspeed_20ft_mps": Key("float", -1.0, lo=-1.0, hi=40.0, doc="override; -1 = from the level"),
+        "windspeed_20ft_mps": Key("float", -1.0, lo=-1.0, hi=40.0, doc="override; -1 = from the level; with level "
+                                  "'none' only 0 (calm air is calm for the simulator and the structures alike)"),
     },
     "maneuvers": {  # array of tables
         "name": Key("str"),
@@ -130,7 +117,8 @@ SCHEMA: dict[str, dict[str, Key]] = {
     },
     "models": {  # array of tables
         "name": Key("str"),
-        "structure": Key("str", choices=STRUCTURES),
+        "structure": Key("str", dynamic_choices=catalog.names, doc="a registered model structure "
+                         "(toolkit.study.registry)"),
         "maneuvers": Key("list[str]", doc="maneuver names; estimation ones are estimated jointly"),
         "methods": Key("list[str]", ["fem", "oem"], choices=METHODS),
         "primary": Key("list[str]", [], doc="derivatives that must be identified (acceptance: within 3σ)"),
@@ -215,35 +203,6 @@ class ManeuverSpec:
 
 
 @dataclass(frozen=True)
-class PriorSpec:
-    """A priori value and σ of one model parameter (a priori weighting, Jategaonkar 2015, Sect. 4.17).
-
-    ``source`` "prediction": the DATCOM-style value at the trim point; "value": ``value`` as typed. σ is ``std``
-    (the parameter's unit) or ``rel_std``·|value|.
-    """
-
-    name: str
-    source: str
-    value: float | None = None
-    std: float | None = None
-    rel_std: float | None = None
-
-    def resolve(self, prediction: Mapping[str, float]) -> tuple[float, float] | None:
-        """(value, σ) at this trim point; None when the prediction has no (finite, non-zero-σ) value for it."""
-        v = self.value if self.source == "value" else prediction.get(self.name)
-        if v is None or not math.isfinite(float(v)):
-            return None
-        s = self.std if self.std is not None else float(self.rel_std or 0.0) * abs(float(v))
-        if not (math.isfinite(s) and s > 0.0):
-            return None
-        return float(v), float(s)
-
-    def describe(self) -> str:
-        sigma = f"σ {self.std:g}" if self.std is not None else f"σ {100.0 * float(self.rel_std):g} %"
-        return f"prediction, {sigma}" if self.source == "prediction" else f"{self.value:g}, {sigma}"
-
-
-@dataclass(frozen=True)
 class ModelSpec:
     name: str
     structure: str
@@ -324,6 +283,17 @@ class StudySpec:
                 return c
         raise KeyError(name)
 
+    def scenario(self, condition: str = "") -> Scenario:
+        """The resolved scenario of a condition (default the first): what the simulation stage and the model
+        structures read (``toolkit.study.scenario``)."""
+        try:
+            suite = load_suite(self.sensor_suite)
+            noise = {n: s.noise_std for n, s in suite.sensors.items() if s.noise_std > 0}
+        except (InputError, OSError):
+            noise = {}
+        return Scenario(self.aircraft, self.condition(condition).altitude_m,
+                        Turbulence.resolve(self.turbulence_level, self.windspeed_20ft_mps), self.sensor_suite, noise)
+
     def estimation_maneuvers(self, model: ModelSpec) -> tuple[ManeuverSpec, ...]:
         return tuple(self.maneuver(n) for n in model.maneuvers if self.maneuver(n).use == "estimation")
 
@@ -392,8 +362,9 @@ def _check_table(col: _Collector, where: KeyPath, data: Mapping[str, Any], schem
         values = value if isinstance(value, list) else [value]
         ok = True
         for v in values:
-            if spec.choices is not None and v not in spec.choices:
-                col.add(path, f"'{_where(path)}' = {v!r} is not allowed; allowed values: {', '.join(spec.choices)}")
+            choices = spec.allowed()
+            if choices is not None and v not in choices:
+                col.add(path, f"'{_where(path)}' = {v!r} is not allowed; allowed values: {', '.join(choices)}")
                 ok = False
             elif _type_ok("float", v) and (spec.lo is not None or spec.hi is not None):
                 low = spec.lo is not None and (v <= spec.lo if spec.lo_open else v < spec.lo)
@@ -477,18 +448,20 @@ def _check_cross(col: _Collector, doc: Mapping[str, Any], clean: dict[str, Any])
         fmin, fmax = m.get("f_min_hz", 0.0), m.get("f_max_hz", 0.0)
         if isinstance(fmin, float) and isinstance(fmax, float) and fmax and fmin >= fmax:
             col.add(("maneuvers", i, "f_max_hz"), f"f_max_hz = {fmax:g} must exceed f_min_hz = {fmin:g}")
+    _check_turbulence(col, clean.get("turbulence", {}))
     for i, model in enumerate(clean.get("models", [])):
         structure = model.get("structure")
+        kind = catalog.structure_class(structure) if structure in catalog.names() else None
         names = model.get("maneuvers") or []
         for j, name in enumerate(names):
             if name not in maneuvers:
                 col.add(("models", i, "maneuvers", j),
                         f"model '{model.get('name')}' uses unknown maneuver '{name}'; allowed values: "
                         f"{', '.join(str(k) for k in maneuvers)}")
-            elif maneuvers[name].get("surface") not in STRUCTURE_SURFACES.get(structure, SURFACES):
+            elif kind is not None and maneuvers[name].get("surface") not in kind.surfaces:
                 col.add(("models", i, "maneuvers", j),
                         f"maneuver '{name}' moves the {maneuvers[name].get('surface')}; a {structure} model takes "
-                        f"maneuvers on: {', '.join(STRUCTURE_SURFACES[structure])}")
+                        f"maneuvers on: {', '.join(kind.surfaces)}")
         if names and all(n in maneuvers for n in names) and not any(
                 maneuvers[n].get("use") == "estimation" for n in names):
             col.add(("models", i, "maneuvers"), f"model '{model.get('name')}' has no maneuver with use = 'estimation'")
@@ -496,13 +469,15 @@ def _check_cross(col: _Collector, doc: Mapping[str, Any], clean: dict[str, Any])
             col.add(("models", i, "maneuvers"), f"model '{model.get('name')}' lists no maneuvers")
         if not model.get("methods") and "methods" in model:
             col.add(("models", i, "methods"), f"model '{model.get('name')}' lists no methods; allowed: fem, oem")
-        if model.get("priors") is not None and structure in STRUCTURES:
+        if model.get("priors") is not None and kind is not None:
             _check_priors(col, i, structure, model["priors"])
-        allowed = STRUCTURE_PARAMETERS.get(structure, ())
+        # primary: the derivatives the structure estimates and the truth knows (the registry's list, not a table here)
+        allowed = kind.derivatives if kind is not None else ()
         for j, p in enumerate(model.get("primary") or []):
-            if allowed and p not in allowed:
+            if kind is not None and p not in allowed:
                 col.add(("models", i, "primary", j),
-                        f"'{p}' is not a parameter of a {structure} model; allowed values: {', '.join(allowed)}")
+                        f"'{p}' is not a parameter of a {structure} model (the derivatives it estimates); "
+                        f"allowed values: {', '.join(allowed)}")
     br = clean.get("briefing", {})
     for surface, throw in (br.get("surface_throw_deg") or {}).items():
         where = ("briefing", "surface_throw_deg", surface)
@@ -520,13 +495,19 @@ def _check_cross(col: _Collector, doc: Mapping[str, Any], clean: dict[str, Any])
                     f"condition airspeed {v:g} m/s lies outside the briefing limits {lo:g}..{hi:g} m/s")
 
 
-def model_parameters(structure: str) -> tuple[str, ...]:
-    """Every parameter of a study model structure (what may carry a prior): from ``toolkit.study_structures``."""
-    from toolkit import study_structures as ss  # late: the structures import this module
+def _check_turbulence(col: _Collector, tu: Mapping[str, Any]) -> None:
+    """One reading of the turbulence: level 'none' is calm air, so a wind speed at 20 ft other than 0 contradicts it
+    (the simulator would fly it while the structures assume calm air)."""
+    w20 = tu.get("windspeed_20ft_mps", -1.0)
+    if tu.get("level") == "none" and isinstance(w20, float) and w20 > 0.0:
+        col.add(("turbulence", "windspeed_20ft_mps"),
+                f"turbulence.windspeed_20ft_mps = {w20:g} with level = 'none': calm air has no wind speed at 20 ft; "
+                f"choose a level (light, moderate, severe) to fly turbulence at {w20:g} m/s, or drop the key")
 
-    return {"lon_nonlinear": ss.LON_PARAMETERS, "lon_gust": ss.LON_PARAMETERS,
-            "lat_linear": ss.LAT_DERIVATIVES + ss.LAT_BIASES,
-            "lat_gust": ss.LAT_DERIVATIVES + ss.LAT_GUST_BIASES}[structure]
+
+def model_parameters(structure: str) -> tuple[str, ...]:
+    """Every parameter of a registered model structure (what may carry a prior)."""
+    return catalog.structure_class(structure).parameters()
 
 
 def _check_priors(col: _Collector, i: int, structure: str, priors: Mapping[str, Any]) -> None:
@@ -652,7 +633,8 @@ def describe_schema() -> str:
         rows.append(f"\n### `{head}`\n\n| key | type | default | allowed | meaning |\n|---|---|---|---|---|")
         for name, k in keys.items():
             default = "required" if k.default is _REQUIRED else repr(k.default)
-            allowed = ", ".join(k.choices) if k.choices else (k.range_text() if k.lo is not None or k.hi is not None
-                                                               else "")
+            choices = k.allowed()
+            allowed = ", ".join(choices) if choices else (k.range_text() if k.lo is not None or k.hi is not None
+                                                          else "")
             rows.append(f"| `{name}` | {k.kind} | {default} | {allowed} | {k.doc} |")
     return "\n".join(rows) + "\n"

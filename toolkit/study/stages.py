@@ -16,7 +16,9 @@ import numpy as np
 
 from toolkit.errors import ToolkitError
 from toolkit.inputs import OMEGA_DT, Constraints, InputDesign, design_input
-from toolkit.spec import SPECTRAL_DESIGNS, Condition, ManeuverSpec, StudySpec
+from toolkit.study.records import SERVO_PROPERTY
+from toolkit.study.scenario import Scenario
+from toolkit.study.spec import SPECTRAL_DESIGNS, Condition, ManeuverSpec, StudySpec
 from toolkit.timehistory import TimeHistory
 from toolkit.units import G0
 
@@ -36,10 +38,6 @@ STUDY_MIN_RATE_HZ = 4800.0
 # Record rate ceiling: high enough that the anti-alias filters (fti 30 Hz) run well below the record's Nyquist
 # frequency, low enough to keep the records small.
 MAX_RECORD_HZ = 500.0
-# The trainer's servo model (first-order lag 25 /s, rate limit; trainer.xml). A real surface moves continuously;
-# a surface that jumps at a sample instant cannot be described by one sampled input in both the state equation
-# (which needs the hold) and the feed-through outputs ṗ, ṙ, ay, q̇ (which need the sample): see docs/study.md.
-SERVO_PROPERTY = "fcs/servo/enabled"
 
 
 @dataclass(frozen=True)
@@ -65,11 +63,6 @@ def has_servo_model(aircraft: str) -> bool:
 
     xml = find_aircraft(aircraft).xml_path
     return xml is not None and xml.is_file() and SERVO_PROPERTY in xml.read_text(encoding="utf-8")
-
-
-def surfaces_held(record: TimeHistory) -> bool:
-    """Whether the record's surface positions are held between command updates (no servo model flown)."""
-    return not (record.meta.get("parameters") or {}).get(SERVO_PROPERTY)
 
 
 def integration_rate(aircraft_hz: float, sensor_hz: float) -> float:
@@ -168,7 +161,8 @@ def simulate(spec: StudySpec, trim_point: Any, d: InputDesign, m: ManeuverSpec, 
 
     inputs = full_input(d, m)
     rate = integration_rate(trim_point.rate_hz, spec.sensor_rate_hz) if rate_hz is None else rate_hz
-    return sim(trim_point, inputs, inputs.duration, turbulence=turbulence_of(spec), seed=seed, rate_hz=rate,
+    scenario = spec.scenario(m.condition)
+    return sim(trim_point, inputs, inputs.duration, turbulence=turbulence_of(scenario), seed=seed, rate_hz=rate,
                record_hz=record_rate(rate, spec.sensor_rate_hz), integrators=dict(integrators or {}) or None,
                wings_level=getattr(m, "other_axes", "free") == "wings_level")
 
@@ -186,12 +180,15 @@ def record_rate(integration_hz: float, wanted_hz: float) -> float:
     return integration_hz
 
 
-def turbulence_of(spec: StudySpec) -> Any:
+def turbulence_of(scenario: Scenario) -> Any:
+    """The simulator's turbulence for the scenario's resolved turbulence: none in calm air (the structures' reading
+    too), else JSBSim's Milspec at the level's or the spec's wind speed at 20 ft."""
     from toolkit.simulate.run import Turbulence
 
-    if spec.windspeed_20ft_mps is not None:
-        return Turbulence(w20_mps=spec.windspeed_20ft_mps)
-    return None if spec.turbulence_level == "none" else Turbulence(severity=spec.turbulence_level)
+    tu = scenario.turbulence
+    if tu.calm:
+        return None
+    return Turbulence(w20_mps=tu.w20_mps) if tu.override else Turbulence(severity=tu.level)
 
 
 def measure(spec: StudySpec, true: TimeHistory, rng: np.random.Generator) -> TimeHistory:

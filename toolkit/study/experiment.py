@@ -20,26 +20,22 @@ from typing import Any
 
 import numpy as np
 
-from toolkit import study_stages as stages
 from toolkit.errors import ToolkitError, ToolkitWarning
 from toolkit.estimation import (
     EEMOptions,
     EstimationResult,
-    FEMOptions,
     Maneuver,
-    OEMOptions,
     build_problem,
     equation_error,
-    filter_error,
-    filter_error_linear,
-    output_error,
     validation,
 )
 from toolkit.estimation.simulate import simulate_outputs
-from toolkit.scoring import Fit, ValidationRecord
-from toolkit.spec import ModelSpec, StudySpec
-from toolkit.study_structures import STRUCTURES, Structure
-from toolkit.timehistory import TimeHistory
+from toolkit.study import catalog, stages
+from toolkit.study.estimate import estimate
+from toolkit.study.records import FlightRecord
+from toolkit.study.registry import Structure
+from toolkit.study.scoring import Fit, ValidationRecord
+from toolkit.study.spec import ModelSpec, StudySpec
 
 Progress = Callable[[str], None]
 
@@ -56,15 +52,6 @@ class StudyContext:
     timing: Mapping[str, tuple[float, float, str]]  # maneuver -> (step_s, omega_n, rule text)
     notes: tuple[str, ...] = ()
     truth_modes: tuple[Any, ...] = ()  # modes of the simulator truth's linear model (report only)
-
-
-@dataclass(frozen=True)
-class FlightRecord:
-    maneuver: str
-    true: TimeHistory
-    measured: TimeHistory  # as the sensors deliver it
-    seeds: Mapping[str, int]
-    aligned: TimeHistory | None = None  # measured, known sensor delays removed (what the estimators see)
 
 
 @dataclass(frozen=True)
@@ -125,53 +112,13 @@ def fly_maneuver(spec: StudySpec, ctx: StudyContext, m: Any, ss: np.random.SeedS
     return FlightRecord(m.name, true, measured, {"turbulence": jsb_seed}, stages.align(measured, delays))
 
 
-# Inputs the simulator holds between command updates (zero-order hold): the throttle command, and the surface
-# positions when no servo model is flown (with one they move continuously). Every other model input (thrust, side
-# velocity v, airspeed V) is a continuous measured signal.
-HELD_INPUTS = frozenset({"de", "da", "dr", "throttle"})
-
-
-def zoh_inputs(u: np.ndarray, held: np.ndarray | None = None) -> np.ndarray:
-    """Shift sampled held inputs by half a sample: u'_k = (u_{k-1} + u_k)/2 (columns ``held``; default all).
-
-    The simulator holds each input over [t_k, t_k+1) (zero-order hold); the estimators' RK4 rule interpolates
-    linearly between samples (Jategaonkar 2015, Sect. 3.6), which makes every step arrive half a sample early.
-    The half-sample shift puts the first moment of each step back at t_k. A continuous signal used as an input
-    (v = V·sin β, V, thrust) is already right at its sample times: shifting it would delay it by half a sample
-    (5 ms at 100 Hz: a 1.3° phase lag of β in the Dutch roll, which biased Nr, Nδa, Yr by 6-13 %).
-    """
-    out = u.copy()
-    cols = slice(None) if held is None else held
-    out[1:, cols] = 0.5 * (u[1:, cols] + u[:-1, cols])
-    return out
-
-
-def _segment(structure: Structure, rec: FlightRecord, trim: Any) -> Maneuver:
-    z = np.column_stack([structure.measure(rec, name, trim) for name in structure.model.outputs])
-    surfaces = stages.surfaces_held(rec.true)
-    held = np.array([name in HELD_INPUTS and (surfaces or name == "throttle") for name in structure.model.inputs])
-    u = zoh_inputs(np.column_stack([structure.measure(rec, name, trim) for name in structure.model.inputs]), held)
-    x0 = structure.initial_state(rec, trim)
-    return Maneuver(rec.maneuver, rec.measured.time - rec.measured.time[0], u, z, x0)
-
-
 def _estimate(structure: Structure, mans: list[Maneuver], starts: Mapping[str, float], method: str,
               spec: StudySpec, notes: list[str], prior: Mapping[str, float] | None = None,
               ) -> tuple[EstimationResult, Any]:
-    noise = structure.process_noise if method == "fem" else None
-    problem = build_problem(structure.model, mans, structure.parameter_table(starts, prior), process_noise=noise)
     est = spec.estimation
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        if method == "fem":
-            opts = FEMOptions(max_iterations=est.max_iterations, tolerance=est.tolerance, **structure.fem_options)
-            linear = structure.model.linear is not None
-            res = (filter_error_linear if linear else filter_error)(problem, opts)
-        else:
-            res = output_error(problem, OEMOptions(max_iterations=max(est.max_iterations, 30),
-                                                   tolerance=est.tolerance))
-    notes.extend(_toolkit_warnings(caught, f"{structure.model.name} {method}"))
-    return res, problem
+    out = estimate(structure, mans, starts, method, est.max_iterations, est.tolerance, prior)
+    notes.extend(f"{structure.model.name} {method}: {w}" for w in out.warnings)
+    return out.result, out.problem
 
 
 def _toolkit_warnings(caught: list, label: str) -> list[str]:
@@ -211,7 +158,7 @@ def structure_starts(structure: Structure, est: list[Maneuver], flights: list[tu
     first = structure.start_with
     if first is None:
         return start_values(structure, est, ctx, spec, notes)
-    eem = start_values(first, [_segment(first, rec, trim) for rec, trim in flights], ctx, spec, notes)
+    eem = start_values(first, [first.segment(rec, trim) for rec, trim in flights], ctx, spec, notes)
     return {**structure.start_values(ctx.prediction), **{n: v for n, v in eem.items()
                                                           if n in structure.model.parameters}}
 
@@ -271,11 +218,11 @@ def identify(spec: StudySpec, ctx: StudyContext, records: Mapping[str, FlightRec
         trim = ctx.trims[spec.maneuver(model.maneuvers[0]).condition]
         first = records[spec.estimation_maneuvers(model)[0].name]
         try:
-            structure = STRUCTURES[model.structure](trim, spec, tuple(first.measured.names)).with_priors(model.priors)
-            est = [_segment(structure, records[m.name], ctx.trims[m.condition])
-                   for m in spec.estimation_maneuvers(model)]
-            val = [_segment(structure, records[m.name], ctx.trims[m.condition])
-                   for m in spec.validation_maneuvers(model)]
+            scenario = spec.scenario(spec.maneuver(model.maneuvers[0]).condition)
+            structure = catalog.build(model.structure, trim, scenario, tuple(first.measured.names)
+                                      ).with_priors(model.priors)
+            est = [structure.segment(records[m.name], ctx.trims[m.condition]) for m in spec.estimation_maneuvers(model)]
+            val = [structure.segment(records[m.name], ctx.trims[m.condition]) for m in spec.validation_maneuvers(model)]
         except ToolkitError as exc:
             notes.append(f"model '{model.name}' ({model.structure}) not estimated: {exc}")
             say(f"{model.name}: SKIPPED ({exc})")

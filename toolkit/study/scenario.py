@@ -1,0 +1,45 @@
+"""The resolved scenario of a study condition: what the simulation stage and the model structures both read.
+
+Built once from the spec (``StudySpec.scenario``): the aircraft, the one gust height, the turbulence resolved to one
+wind speed at 20 ft, the sensor suite and its noise σ per channel. The structures never read the spec itself.
+
+Gust height: the condition's altitude above sea level, the height JSBSim's Milspec turbulence takes
+(../shared/notes/jsbsim.md: FGWinds uses the height ASL, not AGL). Turbulence: calm air exactly when the wind
+speed at 20 ft is 0 (level "none", or an explicit ``windspeed_20ft_mps = 0``); a level "none" with a non-zero wind
+speed is a spec error (``toolkit.study.spec``), so the simulator and the structures cannot read it two ways.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+from toolkit import milspec
+
+
+@dataclass(frozen=True)
+class Turbulence:
+    """JSBSim-Milspec turbulence of a study: the spec's level and the wind speed at 20 ft it resolves to."""
+
+    level: str  # "none" | "light" | "moderate" | "severe"
+    w20_mps: float  # the level's W20 or the spec's override; 0: calm air
+    override: bool = False  # the spec gave windspeed_20ft_mps
+
+    @property
+    def calm(self) -> bool:
+        return self.w20_mps == 0.0
+
+    @classmethod
+    def resolve(cls, level: str, windspeed_20ft_mps: float | None) -> Turbulence:
+        return cls(level, milspec.w20_mps(level, windspeed_20ft_mps), windspeed_20ft_mps is not None)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """What a model structure knows of the study besides the trim: aircraft, gust height, turbulence, sensors."""
+
+    aircraft: str
+    gust_height_m: float  # above sea level (module docstring)
+    turbulence: Turbulence
+    sensor_suite: str
+    noise_std: Mapping[str, float] = field(default_factory=dict)  # σ of each channel the suite measures with noise

@@ -1,0 +1,291 @@
+"""The built-in model structures of a study (``lon_nonlinear``, ``lat_linear``, ``lat_gust``; ``lon_gust`` in
+``toolkit.study.lon_gust``), each one ``ModelStructure`` class built for one aircraft at one trim point.
+
+``lon_nonlinear``: point-mass longitudinal motion in stability axes, as the HFB-320 model (Jategaonkar 2015,
+Eqs. 5.86-5.89) but with the aircraft's constants from the trim (mass, Iyy, S, c̄, ρ) and the rate term made
+non-dimensional with the actual speed, q·c̄/(2V). Thrust along body x through the c.g. is a known input.
+States (V, α, θ, q); inputs (δe, T); outputs (V, α, θ, q, ax, az) and q̇ when it is measured.
+
+``lat_linear``: dimensional linear lateral-directional model as the DHC-2 case (book Eqs. 5.83/5.84): states
+(p, r); inputs (δa, δr, v) about trim, v = V·β the sideslip as a side velocity [m/s]; outputs (ṗ, ṙ, ay, p, r) with
+state and output biases. Derivatives are the primed (inertia-coupled) L', N' of the simulator truth.
+
+``lat_gust``: the same derivatives with the sideslip as a state and, in turbulence, JSBSim's rotary gusts as
+shaping-filter states (docs/study.md, "Model structures").
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from toolkit import milspec
+from toolkit.estimation import Model, pack, unpack
+from toolkit.study.blocks import (
+    F_START,
+    LAT_DERIVATIVES,
+    LON_PARAMETERS,
+    alpha_dot,
+    binomial_smooth,
+    body_specific_force,
+    inertia_coupling,
+    lateral_defaults,
+    lateral_moments,
+    local_gravity,
+    lon_force_coefficients,
+    pick,
+    pitch_coefficient,
+    quiet_mean,
+)
+from toolkit.study.registry import ModelStructure, Structure
+
+# With multistep elevator inputs the α̇ terms can hardly be told from the q terms (α̇ ≈ q in the short period) and
+# CLq is swamped by CLα: they are estimated with the DATCOM-style prediction as a priori information
+# (Jategaonkar 2015, Sect. 4.17: a priori weighting), σ = PRIOR_REL_STD of the predicted value. These are the
+# defaults of a [[models]] block without [models.priors]; the shipped specs state them (docs/study.md, Priors).
+LON_PRIORS = ("CLq", "CLadot", "Cmadot")
+LON_FIXED: tuple[str, ...] = ()
+# Generic light-aircraft start values, used only when the prediction lacks a name (equation error refines them).
+GENERIC_START = {"CD0": 0.03, "CDalpha": 0.3, "CDalpha2": 1.0, "CL0": 0.3, "CLalpha": 4.5, "CLq": 5.0, "CLadot": 1.5,
+                 "CLde": 0.4, "Cm0": 0.0, "Cmalpha": -0.8, "Cmq": -10.0, "Cmadot": -4.0, "Cmde": -1.0}
+# Rotary gusts as shaping-filter states of lat_linear when the spec flies in turbulence (off: lat_gust carries them).
+GUST_STATES = False
+# Use ṗ, ṙ differentiated from the rate gyros as outputs when the suite has no angular accelerometers.
+DERIVED_RATE_OUTPUTS = True
+LAT_BIASES = ("bx_p", "bx_r", "by_pdot", "by_rdot", "by_ay", "by_p", "by_r")
+LAT_GUST_BIASES = ("bx_p", "bx_r", "by_beta", "by_ay", "by_p", "by_r")
+LAT_GUST_INPUTS = ("da", "dr", "V", "q", "phi", "theta", "alpha")
+# Start value of F_pg, F_rg [rad/s/√s], about the intensity of light low-altitude turbulence: σp = 1.9 σw/√(Lw b)
+# (Yeager 1998 Eq. 8) is 0.045 rad/s for the trainer spec's σw = 0.3 m/s, F = σp·√(2/τp) = 0.12 (from 0.05 the
+# filter error stalled on 2 of 5 seeds).
+GUST_F_START = 0.1
+# Surfaces whose noisy potentiometer reading is smoothed (kinks kept): the aileron, whose noise times Lδa is a white
+# rolling disturbance that pg absorbs; not the rudder, whose noise costs little (docs/notes/2026-12-study-history.md).
+SMOOTHED_SURFACES = ("da",)
+
+
+class LonNonlinear(ModelStructure):
+    """Point-mass longitudinal model in stability axes (module docstring)."""
+
+    name = "lon_nonlinear"
+    axis = "longitudinal"
+    surfaces = ("elevator",)
+    derivatives = LON_PARAMETERS
+    default_priors = LON_PRIORS
+
+    def build(self) -> Structure:
+        trim, measured = self.trim, self.measured
+        m, iyy = trim.mass_kg, trim.inertia_kgm2["Iyy"]
+        g0 = local_gravity(trim)
+        alpha0 = trim.state["alpha"]
+        S, cbar, rho = trim.geometry["S_m2"], trim.geometry["cbar_m"], trim.rho_kgm3
+        sm, scy = S / m, S * cbar / iyy
+        with_qdot = "qdot" in measured
+        # outputs: what the sensors measure of (V, α, θ, q, q̇, ax, az); α may be unmeasured (hobby suites)
+        outputs = tuple(n for n in ("V", "alpha", "theta", "q", "qdot", "ax", "az") if n in measured or not measured)
+        if not with_qdot:
+            outputs = tuple(n for n in outputs if n != "qdot")
+
+        def coefficients(x: np.ndarray, u: np.ndarray, th: np.ndarray) -> tuple:
+            V, al, the, q = unpack(x)
+            de, T = unpack(u)
+            c = unpack(th)
+            qbar = 0.5 * rho * V * V
+            k = cbar / (2.0 * V)
+            CD, CL_rest = lon_force_coefficients(c, al, q, de, k, alpha0)
+            # α̇ enters CL: α̇ = a0 − (S/m)·q̄·CLα̇·k·α̇/V, solved for α̇ (no iteration)
+            a0 = (-sm * qbar * CL_rest - T * np.sin(al) / m + g0 * np.cos(al - the)) / V + q
+            aldot = alpha_dot(a0, sm, qbar, c[6], k, V)
+            CL = CL_rest + c[6] * aldot * k
+            qdot = scy * qbar * pitch_coefficient(c, al, q, aldot, de, k)
+            return V, al, q, T, qbar, CD, CL, qdot, aldot
+
+        def f(t: Any, x: np.ndarray, u: np.ndarray, th: np.ndarray) -> np.ndarray:
+            _, al, q, T, qbar, CD, _, qdot, aldot = coefficients(x, u, th)
+            the = x[..., 2]
+            Vdot = -sm * qbar * CD + T * np.cos(al) / m + g0 * np.sin(al - the)
+            return pack(Vdot, aldot, q, qdot)
+
+        def g(t: Any, x: np.ndarray, u: np.ndarray, th: np.ndarray) -> np.ndarray:
+            V, al, q, T, qbar, CD, CL, qdot, _ = coefficients(x, u, th)
+            ax, az = body_specific_force(sm, qbar, CL, CD, np.sin(al), np.cos(al), T, m)
+            every = {"V": V, "alpha": al, "theta": x[..., 2], "q": q, "qdot": qdot, "ax": ax, "az": az}
+            return pack(*(every[n] for n in outputs))
+        model = Model(name=f"{self.scenario.aircraft}_lon", states=("V", "alpha", "theta", "q"),
+                      inputs=("de", "thrust"), outputs=outputs, parameters=self.parameters(), f=f, g=g,
+                      constants={"m": m, "Iyy": iyy, "S": S, "cbar": cbar, "rho": rho, "alpha0": alpha0, "g": g0},
+                      description="longitudinal point-mass model, stability axes (HFB-320 form)")
+
+        def x0(rec: Any) -> np.ndarray:
+            alpha = quiet_mean(rec, "alpha") if "alpha" in rec.measured else trim.state["alpha"]
+            return np.array([quiet_mean(rec, "V"), alpha, quiet_mean(rec, "theta"), 0.0])
+
+        noise = {"V": {"start": F_START, "lower": 0.0}, "alpha": {"start": F_START, "lower": 0.0},
+                 "theta": {"start": 0.0, "free": False}, "q": {"start": F_START, "lower": 0.0}}
+        return Structure(model, pick, x0, noise, GENERIC_START, fixed=LON_FIXED, priors=self.default_priors)
+
+
+class LatLinear(ModelStructure):
+    """DHC-2 form with the derivatives referred to the trim speed V0 and scaled with the measured airspeed:
+    rate and sideslip terms ∝ V/V0 (q̄·b/(2V) and q̄/V), control terms ∝ (V/V0)² (q̄). Turbulence makes the
+    trainer's airspeed wander by ±10 %; without the scaling every derivative would be an average over it."""
+
+    name = "lat_linear"
+    axis = "lateral"
+    surfaces = ("aileron", "rudder")
+    derivatives = LAT_DERIVATIVES
+    biases = LAT_BIASES
+
+    def build(self) -> Structure:
+        trim, measured = self.trim, self.measured
+        V0 = trim.state["V"]
+        coupling = inertia_coupling(trim.inertia_kgm2)
+        gusts = GUST_STATES and not self.scenario.turbulence.calm
+        # Dryden rotary-gust filters of MIL-F-8785C (4b/(πV), 3b/(πV)) when GUST_STATES asks
+        b_span = trim.geometry["b_m"]
+        a_pg, a_rg = math.pi * V0 / (4.0 * b_span), V0 * milspec.yaw_gust_wavenumber(b_span)
+
+        def parts(x: np.ndarray, u: np.ndarray, th: np.ndarray) -> tuple:
+            if gusts:
+                p, r, pg, rg = unpack(x)
+            else:
+                p, r = unpack(x)
+                pg = rg = 0.0
+            da, dr, v, V, q = unpack(u)
+            k1 = V / V0
+            pa, ra = p - pg, r - rg  # the aerodynamics sees the rates relative to the rotating air
+            pdot, rdot, ay = lateral_moments(th, k1, pa, ra, v, da, dr, p, q, r, coupling)
+            return p, r, pdot, rdot, ay, unpack(th)[15:], pg, rg
+
+        def f(t: Any, x: np.ndarray, u: np.ndarray, th: np.ndarray) -> np.ndarray:
+            _, _, pdot, rdot, _, b, pg, rg = parts(x, u, th)
+            if gusts:  # first-order shaping filters driven by the process noise F_pg, F_rg
+                return pack(pdot + b[0], rdot + b[1], -a_pg * pg, -a_rg * rg)
+            return pack(pdot + b[0], rdot + b[1])
+
+        # ṗ, ṙ are outputs only when measured (angular accelerometers): differentiated from the rate gyros their
+        # noise is the gyro noise again, coloured (central difference) and correlated with the p, r outputs one
+        # sample ahead and behind — the filter error's Kalman update then uses future gyro noise (docs/study.md).
+        use_rate_derivs = DERIVED_RATE_OUTPUTS or not measured or ("pdot" in measured and "rdot" in measured)
+        outputs = ("pdot", "rdot", "ay", "p", "r") if use_rate_derivs else ("ay", "p", "r")
+        fixed = () if use_rate_derivs else ("by_pdot", "by_rdot")
+
+        def g(t: Any, x: np.ndarray, u: np.ndarray, th: np.ndarray) -> np.ndarray:
+            p, r, pdot, rdot, ay, b, _, _ = parts(x, u, th)
+            every = {"pdot": pdot + b[2], "rdot": rdot + b[3], "ay": ay + b[4], "p": p + b[5], "r": r + b[6]}
+            return pack(*(every[n] for n in outputs))
+
+        states = ("p", "r", "pg", "rg") if gusts else ("p", "r")
+        model = Model(name=f"{self.scenario.aircraft}_lat", states=states, inputs=("da", "dr", "v", "V", "q"),
+                      outputs=outputs, parameters=self.parameters(), f=f, g=g,
+                      constants={"V0": V0}, description="lateral-directional, DHC-2 form, derivatives at V0 scaled "
+                      "with the airspeed")
+        trims = {"da": trim.controls.get("da", 0.0), "dr": trim.controls.get("dr", 0.0)}
+        # The side velocity about the trim's V0·β0, not about the record's quiet start (in turbulence a gust sample,
+        # different per maneuver, that the shared biases cannot absorb: docs/study.md, Turbulence).
+        v_trim = V0 * trim.state.get("beta", 0.0)
+
+        def channel(rec: Any, name: str) -> np.ndarray:
+            v = pick(rec, name)
+            if name in trims:
+                return v - trims[name]
+            if name == "v":
+                return v - v_trim
+            return v
+
+        def x0(rec: Any) -> np.ndarray:
+            return np.zeros(len(states))
+
+        noise = {"p": {"start": F_START, "lower": 0.0}, "r": {"start": F_START, "lower": 0.0}}
+        if gusts:
+            noise.update({"pg": {"start": 0.05, "lower": 0.0}, "rg": {"start": 0.05, "lower": 0.0}})
+        return Structure(model, channel, x0, noise, lateral_defaults(V0), fixed=fixed)
+
+
+class LatGust(ModelStructure):
+    """Lateral-directional model with the sideslip as a state and, in turbulence, the rotary gusts as states.
+
+    The moment and side-force equations are those of ``lat_linear`` (``blocks.lateral_moments``). Side velocity:
+    the kinematic body-axis equation v̇ = ay + g cosθ sinφ − r u + p w (Etkin & Reid 1996, Eq. 4.7,1), with the
+    model's ay, u = V cosα cosβ, w = V sinα cosβ and the measured φ, θ, α, V as inputs; the output is β = asin(v/V)
+    from the vane. In turbulence (JSBSim "Milspec", Yeager 1998 Eqs. 33-35): ṗg = −pg/τp + w_p and
+    ṙg = −rg/τr + (π/3b)·v̇g, the lateral gust vg entering the air-relative v̇ as −v̇g; with η = v + (3b/π)·rg as the
+    state the one gust noise sits on rg alone (F_rg). States (η, p, r, pg, rg); without turbulence (η, p, r).
+    Outputs (β, ay, p, r). The aileron position from a noisy potentiometer is smoothed (``binomial_smooth``).
+    """
+
+    name = "lat_gust"
+    axis = "lateral"
+    surfaces = ("aileron", "rudder")
+    derivatives = LAT_DERIVATIVES
+    biases = LAT_GUST_BIASES
+    needs = ("beta", "ay", "p", "r", "phi", "theta", "alpha", "V", "q", "da", "dr")
+
+    def build(self) -> Structure:
+        self.need(self.needs)
+        trim, scenario = self.trim, self.scenario
+        V0 = trim.state["V"]
+        beta0 = trim.state.get("beta", 0.0)
+        g0 = local_gravity(trim)
+        coupling = inertia_coupling(trim.inertia_kgm2)
+        gusts = not scenario.turbulence.calm
+        b_span = trim.geometry["b_m"]
+        k_rg = milspec.yaw_gust_length(b_span)  # V·τr [m]
+        a_pg = 1.0 / milspec.roll_gust_time_constant(b_span, scenario.gust_height_m, V0)
+        a_rg = V0 / k_rg
+        states = ("eta", "p", "r", "pg", "rg") if gusts else ("eta", "p", "r")
+
+        def parts(x: np.ndarray, u: np.ndarray, th: np.ndarray) -> tuple:
+            if gusts:
+                eta, p, r, pg, rg = unpack(x)
+            else:
+                eta, p, r = unpack(x)
+                pg = rg = 0.0
+            da, dr, V, q, phi, theta, alpha = unpack(u)
+            bxp, bxr, bb, bay, bp, br = unpack(th)[15:]
+            sb = np.clip((eta - k_rg * rg) / V, -0.99, 0.99)
+            beta = np.arcsin(sb)
+            v = V * (beta - beta0)  # the side velocity the aerodynamics is linear in, about the trim
+            k1 = V / V0
+            pa, ra = p - pg, r - rg
+            pdot, rdot, ay = lateral_moments(th, k1, pa, ra, v, da, dr, p, q, r, coupling)
+            cb = np.sqrt(1.0 - sb * sb)
+            vdot = ay + g0 * np.cos(theta) * np.sin(phi) - V * cb * (r * np.cos(alpha) - p * np.sin(alpha))
+            return p, r, pg, rg, beta, pdot + bxp, rdot + bxr, ay, vdot - V * rg, (bb, bay, bp, br)
+
+        def f(t: Any, x: np.ndarray, u: np.ndarray, th: np.ndarray) -> np.ndarray:
+            _, _, pg, rg, _, pdot, rdot, _, etadot, _ = parts(x, u, th)
+            if gusts:
+                return pack(etadot, pdot, rdot, -a_pg * pg, -a_rg * rg)
+            return pack(etadot, pdot, rdot)
+
+        def g(t: Any, x: np.ndarray, u: np.ndarray, th: np.ndarray) -> np.ndarray:
+            p, r, _, _, beta, _, _, ay, _, b = parts(x, u, th)
+            return pack(beta + b[0], ay + b[1], p + b[2], r + b[3])
+
+        model = Model(name=f"{scenario.aircraft}_lat", states=states, inputs=LAT_GUST_INPUTS,
+                      outputs=("beta", "ay", "p", "r"), parameters=self.parameters(), f=f, g=g,
+                      constants={"V0": V0, "g": g0},
+                      description="lateral-directional, sideslip and rotary gusts as states")
+        trims = {"da": trim.controls.get("da", 0.0), "dr": trim.controls.get("dr", 0.0)}
+        smooth = {n: scenario.noise_std[n] for n in SMOOTHED_SURFACES if scenario.noise_std.get(n, 0.0) > 0}
+
+        def channel(rec: Any, name: str) -> np.ndarray:
+            v = pick(rec, name)
+            if name in trims:
+                v = v - trims[name]
+                return binomial_smooth(v, smooth[name]) if name in smooth else v
+            return v
+
+        def x0(rec: Any) -> np.ndarray:
+            return np.zeros(len(states))
+
+        noise: dict[str, Any] = {n: {"start": F_START, "lower": 0.0} for n in ("eta", "p", "r")}
+        if gusts:  # the rolling disturbance enters through pg; a free F_p let the filter error stall (2 of 5 seeds)
+            noise["p"] = {"start": 0.0, "free": False}
+            noise.update({"pg": {"start": GUST_F_START, "lower": 0.0}, "rg": {"start": GUST_F_START, "lower": 0.0}})
+        # equation error needs every state measured: the start values come from lat_linear's (same derivatives)
+        start = LatLinear(trim, scenario, self.measured).build() if self.measured else None
+        return Structure(model, channel, x0, noise, lateral_defaults(V0), start_with=start)
