@@ -31,7 +31,7 @@ TOL_AIR = 1e-9
 # q̇ of the model against JSBSim's accelerations/qdot: JSBSim computes aero/alphadot from the previous frame's
 # accelerations, the model from the present ones — measured 0.035-0.039 rad/s² rms on 3 free flights in moderate
 # turbulence (2.7 % of q̇'s rms), all of it that lag: with JSBSim's own α̇ the Cm formula gives its q̇ to 0.001
-# (docs/study.md, "Longitudinal model in turbulence", item 12); 0.08 leaves room for seeds with larger excursions.
+# (docs/notes/2026-12-study.md, item 12); 0.08 leaves room for seeds with larger excursions.
 TOL_QDOT_RMS = 0.08
 # ζ̇q over 0.1 s windows against −ξq/τq averaged over the window (the 500 Hz record of a 1000 Hz process), τq with
 # the inertial speed as FGWinds takes it: relative rms error, measured 0.011 (seed 7; 0.064 with the airspeed, and
@@ -44,7 +44,7 @@ TOL_ZETA_RATE = 0.03
 # rejects; 0.39 with the first gains Kφ = 0.1, Kp = 0, Kψ = 1)
 BANK_RATIO_MAX = 0.05
 # heading hold (rudder and bank): the largest heading excursion [rad] over the 8 s (measured 0.0078; 0.50 free; the
-# aileron-only hold before left 0.055 rad rms over 18 s, too much: docs/study.md, item 11)
+# aileron-only hold before left 0.055 rad rms over 18 s, too much: docs/notes/2026-12-study.md, item 11)
 HEADING_MAX = 0.03
 TOL_CALM = 1e-9  # rad: the FULL trim leaves a roll residue that drifts φ by 1e-10 rad in 3 s; the hold answers it
 TOL_CALM_RUDDER = 5e-9  # rad: the yaw hold (gain 8) answers the trim's heading residue with 5.7e-10 rad in 3 s

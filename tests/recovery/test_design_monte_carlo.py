@@ -44,7 +44,7 @@ def test_surrogate_fe_unbiased_oe_crb_optimistic(tmp_path: Path) -> None:
 # Monte Carlo flights at 1000 Hz with AB2 rotational rates: integration bias ≤ 0.3 % on the primaries in calm air
 # (docs/inputs.md "Monte Carlo speed"); compiled filter passes when numba is there (the same estimator, 15-25x
 # faster per run). In turbulence JSBSim's one-frame-late α̇ adds to it — 0.4-0.55 σ_CRB on lon_gust's Cmα, Cmq,
-# Cmδe at 1000 Hz (docs/study.md, item 15) — so the lon_gust acceptance flies 4800 Hz (its config file).
+# Cmδe at 1000 Hz (docs/notes/2026-12-study.md, item 15) — so the lon_gust acceptance flies 4800 Hz (its config file).
 FAST_PLANT = {"integration_hz": 1000.0, "integrators": {"rate/rotational": "ab2"}}
 
 
@@ -66,7 +66,7 @@ def test_trainer_moderate_turbulence_lon_gust_acceptance_4(tmp_path: Path) -> No
     estimator's own measurement model (``fti_white``), the study's JSBSim rate, 22 m/s (clear of the stall break in
     moderate turbulence) and the filter error along the time-varying EKF, all set in the config file. Measured
     (100 runs, 1272 s on 2 workers, all converged): FE bias −0.28/+0.17/−0.18/+0.24 σ_emp, σ/CRB 0.88/1.04/0.95/1.15
-    for CLα, Cmα, Cmq, Cmδe; OE (96 converged) off by +76/−60/−19/−46 % (docs/study.md, item 18)."""
+    for CLα, Cmα, Cmq, Cmδe; OE (96 converged) off by +76/−60/−19/−46 % (docs/notes/2026-12-study.md, item 18)."""
     pytest.importorskip("jsbsim")
     cfg = load_config(ROOT / "tests" / "cli" / "data" / "compare_trainer_lon_gust.toml")
     cfg = cfg.with_(runs=RUNS, designs=(cfg.designs[1],))

@@ -1,4 +1,5 @@
-"""Truth recovery of ``lon_gust`` on data its own equations make (docs/study.md, "Longitudinal model in turbulence").
+"""Truth recovery of ``lon_gust`` on data its own equations make (docs/notes/2026-12-study.md, "Longitudinal model
+in turbulence").
 
 The trainer flies the spec's 3-2-1-1 in moderate turbulence with the wings held level (JSBSim), which gives the
 measured inputs δe, thrust, φ, ψ, p, r, β. The structure's own equations then make the outputs: the simulator's

@@ -1,4 +1,5 @@
-"""The lateral structure with sideslip and rotary gusts as states (``lat_gust``, docs/study.md "Turbulence").
+"""The lateral structure with sideslip and rotary gusts as states (``lat_gust``; docs/notes/2026-12-study.md,
+"Turbulence").
 
 Analytic solutions and physical invariants of its pieces: the roll-gust time constant of JSBSim's Milspec
 turbulence, the binomial smoother (kinks kept), the kinematic side-velocity equation in a steady coordinated turn

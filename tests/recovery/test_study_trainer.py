@@ -87,8 +87,8 @@ def test_primary_derivatives_within_3_sigma_longitudinal(runs: tuple[StudyRun, S
 
 
 def test_primary_derivatives_within_3_sigma_lateral(runs: tuple[StudyRun, StudyRun]) -> None:
-    """Structure lat_gust (sideslip and rotary gusts as states, docs/study.md "Turbulence"). Measured: the study
-    seed's primaries within 1.3σ; over seven master seeds all 28 within 2.2σ."""
+    """Structure lat_gust (sideslip and rotary gusts as states, docs/notes/2026-12-study.md, "Turbulence").
+    Measured: the study seed's primaries within 1.3σ; over seven master seeds all 28 within 2.2σ."""
     card = next(c for c in runs[0].report.scorecards if c.model == "lateral" and c.method == "fem")
     off = {r.name: r.error_sigma for r in card.primary if not r.within(K_SIGMA)}
     assert not off, f"lateral FEM primary derivatives beyond {K_SIGMA}σ of truth: {off}"

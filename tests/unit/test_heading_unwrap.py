@@ -1,6 +1,6 @@
 """The heading is continuous wherever a model takes it (issue 4: JSBSim's psi-rad is modulo 2π, and a heading held
 at north jumped between 0 and 2π; interpolated between samples as a model input, the midpoint π turned the north
-gust round in lon_gust's gust rotation — docs/study.md, "Longitudinal model in turbulence", item 13)."""
+gust round in lon_gust's gust rotation — docs/notes/2026-12-study.md, item 13)."""
 
 from __future__ import annotations
 

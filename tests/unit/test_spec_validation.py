@@ -130,7 +130,7 @@ def test_key_lines_follow_arrays_of_tables_and_multiline_values() -> None:
 
 def test_docs_list_every_schema_key() -> None:
     """docs/study.md carries the schema: every table and key of the validator appears there."""
-    from toolkit.study.spec import SCHEMA
+    from toolkit.study.schema import SCHEMA
 
     doc = (ROOT / "docs" / "study.md").read_text(encoding="utf-8")
     for table, keys in SCHEMA.items():

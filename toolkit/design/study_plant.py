@@ -33,13 +33,14 @@ from typing import Any
 
 import numpy as np
 
-from toolkit.errors import InputError
+from toolkit.errors import InputError, SpecError
 from toolkit.estimation import cramer_rao
 from toolkit.estimation.fem import FORMULATIONS
 from toolkit.inputs import InputDesign
 from toolkit.study import catalog, stages
 from toolkit.study.records import FlightRecord
-from toolkit.study.spec import OTHER_AXES
+from toolkit.study.schema import OTHER_AXES
+from toolkit.study.spec import load_study_spec
 from toolkit.timehistory import TimeHistory
 
 CRB_STEP = 1e-6  # relative forward-difference step of the OE sensitivities (book Sec. 4.10 default)
@@ -70,37 +71,15 @@ class StudyKey:
 
 
 def _load(key: StudyKey) -> Any:
-    """The study spec with the plant's structure, other_axes, sensor-suite and airspeed overrides written into its
-    document, then validated by the spec's own rules (surfaces of the model's maneuvers, its priors and primary
-    parameters, other_axes, the suite's name, the airspeed's type)."""
-    from toolkit.errors import SpecError
-    from toolkit.study.spec import load_study_spec, validate_text
-
+    """The study spec with the plant's structure, other_axes, sensor-suite and airspeed overrides
+    (``StudySpec.with_overrides``: checked by the spec's own rules — surfaces of the model's maneuvers, its priors
+    and primary parameters, other_axes, the suite's name, the airspeed's range)."""
+    spec = load_study_spec(key.spec_path)  # the file as it stands first: its own errors name its own lines
     if not (key.structure or key.other_axes or key.sensors or key.airspeed_mps):
-        return load_study_spec(key.spec_path)
-    import tomlkit
-
-    load_study_spec(key.spec_path)  # the file as it stands first: its own errors name its own lines
-    doc = tomlkit.parse(Path(key.spec_path).read_text(encoding="utf-8"))
-    models = [m for m in doc.get("models", []) if m.get("name") == key.model]
-    if not models:
-        raise InputError(f"{key.spec_path}: no [[models]] named '{key.model}'")
-    if key.structure:
-        models[0]["structure"] = key.structure
-    if key.other_axes:
-        for m in doc.get("maneuvers", []):
-            if m.get("name") in models[0].get("maneuvers", []):
-                m["other_axes"] = key.other_axes
-    if key.sensors:
-        doc.setdefault("sensors", tomlkit.table())["suite"] = key.sensors
-    if key.airspeed_mps:  # the condition the model's maneuvers fly (empty: the first)
-        flown = {m.get("condition") or None for m in doc.get("maneuvers", [])
-                 if m.get("name") in models[0].get("maneuvers", [])}
-        for i, c in enumerate(doc.get("conditions", [])):
-            if c.get("name") in flown or (None in flown and i == 0):
-                c["airspeed_mps"] = float(key.airspeed_mps)
+        return spec
     try:
-        return validate_text(tomlkit.dumps(doc), key.spec_path)
+        return spec.with_overrides(key.model, structure=key.structure, other_axes=key.other_axes,
+                                   sensors=key.sensors, airspeed_mps=key.airspeed_mps or None)
     except SpecError as exc:
         raise InputError(f"plant overrides (structure = {key.structure!r}, other_axes = {key.other_axes!r}, "
                          f"sensors = {key.sensors!r}, airspeed_mps = {key.airspeed_mps!r}) do not fit the study: "

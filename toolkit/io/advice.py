@@ -29,7 +29,7 @@ SCHED_LOOP_RATES_HZ = (50, 100, 200, 250, 300, 400)  # the values SCHED_LOOP_RAT
 SERVO_LOG_RATE_HZ = 25.0  # RCIN/RCOU/AETR/CTUN: Plane::update_logging25
 DEFAULT_LOOP_RATE_HZ = 50  # SCHEDULER_DEFAULT_LOOP_RATE for vehicles other than Copter/Sub
 DEFAULT_IMU_FILTER_HZ = 20.0  # INS_GYRO_FILTER default: the group delay quoted in the advice
-SWEEP_DESIGNS = frozenset({"sweep", "schroeder", "multisine"})  # toolkit.study.spec.SPECTRAL_DESIGNS
+SWEEP_DESIGNS = frozenset({"sweep", "schroeder", "multisine"})  # toolkit.study.schema.SPECTRAL_DESIGNS
 RATE_SLACK = 0.9  # a logged rate within 10 % of the asked one passes (scheduler jitter: 23.5 Hz RCOU in a real log)
 
 

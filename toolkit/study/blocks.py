@@ -29,7 +29,7 @@ KNOWN_INPUTS = ("thrust",)
 CIRCULAR = ("psi",)
 # Start value of every free process-noise entry F_<state> (state units/√s): small, so that the filter error starts
 # next to the output-error solution and raises F as far as the data ask (from 0.05 the trainer's filter error went
-# astray in its first Gauss-Newton steps; docs/notes/2026-12-study-history.md).
+# astray in its first Gauss-Newton steps; docs/notes/2026-12-study.md).
 F_START = 0.005
 # A sample is left as measured where its second difference exceeds this many σ of what white noise alone gives
 # (√6·σ): a servo's kink at a step, which smoothing would round (4σ: 6e-5 of noise samples are left unsmoothed).

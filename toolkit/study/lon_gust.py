@@ -4,9 +4,8 @@ Why: in turbulence the point-mass model ``lon_nonlinear`` puts white process noi
 "Milspec" turbulence (FGWinds.cpp, the MIL-STD-1797A form of Yeager 1998, NASA CR-206937, Eqs. 30-35) is not
 that: the pitch gust is the lagged derivative of the vertical gust, q̇g = (−qg + ẇg/V)/τq with τq = 4b/(πV), so
 the pitching moment's disturbance is correlated with the α equation's (−ẇg/V), which a diagonal white F cannot
-represent. Measured on four Monte Carlo flights of the trainer (moderate turbulence, 3-2-1-1, fti suite):
-``lon_nonlinear`` filter error gives Cmq −46 to −132 % off the truth. docs/study.md ("Longitudinal model in
-turbulence") has the measurements behind every choice below.
+represent (``lon_nonlinear``'s filter error misses Cmq by 46-132 % in moderate turbulence). The measurements
+behind every choice below: docs/notes/2026-12-study.md, "Longitudinal model in turbulence".
 
 The structure (body axes at the c.g., x forward, z down; Etkin & Reid 1996, Eqs. 4.5,4 and 4.7,1-4.7,3):
 - states (u, w, θ, q, ug, wg, zq): u, w the inertial body velocities [m/s]; ug, wg the gust velocities north and
@@ -19,7 +18,7 @@ The structure (body axes at the c.g., x forward, z down; Etkin & Reid 1996, Eqs.
   MIL-F-8785C low-altitude scale lengths (``milspec.low_altitude_scale_lengths``). V in these time constants and in
   τq is the inertial speed, as FGWinds takes it (its pitch-gust recursion, Yeager Eq. 34, solved frame by frame for
   τq gives the inertial speed of the current frame to 1e-4 m/s; with the airspeed the Monte Carlo scatter followed
-  a 5-15 % misfit, docs/study.md, "Longitudinal model in turbulence", item 9).
+  a 5-15 % misfit, docs/notes/2026-12-study.md, item 9).
 - the noise-driven gust states (``SCALED_GUSTS``) are the gusts *at the trim's speed* V0: the physical gust is
   √(V/V0) times the state, V = √(u² + w²) of the inertial body velocities (the side velocity, β ≤ 0.01 rad with the
   wings held, is left out of the scale to keep it free of the gusts it scales; the decay rates take the full speed).
@@ -33,9 +32,9 @@ The structure (body axes at the c.g., x forward, z down; Etkin & Reid 1996, Eqs.
   constant-gain filter pushed them 10 m/s astray; they are not carried (``LON_GUST_STATES``). With the wings and
   the heading held (maneuver option ``other_axes = "wings_level"``: bank and heading rms 0.004-0.007 rad) what they
   leave is small; a heading error ψ turns JSBSim's north-framed roll gust, larger than its pitch gust, into the
-  body pitch gust −sin ψ·ξp (at ψ rms 0.055 rad 8 % of it, and the Monte Carlo's Cmq scatter 3.7 times the CRB;
-  docs/study.md item 11), and in free flight the heading wanders by up to 150° in 18 s: no longitudinal model
-  fits that. Carried as states they do not help either: the constant gain is linearised where ψ ≈ 0.
+  body pitch gust −sin ψ·ξp (at ψ rms 0.055 rad 8 % of it; item 11 of the notes), and in free flight the heading
+  wanders by up to 150° in 18 s: no longitudinal model fits that. Carried as states they do not help either: the
+  constant gain is linearised where ψ ≈ 0.
 - air-relative velocity (u − Wx, VUW·tanβ, w − Wz); V and α from it; the aerodynamics sees q − qg.
 - u̇ = X/m − g sinθ + r v − q w,  ẇ = Z/m + g cosθ cosφ + q u − p v,  θ̇ = q cosφ − r sinφ (g the trim's
   apparent gravity, ``blocks.local_gravity``),

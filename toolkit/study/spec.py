@@ -9,161 +9,36 @@ validated content in canonical JSON, so comments and layout do not change it.
 
 from __future__ import annotations
 
+import copy
 import difflib
 import math
 import tomllib
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from toolkit import milspec
 from toolkit.errors import InputError, SpecError
 from toolkit.manifest import spec_hash
-from toolkit.sensors import available_suites, load_suite
+from toolkit.sensors import load_suite
 from toolkit.study import catalog
 from toolkit.study.priors import NO_PREDICTION_PREFIXES, PriorSpec
 from toolkit.study.scenario import Scenario, Turbulence
-from toolkit.study.spec_lines import KeyPath, key_lines, line_of
+from toolkit.study.schema import (
+    ARRAY_TABLES,
+    FOREIGN_TABLES,
+    PRIOR_KEYS,
+    REQUIRED_TABLES,
+    SCHEMA,
+    SPECTRAL_DESIGNS,
+    SURFACES,
+    Collector,
+    check_table,
+    describe_value,
+    type_ok,
+)
+from toolkit.study.spec_lines import KeyPath, key_lines
 from toolkit.units import deg_to_rad
-
-# ---------------------------------------------------------------------------------------------- schema
-_REQUIRED = object()
-
-
-@dataclass(frozen=True)
-class Key:
-    """One allowed key: its TOML type, default, allowed values or range, and a one-line description."""
-
-    kind: str  # "str", "int", "float", "bool", "list[str]", "list[int]", "list[float]", "table"
-    default: Any = _REQUIRED
-    choices: tuple[str, ...] | None = None
-    lo: float | None = None
-    hi: float | None = None
-    lo_open: bool = False
-    doc: str = ""
-    # choices asked for at validation time (the registry of model structures grows at run time)
-    dynamic_choices: Callable[[], tuple[str, ...]] | None = None
-
-    def allowed(self) -> tuple[str, ...] | None:
-        return self.dynamic_choices() if self.dynamic_choices is not None else self.choices
-
-    def range_text(self) -> str:
-        lo = "" if self.lo is None else f"{self.lo:g} {'<' if self.lo_open else '≤'} "
-        hi = "" if self.hi is None else f" ≤ {self.hi:g}"
-        return f"{lo}x{hi}"
-
-
-SURFACES = ("elevator", "aileron", "rudder")
-DESIGNS = ("doublet", "3211", "m3211", "211", "multistep", "pulse", "sweep", "schroeder", "multisine")
-SPECTRAL_DESIGNS = ("sweep", "schroeder", "multisine")
-MODES = ("auto", "short_period", "phugoid", "dutch_roll", "roll")
-METHODS = ("fem", "oem")
-OTHER_AXES = ("free", "wings_level")
-TURBULENCE_LEVELS = milspec.TURBULENCE_LEVELS
-SENSOR_SUITES = tuple(available_suites())  # the suite files in toolkit/sensors/suites
-# A priori information per model parameter ([models.priors]): where the value comes from and how its σ is given.
-PRIOR_SOURCES = ("prediction", "value")
-PRIOR_KEYS: dict[str, Key] = {
-    "source": Key("str", "", choices=PRIOR_SOURCES, doc="'prediction' (DATCOM-style, at the trim point) or 'value'"),
-    "value": Key("float", None, doc="the a priori value (source 'value'), SI per rad"),
-    "std": Key("float", None, lo=0.0, lo_open=True, doc="σ in the parameter's unit"),
-    "rel_std": Key("float", None, lo=0.0, hi=10.0, lo_open=True, doc="σ as a fraction of |value|"),
-}
-
-SCHEMA: dict[str, dict[str, Key]] = {
-    "study": {
-        "aircraft": Key("str", doc="aircraft folder in aircraft_models/ or a stock JSBSim model"),
-        "title": Key("str", ""),
-        "description": Key("str", ""),
-    },
-    "conditions": {  # array of tables
-        "name": Key("str"),
-        "airspeed_mps": Key("float", lo=3.0, hi=150.0, doc="true airspeed"),
-        "altitude_m": Key("float", lo=0.0, hi=6000.0, doc="altitude above sea level"),
-        "ground_elevation_m": Key("float", 0.0, lo=0.0, hi=5000.0, doc="field elevation (for AGL on the card)"),
-        "flight_path_deg": Key("float", 0.0, lo=-15.0, hi=15.0),
-        "configuration": Key("str", "clean"),
-    },
-    "sensors": {
-        "suite": Key("str", "hobby", choices=SENSOR_SUITES),
-        "rate_hz": Key("float", 100.0, lo=10.0, hi=1000.0, doc="record rate after the sensors"),
-    },
-    "turbulence": {
-        "level": Key("str", "light", choices=TURBULENCE_LEVELS),
-        "windspeed_20ft_mps": Key("float", -1.0, lo=-1.0, hi=40.0, doc="override; -1 = from the level; with level "
-                                  "'none' only 0 (calm air is calm for the simulator and the structures alike)"),
-    },
-    "maneuvers": {  # array of tables
-        "name": Key("str"),
-        "surface": Key("str", choices=SURFACES),
-        "design": Key("str", choices=DESIGNS),
-        "amplitude_deg": Key("float", lo=0.0, hi=30.0, lo_open=True, doc="peak surface deflection"),
-        "target_mode": Key("str", "auto", choices=MODES, doc="mode the timing rule is tuned to"),
-        "step_s": Key("float", 0.0, lo=0.0, hi=10.0, doc="multistep step width; 0 = from the predicted mode"),
-        "sequence": Key("list[int]", [], doc="multistep: integer step heights"),
-        "f_min_hz": Key("float", 0.0, lo=0.0, hi=50.0, doc="sweeps/multisines; 0 = from the predicted modes"),
-        "f_max_hz": Key("float", 0.0, lo=0.0, hi=50.0),
-        "duration_s": Key("float", 0.0, lo=0.0, hi=120.0, doc="sweeps/multisines; 0 = automatic"),
-        "quiet_before_s": Key("float", 2.0, lo=0.0, hi=30.0),
-        "free_response_s": Key("float", 4.0, lo=0.0, hi=60.0),
-        "repeats": Key("int", 1, lo=1, hi=10),
-        "alternate_polarity": Key("bool", True),
-        "use": Key("str", "estimation", choices=("estimation", "validation")),
-        "condition": Key("str", "", doc="name of a [[conditions]] entry; empty = the first"),
-        "other_axes": Key("str", "free", choices=OTHER_AXES, doc="'free': the other controls stay at trim; "
-                          "'wings_level': the aircraft's autopilot keeps the wings level and the heading (aileron and "
-                          "rudder loops during a pitch input; docs/study.md)"),
-    },
-    "models": {  # array of tables
-        "name": Key("str"),
-        "structure": Key("str", dynamic_choices=catalog.names, doc="a registered model structure "
-                         "(toolkit.study.registry)"),
-        "maneuvers": Key("list[str]", doc="maneuver names; estimation ones are estimated jointly"),
-        "methods": Key("list[str]", ["fem", "oem"], choices=METHODS),
-        "primary": Key("list[str]", [], doc="derivatives that must be identified (acceptance: within 3σ)"),
-        "priors": Key("table", None, doc="a priori value and σ per parameter ([models.priors]: NAME = { source = "
-                      "\"prediction\", rel_std = 0.3 } or { value = -1.1, std = 0.2 }); absent: the structure's "
-                      "defaults, {} none (docs/study.md, Priors)"),
-    },
-    "estimation": {
-        "max_iterations": Key("int", 15, lo=1, hi=100),
-        "tolerance": Key("float", 1e-4, lo=1e-10, hi=0.1),
-        "start": Key("str", "eem", choices=("eem", "prediction")),
-    },
-    "monte_carlo": {
-        "runs": Key("int", 0, lo=0, hi=1000, doc="repeat the rehearsal with independent seeds; the input-design "
-                    "comparison is `compare-inputs` ([compare])"),
-    },
-    "seeds": {
-        "master": Key("int", lo=0, hi=2**63 - 1, doc="every other seed is derived from it"),
-    },
-    "briefing": {
-        "card_prefix": Key("str", "ST"),
-        "control_mode": Key("str", "MANUAL", choices=("MANUAL", "FBWA", "FBWB", "ACRO", "STABILIZE")),
-        "recovery_mode": Key("str", "FBWA", choices=("FBWA", "FBWB", "RTL", "CIRCLE", "LOITER", "MANUAL")),
-        "trigger": Key("str", "momentary switch RC6 (> 1700 us); release aborts"),
-        "log_rate_hz": Key("float", 50.0, lo=10.0, hi=1000.0),
-        "first_run_amplitude_pct": Key("float", 50.0, lo=10.0, hi=100.0),
-        "airspeed_min_mps": Key("float", lo=1.0, hi=150.0),
-        "airspeed_max_mps": Key("float", lo=1.0, hi=200.0),
-        "altitude_floor_m": Key("float", lo=0.0, hi=3000.0, doc="AGL"),
-        "altitude_ceiling_m": Key("float", lo=1.0, hi=6000.0, doc="AGL"),
-        "bank_max_deg": Key("float", 45.0, lo=5.0, hi=90.0),
-        "pitch_max_deg": Key("float", 25.0, lo=5.0, hi=60.0),
-        "load_factor_min": Key("float", 0.0, lo=-3.0, hi=1.0),
-        "load_factor_max": Key("float", 2.5, lo=1.0, hi=10.0),
-        "wind_max_mps": Key("float", 6.0, lo=0.0, hi=30.0),
-        "turbulence_max": Key("str", "light", choices=("none", "light", "moderate")),
-        "vlos_range_m": Key("float", 300.0, lo=30.0, hi=3000.0),
-        "battery_min_pct": Key("float", 30.0, lo=0.0, hi=100.0),
-        "surface_throw_deg": Key("table", {}, doc="full servo throw per surface, for % of stick on the card"),
-    },
-}
-ARRAY_TABLES = ("conditions", "maneuvers", "models")
-# Tables that belong to another verb and are validated there: [compare] is read by `compare-inputs` (docs/inputs.md).
-FOREIGN_TABLES = ("compare",)
-REQUIRED_TABLES = ("study", "conditions", "maneuvers", "models", "seeds", "briefing")
 
 
 # ---------------------------------------------------------------------------------------------- dataclasses
@@ -300,95 +175,24 @@ class StudySpec:
     def validation_maneuvers(self, model: ModelSpec) -> tuple[ManeuverSpec, ...]:
         return tuple(self.maneuver(n) for n in model.maneuvers if self.maneuver(n).use == "validation")
 
+    def with_overrides(self, model: str, *, structure: str | None = None, other_axes: str | None = None,
+                       sensors: str | None = None, airspeed_mps: float | None = None) -> StudySpec:
+        """This spec with a Monte Carlo plant's overrides ([compare.plant]) for the model ``model``: its structure,
+        the ``other_axes`` of its maneuvers, the sensor suite, the airspeed of the condition its maneuvers fly. The
+        changed values are checked by the schema and the whole by the spec's cross-checks (the registry's surfaces,
+        priors and primary parameters), messages naming the spec file's lines; SpecError when they do not fit."""
+        return _with_overrides(self, model, structure, other_axes, sensors, airspeed_mps)
+
 
 # ---------------------------------------------------------------------------------------------- validation
-class _Collector:
-    def __init__(self, path: Path, lines: dict[KeyPath, int]) -> None:
-        self.path, self.lines, self.messages = path, lines, []
-
-    def add(self, where: KeyPath, message: str) -> None:
-        line = line_of(self.lines, where)
-        loc = f"{self.path}:{line}" if line else str(self.path)
-        self.messages.append(f"{loc}: {message}")
 
 
-def _where(path: KeyPath) -> str:
-    out = ""
-    for p in path:
-        out += f"[{p}]" if isinstance(p, int) else (f".{p}" if out else p)
-    return out
-
-
-def _type_ok(kind: str, value: Any) -> bool:
-    if kind == "str":
-        return isinstance(value, str)
-    if kind == "bool":
-        return isinstance(value, bool)
-    if kind == "int":
-        return isinstance(value, int) and not isinstance(value, bool)
-    if kind == "float":
-        return isinstance(value, int | float) and not isinstance(value, bool)
-    if kind == "table":
-        return isinstance(value, Mapping)
-    if kind.startswith("list["):
-        inner = kind[5:-1]
-        return isinstance(value, list) and all(_type_ok(inner, v) for v in value)
-    raise AssertionError(kind)
-
-
-_TYPE_WORDS = {"str": "a string", "int": "an integer", "float": "a number", "bool": "true or false",
-               "table": "a table", "list[str]": "an array of strings", "list[int]": "an array of integers",
-               "list[float]": "an array of numbers"}
-
-
-def _describe(value: Any) -> str:
-    names = {str: "string", bool: "boolean", int: "integer", float: "number", list: "array", dict: "table"}
-    return f"{names.get(type(value), type(value).__name__)} {value!r}"
-
-
-def _check_table(col: _Collector, where: KeyPath, data: Mapping[str, Any], schema: dict[str, Key]) -> dict:
-    out: dict[str, Any] = {}
-    for key, value in data.items():
-        path = (*where, key)
-        spec = schema.get(key)
-        if spec is None:
-            close = difflib.get_close_matches(key, list(schema), n=1)
-            hint = f" (did you mean '{close[0]}'?)" if close else ""
-            col.add(path, f"unknown key '{key}' in [{_where(where)}]{hint}; allowed keys: {', '.join(schema)}")
-            continue
-        if not _type_ok(spec.kind, value):
-            col.add(path, f"'{_where(path)}' must be {_TYPE_WORDS[spec.kind]}, got {_describe(value)}")
-            continue
-        values = value if isinstance(value, list) else [value]
-        ok = True
-        for v in values:
-            choices = spec.allowed()
-            if choices is not None and v not in choices:
-                col.add(path, f"'{_where(path)}' = {v!r} is not allowed; allowed values: {', '.join(choices)}")
-                ok = False
-            elif _type_ok("float", v) and (spec.lo is not None or spec.hi is not None):
-                low = spec.lo is not None and (v <= spec.lo if spec.lo_open else v < spec.lo)
-                high = spec.hi is not None and v > spec.hi
-                if low or high or not math.isfinite(v):
-                    col.add(path, f"'{_where(path)}' = {v!r} is out of range; allowed: {spec.range_text()}")
-                    ok = False
-        if ok:
-            out[key] = float(value) if spec.kind == "float" else value
-    for key, spec in schema.items():
-        if key not in data:
-            if spec.default is _REQUIRED:
-                col.add(where, f"missing key '{key}' in [{_where(where)}] ({spec.doc or _TYPE_WORDS[spec.kind]})")
-            else:
-                out[key] = spec.default
-    return out
-
-
-def _check_document(col: _Collector, doc: Mapping[str, Any]) -> dict[str, Any]:
+def _check_document(col: Collector, doc: Mapping[str, Any]) -> dict[str, Any]:
     clean: dict[str, Any] = {}
     for name, value in doc.items():
         if name in FOREIGN_TABLES:
             if not isinstance(value, Mapping):
-                col.add((name,), f"'{name}' must be a table ([{name}]), got {_describe(value)}")
+                col.add((name,), f"'{name}' must be a table ([{name}]), got {describe_value(value)}")
             continue  # validated by its own verb
         if name not in SCHEMA:
             close = difflib.get_close_matches(name, list(SCHEMA), n=1)
@@ -397,23 +201,24 @@ def _check_document(col: _Collector, doc: Mapping[str, Any]) -> dict[str, Any]:
             continue
         if name in ARRAY_TABLES:
             if not isinstance(value, list) or not all(isinstance(v, Mapping) for v in value):
-                col.add((name,), f"'{name}' must be an array of tables ([[{name}]] blocks), got {_describe(value)}")
+                col.add((name,), f"'{name}' must be an array of tables ([[{name}]] blocks), got "
+                        f"{describe_value(value)}")
                 continue
-            clean[name] = [_check_table(col, (name, i), v, SCHEMA[name]) for i, v in enumerate(value)]
+            clean[name] = [check_table(col, (name, i), v, SCHEMA[name]) for i, v in enumerate(value)]
         elif not isinstance(value, Mapping):
-            col.add((name,), f"'{name}' must be a table ([{name}]), got {_describe(value)}")
+            col.add((name,), f"'{name}' must be a table ([{name}]), got {describe_value(value)}")
         else:
-            clean[name] = _check_table(col, (name,), value, SCHEMA[name])
+            clean[name] = check_table(col, (name,), value, SCHEMA[name])
     for name in SCHEMA:
         if name not in doc and name not in clean:
             if name in REQUIRED_TABLES:
                 col.add((), f"missing table [{'[' + name + ']' if name in ARRAY_TABLES else name}]")
             elif name not in ARRAY_TABLES:
-                clean[name] = _check_table(col, (name,), {}, SCHEMA[name])
+                clean[name] = check_table(col, (name,), {}, SCHEMA[name])
     return clean
 
 
-def _check_cross(col: _Collector, doc: Mapping[str, Any], clean: dict[str, Any]) -> None:
+def _check_cross(col: Collector, doc: Mapping[str, Any], clean: dict[str, Any]) -> None:
     """Relations between tables: unique names, references, design-specific keys, structure vs surfaces."""
     for table in ARRAY_TABLES:
         seen: set[str] = set()
@@ -483,7 +288,7 @@ def _check_cross(col: _Collector, doc: Mapping[str, Any], clean: dict[str, Any])
         where = ("briefing", "surface_throw_deg", surface)
         if surface not in SURFACES:
             col.add(where, f"unknown surface '{surface}' in briefing.surface_throw_deg; allowed: {', '.join(SURFACES)}")
-        elif not _type_ok("float", throw) or not 1.0 <= throw <= 60.0:
+        elif not type_ok("float", throw) or not 1.0 <= throw <= 60.0:
             col.add(where, f"'briefing.surface_throw_deg.{surface}' = {throw!r} must be a number, 1 ≤ x ≤ 60 deg")
     lo, hi = br.get("airspeed_min_mps"), br.get("airspeed_max_mps")
     if isinstance(lo, float) and isinstance(hi, float) and lo >= hi:
@@ -495,7 +300,7 @@ def _check_cross(col: _Collector, doc: Mapping[str, Any], clean: dict[str, Any])
                     f"condition airspeed {v:g} m/s lies outside the briefing limits {lo:g}..{hi:g} m/s")
 
 
-def _check_turbulence(col: _Collector, tu: Mapping[str, Any]) -> None:
+def _check_turbulence(col: Collector, tu: Mapping[str, Any]) -> None:
     """One reading of the turbulence: level 'none' is calm air, so a wind speed at 20 ft other than 0 contradicts it
     (the simulator would fly it while the structures assume calm air)."""
     w20 = tu.get("windspeed_20ft_mps", -1.0)
@@ -510,7 +315,7 @@ def model_parameters(structure: str) -> tuple[str, ...]:
     return catalog.structure_class(structure).parameters()
 
 
-def _check_priors(col: _Collector, i: int, structure: str, priors: Mapping[str, Any]) -> None:
+def _check_priors(col: Collector, i: int, structure: str, priors: Mapping[str, Any]) -> None:
     """[models.priors]: each key a parameter of the structure, each value a {source, value, std | rel_std} table."""
     allowed = model_parameters(structure)
     for name, entry in priors.items():
@@ -524,10 +329,10 @@ def _check_priors(col: _Collector, i: int, structure: str, priors: Mapping[str, 
             continue
         if not isinstance(entry, Mapping):
             col.add(where, f"'{label}' must be a table such as {{ source = \"prediction\", rel_std = 0.3 }} or "
-                    f"{{ value = -1.1, std = 0.2 }}, got {_describe(entry)}")
+                    f"{{ value = -1.1, std = 0.2 }}, got {describe_value(entry)}")
             continue
         n_before = len(col.messages)
-        clean = _check_table(col, where, entry, PRIOR_KEYS)
+        clean = check_table(col, where, entry, PRIOR_KEYS)
         if len(col.messages) > n_before:
             continue
         source = clean["source"] or ("value" if clean["value"] is not None else "prediction")
@@ -595,6 +400,44 @@ def _build(path: Path, c: dict[str, Any], digest: str) -> StudySpec:
     )
 
 
+def _with_overrides(spec: StudySpec, model: str, structure: str | None, other_axes: str | None,
+                    sensors: str | None, airspeed_mps: float | None) -> StudySpec:
+    text = spec.path.read_text(encoding="utf-8") if spec.path.is_file() else ""
+    clean = copy.deepcopy(dict(spec.raw))
+    doc = tomllib.loads(text) if text else clean  # the document as written: which keys it states
+    found = [i for i, m in enumerate(clean["models"]) if m["name"] == model]
+    if not found:
+        names = ", ".join(m.name for m in spec.models)
+        raise SpecError(f"{spec.path}: no [[models]] named '{model}' (models: {names})")
+    i = found[0]
+    flown = set(clean["models"][i]["maneuvers"])
+    changes: list[tuple[KeyPath, dict[str, Any], str, str, Any]] = []  # (where, table, schema, key, value)
+    if structure is not None:
+        changes.append((("models", i), clean["models"][i], "models", "structure", structure))
+    for j, m in enumerate(clean["maneuvers"]):
+        if other_axes is not None and m["name"] in flown:
+            changes.append((("maneuvers", j), m, "maneuvers", "other_axes", other_axes))
+    if sensors is not None:
+        changes.append((("sensors",), clean["sensors"], "sensors", "suite", sensors))
+    if airspeed_mps is not None:
+        first = clean["conditions"][0]["name"]
+        conditions = {m["condition"] or first for m in clean["maneuvers"] if m["name"] in flown}
+        changes.extend((("conditions", j), c, "conditions", "airspeed_mps", airspeed_mps)
+                       for j, c in enumerate(clean["conditions"]) if c["name"] in conditions)
+    col = Collector(spec.path, key_lines(text) if text else {})
+    for where, table, schema, key, value in changes:
+        got = check_table(col, where, {key: value}, {key: SCHEMA[schema][key]})
+        if key in got:
+            table[key] = got[key]
+    if not col.messages:
+        _check_cross(col, doc, clean)
+    if col.messages:
+        n = len(col.messages)
+        raise SpecError(f"{spec.path}: {n} problem{'s' if n > 1 else ''} with the overrides\n"
+                        + "\n".join(col.messages))
+    return _build(spec.path, clean, spec_hash(clean))
+
+
 def validate_text(text: str, path: str | Path = "<spec>") -> StudySpec:
     """Validate spec text; raises SpecError listing every problem as ``FILE:LINE: message``."""
     p = Path(path)
@@ -602,7 +445,7 @@ def validate_text(text: str, path: str | Path = "<spec>") -> StudySpec:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SpecError(f"{p}: not valid TOML: {exc}") from None
-    col = _Collector(p, key_lines(text))
+    col = Collector(p, key_lines(text))
     clean = _check_document(col, doc)
     if not col.messages:
         _check_cross(col, doc, clean)
@@ -624,17 +467,3 @@ def load_study_spec(path: str | Path) -> StudySpec:
         raise SpecError(f"{p}: cannot read ({exc})") from None
     return validate_text(text, p)
 
-
-def describe_schema() -> str:
-    """The schema as Markdown (every table, key, type, default and allowed values) for docs/study.md."""
-    rows = []
-    for table, keys in SCHEMA.items():
-        head = f"[[{table}]]" if table in ARRAY_TABLES else f"[{table}]"
-        rows.append(f"\n### `{head}`\n\n| key | type | default | allowed | meaning |\n|---|---|---|---|---|")
-        for name, k in keys.items():
-            default = "required" if k.default is _REQUIRED else repr(k.default)
-            choices = k.allowed()
-            allowed = ", ".join(choices) if choices else (k.range_text() if k.lo is not None or k.hi is not None
-                                                          else "")
-            rows.append(f"| `{name}` | {k.kind} | {default} | {allowed} | {k.doc} |")
-    return "\n".join(rows) + "\n"

@@ -18,7 +18,8 @@ from toolkit.errors import ToolkitError
 from toolkit.inputs import OMEGA_DT, Constraints, InputDesign, design_input
 from toolkit.study.records import SERVO_PROPERTY
 from toolkit.study.scenario import Scenario
-from toolkit.study.spec import SPECTRAL_DESIGNS, Condition, ManeuverSpec, StudySpec
+from toolkit.study.schema import SPECTRAL_DESIGNS
+from toolkit.study.spec import Condition, ManeuverSpec, StudySpec
 from toolkit.timehistory import TimeHistory
 from toolkit.units import G0
 

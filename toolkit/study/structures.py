@@ -62,7 +62,7 @@ LAT_GUST_INPUTS = ("da", "dr", "V", "q", "phi", "theta", "alpha")
 # filter error stalled on 2 of 5 seeds).
 GUST_F_START = 0.1
 # Surfaces whose noisy potentiometer reading is smoothed (kinks kept): the aileron, whose noise times Lδa is a white
-# rolling disturbance that pg absorbs; not the rudder, whose noise costs little (docs/notes/2026-12-study-history.md).
+# rolling disturbance that pg absorbs; not the rudder, whose noise costs little (docs/notes/2026-12-study.md).
 SMOOTHED_SURFACES = ("da",)
 
 
@@ -184,7 +184,7 @@ class LatLinear(ModelStructure):
                       "with the airspeed")
         trims = {"da": trim.controls.get("da", 0.0), "dr": trim.controls.get("dr", 0.0)}
         # The side velocity about the trim's V0·β0, not about the record's quiet start (in turbulence a gust sample,
-        # different per maneuver, that the shared biases cannot absorb: docs/study.md, Turbulence).
+        # different per maneuver, that the shared biases cannot absorb: docs/notes/2026-12-study.md, "Turbulence").
         v_trim = V0 * trim.state.get("beta", 0.0)
 
         def channel(rec: Any, name: str) -> np.ndarray:
