@@ -33,6 +33,7 @@ from toolkit.manifest import build_manifest, write_manifest
 from toolkit.paths import project_root
 from toolkit.report.content import ManeuverRecord, Mode, StudyReport, response_excursions
 from toolkit.study import experiment
+from toolkit.study.mc_stats import estimate_stats
 from toolkit.study.scoring import BIAS_SIGMA, Scorecard, score, scorecard_table
 from toolkit.study.spec import StudySpec
 from toolkit.study.stages import SURFACE_CHANNEL
@@ -93,14 +94,10 @@ def monte_carlo(spec: StudySpec, ctx: experiment.StudyContext, progress: Progres
         truth = ctx.truth.get(name)
         if truth is None or name.startswith(("F_", "bx_", "by_")):
             continue
-        v = np.array([a for a, _ in vals])
-        crb = np.array([b for _, b in vals])
-        std = float(np.std(v, ddof=1)) if v.size > 1 else math.nan
-        rows.append({"model": model, "method": method, "name": name, "truth": truth, "runs": int(v.size),
-                     "mean": float(v.mean()), "bias": float(v.mean() - truth), "std": std,
-                     "rmse": float(np.sqrt(np.mean((v - truth) ** 2))), "mean_crb": float(np.nanmean(crb)),
-                     "std_over_crb": std / float(np.nanmean(crb)) if np.nanmean(crb) > 0 else math.nan,
-                     "coverage_2sigma": float(np.mean(np.abs(v - truth) <= 2 * crb))})
+        st = estimate_stats([a for a, _ in vals], [b for _, b in vals], truth)
+        rows.append({"model": model, "method": method, "name": name, "truth": truth, "runs": st.runs,
+                     "mean": st.mean, "bias": st.bias, "std": st.std, "rmse": st.rmse, "mean_crb": st.mean_crb,
+                     "std_over_crb": st.std_over_crb, "coverage_2sigma": st.coverage_2sigma})
     return {"runs": runs, "seeds": f"SeedSequence([master, {MC_STREAM}, run])", "rows": rows}
 
 

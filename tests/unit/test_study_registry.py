@@ -103,3 +103,5 @@ def test_turbulence_is_resolved_once() -> None:
     with pytest.raises(SpecError, match="level = 'none'"):
         _spec('level = "light"\nwindspeed_20ft_mps = 3.0', 'level = "none"\nwindspeed_20ft_mps = 5.0')
     assert dataclasses.replace(stock, turbulence_level="none", windspeed_20ft_mps=None).scenario().turbulence.calm
+    # level "none" is calm even where a wind speed was left behind (a spec object changed after validation)
+    assert dataclasses.replace(light, turbulence_level="none", windspeed_20ft_mps=5.0).scenario().turbulence.calm

@@ -33,6 +33,7 @@ from toolkit.errors import InputError
 from toolkit.estimation import stats
 from toolkit.inputs import InputDesign, design_from_mapping, metrics
 from toolkit.manifest import build_manifest, spec_hash, write_manifest
+from toolkit.study.mc_stats import estimate_stats
 from toolkit.tomlfile import read_toml
 from toolkit.units import DEG
 
@@ -294,25 +295,12 @@ def _estimators(results: Sequence[Mapping], methods: Sequence[str]) -> dict[str,
             for m in methods}
 
 
-def _stats(values: Sequence[float], truth: float) -> dict[str, float | None]:
-    if not values:
-        return {"mean": None, "bias": None, "std": None, "rmse": None}
-    v = np.asarray(values, float)
-    return {"mean": float(v.mean()), "bias": float(v.mean() - truth),
-            "std": float(v.std(ddof=1)) if v.size > 1 else 0.0,
-            "rmse": float(np.sqrt(np.mean((v - truth) ** 2)))}
-
-
 def _method_stats(results: Sequence[Mapping], method: str, name: str, truth: float) -> dict[str, Any]:
     ok = [r[method] for r in results if method in r and "error" not in r[method]]
-    st = _stats([r["values"][name] for r in ok], truth)
-    crbs = [r["std"][name] for r in ok if math.isfinite(r["std"][name])]
-    st["mean_crb"] = float(np.mean(crbs)) if crbs else None
-    st["sigma_ratio"] = st["std"] / st["mean_crb"] if st["std"] is not None and st["mean_crb"] else None
-    st["bias_over_std"] = st["bias"] / st["std"] if st["std"] else None
-    st["runs_used"] = len(ok)
-    st["runs_converged"] = sum(1 for r in ok if r["converged"])
-    return st
+    st = estimate_stats([r["values"][name] for r in ok], [r["std"][name] for r in ok], truth)
+    return {"mean": st.mean, "bias": st.bias, "std": st.std, "rmse": st.rmse, "mean_crb": st.mean_crb,
+            "sigma_ratio": st.std_over_crb, "bias_over_std": st.bias_over_std, "runs_used": len(ok),
+            "runs_converged": sum(1 for r in ok if r["converged"])}
 
 
 def _criterion(params: Mapping[str, Mapping[str, Any]], names: Sequence[str], key: str) -> float:

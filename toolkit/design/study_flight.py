@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -106,7 +106,7 @@ def identify(spec: Any, ctx: Any, record: Any, methods: Sequence[str], structure
         return {k: f"{type(exc).__name__}: {exc}" for k in methods}
     starts = ex.structure_starts(structure, est, [(record, trim)], ctx, spec, notes)
     e = spec.estimation
-    compiled = None
+    compiled: Callable[..., Any] | None = None
     if m.linear is None and opt.kernel == "numba":
         from toolkit.design.kernels import filter_error_compiled as compiled
     for method in methods:

@@ -16,17 +16,15 @@ The structure (body axes at the c.g., x forward, z down; Etkin & Reid 1996, Eqs.
   alone (F_wg), the device of ``lat_gust``'s η.
 - gusts first-order Markov as JSBSim's Milspec: u̇g = −(V/Lu)·ug + w_u, ẇg = −(2V/Lw)·wg + w_w with the
   MIL-F-8785C low-altitude scale lengths (``milspec.low_altitude_scale_lengths``). V in these time constants and in
-  τq is the inertial speed, as FGWinds takes it (its pitch-gust recursion, Yeager Eq. 34, solved frame by frame for
-  τq gives the inertial speed of the current frame to 1e-4 m/s; with the airspeed the Monte Carlo scatter followed
-  a 5-15 % misfit, docs/notes/2026-12-study.md, item 9).
+  τq is the inertial speed, as FGWinds takes it (docs/notes/2026-12-study.md, item 9). The gust height is the
+  scenario's (``Scenario.gust_height_m``: the condition's altitude ASL, as JSBSim takes it).
 - the noise-driven gust states (``SCALED_GUSTS``) are the gusts *at the trim's speed* V0: the physical gust is
   √(V/V0) times the state, V = √(u² + w²) of the inertial body velocities (the side velocity, β ≤ 0.01 rad with the
   wings held, is left out of the scale to keep it free of the gusts it scales; the decay rates take the full speed).
   The MIL-F-8785C spectra are spatial (frozen field), so in time the white noise grows with √V: FGWinds draws
   σ·√(4Δt/τw) with τw = Lw/V (Yeager Eqs. 30-33). The scaled state has the constant intensity F of the trim,
-  ĝ̇ = −(V/L + ½V̇/V)·ĝ + F·w (factor 2 on V/L for v, w), which the constant-gain filter needs. On 20 flights (0-19
-  of item 16's 40) of the structure's own equations with JSBSim's √V noise the unscaled states gave z = error/σ_CRB
-  means −0.20/−0.61/−0.46 for Cmα, Cmq, Cmδe, the scaled states on the same draws +0.04/−0.03/−0.13 (item 16).
+  ĝ̇ = −(V/L + ½V̇/V)·ĝ + F·w (factor 2 on V/L for v, w), which the constant-gain filter needs (the unscaled states
+  biased Cmq by 0.6 σ_CRB: item 16 of the notes).
 - the east gust, the roll gust and the yaw gust (``GUST_STATES`` vg, pg, zr) reach the longitudinal outputs only
   through sinφ and sinψ: as states their F is not identifiable (free it ran to 30-130 on 3 of 4 seeds) and the
   constant-gain filter pushed them 10 m/s astray; they are not carried (``LON_GUST_STATES``). With the wings and

@@ -35,5 +35,5 @@ class PriorSpec:
         return float(v), float(s)
 
     def describe(self) -> str:
-        sigma = f"σ {self.std:g}" if self.std is not None else f"σ {100.0 * float(self.rel_std):g} %"
+        sigma = f"σ {self.std:g}" if self.std is not None else f"σ {100.0 * float(self.rel_std or 0.0):g} %"
         return f"prediction, {sigma}" if self.source == "prediction" else f"{self.value:g}, {sigma}"

@@ -31,6 +31,10 @@ class Turbulence:
 
     @classmethod
     def resolve(cls, level: str, windspeed_20ft_mps: float | None) -> Turbulence:
+        """Level "none" is calm air whatever the wind speed (the spec refuses a non-zero one with it); otherwise the
+        spec's wind speed at 20 ft when given, else the level's."""
+        if level == "none":
+            return cls(level, 0.0, windspeed_20ft_mps is not None)
         return cls(level, milspec.w20_mps(level, windspeed_20ft_mps), windspeed_20ft_mps is not None)
 
 

@@ -159,7 +159,8 @@ class Collector:
     """Every problem of a spec, each as ``FILE:LINE: message``."""
 
     def __init__(self, path: Any, lines: dict[KeyPath, int]) -> None:
-        self.path, self.lines, self.messages = path, lines, []
+        self.path, self.lines = path, lines
+        self.messages: list[str] = []
 
     def add(self, where: KeyPath, message: str) -> None:
         from_line = line_of(self.lines, where)

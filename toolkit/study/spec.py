@@ -429,13 +429,7 @@ def _with_overrides(spec: StudySpec, model: str, structure: str | None, other_ax
         got = check_table(col, where, {key: value}, {key: SCHEMA[schema][key]})
         if key in got:
             table[key] = got[key]
-    if not col.messages:
-        _check_cross(col, doc, clean)
-    if col.messages:
-        n = len(col.messages)
-        raise SpecError(f"{spec.path}: {n} problem{'s' if n > 1 else ''} with the overrides\n"
-                        + "\n".join(col.messages))
-    return _build(spec.path, clean, spec_hash(clean))
+    return _checked(col, doc, clean, spec.path, "with the overrides")
 
 
 def validate_text(text: str, path: str | Path = "<spec>") -> StudySpec:
@@ -447,13 +441,17 @@ def validate_text(text: str, path: str | Path = "<spec>") -> StudySpec:
         raise SpecError(f"{p}: not valid TOML: {exc}") from None
     col = Collector(p, key_lines(text))
     clean = _check_document(col, doc)
+    return _checked(col, doc, clean, p, "in the study spec; nothing was run")
+
+
+def _checked(col: Collector, doc: Mapping[str, Any], clean: dict[str, Any], path: Path, what: str) -> StudySpec:
+    """The cross-checks on a clean document, then one SpecError with every problem, or the StudySpec."""
     if not col.messages:
         _check_cross(col, doc, clean)
     if col.messages:
         n = len(col.messages)
-        raise SpecError(f"{p}: {n} problem{'s' if n > 1 else ''} in the study spec; nothing was run\n"
-                        + "\n".join(col.messages))
-    return _build(p, clean, spec_hash(clean))
+        raise SpecError(f"{path}: {n} problem{'s' if n > 1 else ''} {what}\n" + "\n".join(col.messages))
+    return _build(path, clean, spec_hash(clean))
 
 
 def load_study_spec(path: str | Path) -> StudySpec:

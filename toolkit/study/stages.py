@@ -132,6 +132,8 @@ def design(m: ManeuverSpec, modes: Sequence[StudyMode], rate_hz: float) -> tuple
     d = design_input(kind, amplitude=m.amplitude_rad, dt=dt, surfaces=(ch,), omega_n=None if m.step_s else omega,
                      step_s=m.step_s or None, sequence=list(m.sequence) or None, constraints=cons, name=m.name)
     step = float(d.settings.get("step_s", m.step_s or OMEGA_DT.get(kind, 1.6) / omega))
+    if mode is None:  # only with a given step (checked above)
+        return d, (step, omega, f"Δt given: {step:.2f} s")
     rule = (f"Δt given: {step:.2f} s" if m.step_s else
             f"ω_n·Δt = {OMEGA_DT.get(kind, 1.6):g} on the {mode.name.replace('_', ' ')} ({omega:.2f} rad/s)")
     return d, (step, omega, rule)

@@ -148,6 +148,8 @@ class LatLinear(ModelStructure):
         a_pg, a_rg = math.pi * V0 / (4.0 * b_span), V0 * milspec.yaw_gust_wavenumber(b_span)
 
         def parts(x: np.ndarray, u: np.ndarray, th: np.ndarray) -> tuple:
+            pg: Any
+            rg: Any
             if gusts:
                 p, r, pg, rg = unpack(x)
             else:
@@ -238,6 +240,8 @@ class LatGust(ModelStructure):
         states = ("eta", "p", "r", "pg", "rg") if gusts else ("eta", "p", "r")
 
         def parts(x: np.ndarray, u: np.ndarray, th: np.ndarray) -> tuple:
+            pg: Any
+            rg: Any
             if gusts:
                 eta, p, r, pg, rg = unpack(x)
             else:
