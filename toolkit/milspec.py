@@ -16,16 +16,18 @@ from __future__ import annotations
 
 import math
 
-from toolkit.units import FT
+from toolkit.units import FT, KT
 
 LOW_ALTITUDE_FT = 1000.0  # upper end of the low-altitude model
 MEDIUM_ALTITUDE_FT = 2000.0  # from here up Lw = MEDIUM_LW_FT
 MEDIUM_LW_FT = 1750.0
 MIN_HEIGHT_FT = 10.0  # the figures start at 10 ft
-KT = 1852.0 / 3600.0  # m/s per knot
-# Sect. 3.7.2.1: wind speed at 20 ft [kt] of the named low-altitude turbulence levels ("none": calm air)
+# Sect. 3.7.2.1: wind speed at 20 ft [kt] (× KT for m/s) of the named low-altitude turbulence levels ("none": calm)
 TURBULENCE_W20_KT = {"light": 15.0, "moderate": 30.0, "severe": 45.0}
 TURBULENCE_LEVELS = ("none", *TURBULENCE_W20_KT)
+__all__ = ["KT", "LOW_ALTITUDE_FT", "TURBULENCE_LEVELS", "TURBULENCE_W20_KT", "low_altitude_scale_lengths",
+           "low_altitude_sigmas", "pitch_gust_wavenumber", "roll_gust_scale_length", "roll_gust_time_constant",
+           "vertical_scale_length", "w20_mps", "yaw_gust_length", "yaw_gust_wavenumber"]
 
 
 def w20_mps(level: str, override_mps: float | None = None) -> float:

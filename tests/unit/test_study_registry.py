@@ -105,3 +105,21 @@ def test_turbulence_is_resolved_once() -> None:
     assert dataclasses.replace(stock, turbulence_level="none", windspeed_20ft_mps=None).scenario().turbulence.calm
     # level "none" is calm even where a wind speed was left behind (a spec object changed after validation)
     assert dataclasses.replace(light, turbulence_level="none", windspeed_20ft_mps=5.0).scenario().turbulence.calm
+
+
+def test_simulator_and_milspec_import_nothing_of_the_study() -> None:
+    """``toolkit.simulate`` and ``toolkit.milspec`` sit below the study layer: their imports (function-level ones
+    too) name no study module (on main the simulator took the MIL-F-8785C W20 table from ``toolkit.spec``)."""
+    import ast
+
+    below = ("toolkit.simulate", "toolkit.milspec", "toolkit.units", "toolkit.errors", "toolkit.aircraft",
+             "toolkit.paths", "toolkit.timehistory")
+    bad = []
+    for path in [*sorted((ROOT / "toolkit" / "simulate").glob("*.py")), ROOT / "toolkit" / "milspec.py"]:
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else (
+                [node.module or ""] if isinstance(node, ast.ImportFrom) and not node.level else [])
+            for name in names:
+                if name.startswith("toolkit.") and not name.startswith(below):
+                    bad.append(f"{path.name}: {name}")
+    assert not bad, bad
