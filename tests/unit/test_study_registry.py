@@ -123,3 +123,30 @@ def test_simulator_and_milspec_import_nothing_of_the_study() -> None:
                 if name.startswith("toolkit.") and not name.startswith(below):
                     bad.append(f"{path.name}: {name}")
     assert not bad, bad
+
+
+def test_with_overrides_is_checked_by_the_spec_rules() -> None:
+    """[compare.plant] overrides as a typed StudySpec.with_overrides: the same schema and cross-checks, messages with
+    the spec file's lines, the result equal to the spec written with those values."""
+    from toolkit.study.spec import load_study_spec
+
+    spec = load_study_spec(TRAINER)
+    fast = spec.with_overrides("longitudinal", airspeed_mps=22.0, structure="lon_nonlinear", other_axes="free")
+    assert fast.conditions[0].airspeed_mps == 22.0 and fast.models[0].structure == "lon_nonlinear"
+    assert {m.other_axes for m in fast.maneuvers if m.name in fast.models[0].maneuvers} == {"free"}
+    assert fast.models[1] == spec.models[1] and fast.sha256 != spec.sha256
+    text = TRAINER.read_text(encoding="utf-8").replace("airspeed_mps = 17.9", "airspeed_mps = 22.0", 1)
+    text = text.replace('structure = "lon_gust"', 'structure = "lon_nonlinear"')
+    text = text.replace('other_axes = "wings_level"', 'other_axes = "free"')
+    assert validate_text(text, TRAINER).sha256 == fast.sha256  # as if written into the file
+    lines = TRAINER.read_text(encoding="utf-8").splitlines()
+    surface = next(i for i, s in enumerate(lines) if s.startswith("maneuvers = [\"elevator_3211\"")) + 1
+    with pytest.raises(SpecError, match=rf"trainer.toml:{surface}: maneuver 'elevator_3211' moves the elevator; a "
+                                        r"lat_gust model takes maneuvers on: aileron, rudder"):
+        spec.with_overrides("longitudinal", structure="lat_gust")
+    with pytest.raises(SpecError, match=r"'sensors.suite' = 'nope' is not allowed"):
+        spec.with_overrides("longitudinal", sensors="nope")
+    with pytest.raises(SpecError, match=r"airspeed_mps' = 500.0 is out of range"):
+        spec.with_overrides("longitudinal", airspeed_mps=500.0)
+    with pytest.raises(SpecError, match="no \\[\\[models\\]\\] named 'x'"):
+        spec.with_overrides("x", sensors="fti")
