@@ -153,6 +153,13 @@ def body_translation(ax: Any, az: Any, g: float, st: Any, ct: Any, cf: Any, u: A
     return ax - g * st + r * v - q * w, az + g * ct * cf + q * u - p * v
 
 
+def body_side_acceleration(ay: Any, g: float, theta: Any, phi: Any, V: Any, cb: Any, alpha: Any, p: Any,
+                           r: Any) -> Any:
+    """v̇ of the rigid body in body axes (Etkin & Reid 1996, Eq. 4.7,1): v̇ = ay + g cosθ sinφ − r u + p w with
+    u = V cosβ cosα, w = V cosβ sinα (``cb`` = cosβ), written V·cosβ·(r cosα − p sinα)."""
+    return ay + g * np.cos(theta) * np.sin(phi) - V * cb * (r * np.cos(alpha) - p * np.sin(alpha))
+
+
 # ---------------------------------------------------------------------------------------------- lateral block
 LAT_DERIVATIVES = ("Lp", "Lr", "Lda", "Ldr", "Lv", "Np", "Nr", "Nda", "Ndr", "Nv", "Yp", "Yr", "Yda", "Ydr", "Yv")
 

@@ -29,6 +29,7 @@ from toolkit.study.blocks import (
     LON_PARAMETERS,
     alpha_dot,
     binomial_smooth,
+    body_side_acceleration,
     body_specific_force,
     inertia_coupling,
     lateral_defaults,
@@ -256,7 +257,7 @@ class LatGust(ModelStructure):
             pa, ra = p - pg, r - rg
             pdot, rdot, ay = lateral_moments(th, k1, pa, ra, v, da, dr, p, q, r, coupling)
             cb = np.sqrt(1.0 - sb * sb)
-            vdot = ay + g0 * np.cos(theta) * np.sin(phi) - V * cb * (r * np.cos(alpha) - p * np.sin(alpha))
+            vdot = body_side_acceleration(ay, g0, theta, phi, V, cb, alpha, p, r)
             return p, r, pg, rg, beta, pdot + bxp, rdot + bxr, ay, vdot - V * rg, (bb, bay, bp, br)
 
         def f(t: Any, x: np.ndarray, u: np.ndarray, th: np.ndarray) -> np.ndarray:
