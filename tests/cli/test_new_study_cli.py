@@ -11,8 +11,8 @@ import pytest
 from toolkit.cli import main
 from toolkit.inputs import OMEGA_DT
 from toolkit.simulate import trim, truth, truth_modes
-from toolkit.simulate.study_template import LINEAR_FRACTION
-from toolkit.spec import load_study_spec
+from toolkit.study.spec import load_study_spec
+from toolkit.study.template import LINEAR_FRACTION
 
 pytestmark = pytest.mark.jsbsim
 
@@ -65,7 +65,7 @@ def test_amplitudes_keep_alpha_in_the_linear_range(j3cub_spec: Path) -> None:
 
     from toolkit import study_stages
     from toolkit.simulate import simulate
-    from toolkit.simulate.study_template import linear_alpha_range
+    from toolkit.study.template import linear_alpha_range
 
     spec = load_study_spec(j3cub_spec)
     cond = spec.conditions[0]

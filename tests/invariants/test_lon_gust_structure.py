@@ -17,11 +17,11 @@ import numpy as np
 import pytest
 
 from toolkit import milspec
-from toolkit import study_lon_gust as lg
 from toolkit.errors import InputError
 from toolkit.io.airdata import ned_from_body
-from toolkit.spec import load_study_spec
-from toolkit.study_stages import SERVO_PROPERTY
+from toolkit.study import lon_gust as lg
+from toolkit.study.records import SERVO_PROPERTY
+from toolkit.study.spec import load_study_spec
 
 ROOT = Path(__file__).resolve().parents[2]
 SEED = 7
@@ -31,7 +31,7 @@ TOL_AIR = 1e-9
 # q̇ of the model against JSBSim's accelerations/qdot: JSBSim computes aero/alphadot from the previous frame's
 # accelerations, the model from the present ones — measured 0.035-0.039 rad/s² rms on 3 free flights in moderate
 # turbulence (2.7 % of q̇'s rms), all of it that lag: with JSBSim's own α̇ the Cm formula gives its q̇ to 0.001
-# (docs/study.md, "Longitudinal model in turbulence", item 12); 0.08 leaves room for seeds with larger excursions.
+# (docs/notes/2026-12-study.md, item 12); 0.08 leaves room for seeds with larger excursions.
 TOL_QDOT_RMS = 0.08
 # ζ̇q over 0.1 s windows against −ξq/τq averaged over the window (the 500 Hz record of a 1000 Hz process), τq with
 # the inertial speed as FGWinds takes it: relative rms error, measured 0.011 (seed 7; 0.064 with the airspeed, and
@@ -44,7 +44,7 @@ TOL_ZETA_RATE = 0.03
 # rejects; 0.39 with the first gains Kφ = 0.1, Kp = 0, Kψ = 1)
 BANK_RATIO_MAX = 0.05
 # heading hold (rudder and bank): the largest heading excursion [rad] over the 8 s (measured 0.0078; 0.50 free; the
-# aileron-only hold before left 0.055 rad rms over 18 s, too much: docs/study.md, item 11)
+# aileron-only hold before left 0.055 rad rms over 18 s, too much: docs/notes/2026-12-study.md, item 11)
 HEADING_MAX = 0.03
 TOL_CALM = 1e-9  # rad: the FULL trim leaves a roll residue that drifts φ by 1e-10 rad in 3 s; the hold answers it
 TOL_CALM_RUDDER = 5e-9  # rad: the yaw hold (gain 8) answers the trim's heading residue with 5.7e-10 rad in 3 s
@@ -77,7 +77,7 @@ def _spec() -> object:
 def test_equations_reproduce_jsbsim_turbulence(flights: dict, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(lg, "LON_GUST_STATES", lg.GUST_STATES)  # the full gust field, to test the equations
     tp, rec = flights["trim"], flights[False]
-    model = lg.lon_gust(tp, _spec()).model
+    model = lg.LonGust(tp, _spec().scenario()).build().model
     t = rec
     ang = (t["phi"], t["theta"], t["psi"])
     uN, vE, wD = ned_from_body(t["ug"], t["vg"], t["wg"], *ang)
@@ -152,11 +152,11 @@ def test_scale_lengths_and_gust_noise_follow_mil_f_8785c() -> None:
     assert lu == pytest.approx(h_ft / (0.177 + 0.000823 * h_ft) ** 1.2 * 0.3048)
     spec = _spec()
     V, b = 17.9, 1.575
-    f = lg.gust_noise(spec, h, V, b)
+    f = lg.gust_noise(spec.scenario(), h, V, b)
     sw = 0.1 * 30.0 * 1852.0 / 3600.0  # moderate: W20 = 30 kt
     su = sw / (0.177 + 0.000823 * h_ft) ** 0.4
     assert f["wg"] == pytest.approx(sw * math.sqrt(4.0 * V / lw))
     assert f["ug"] == pytest.approx(su * math.sqrt(2.0 * V / lu))
     assert f["vg"] == pytest.approx(su * math.sqrt(4.0 * V / lu))
     with pytest.raises(InputError, match="1000 ft"):
-        lg.gust_noise(spec, 2000.0, V, b)
+        lg.gust_noise(spec.scenario(), 2000.0, V, b)

@@ -10,7 +10,7 @@ from toolkit.units import FT, KT
 
 VERB = "new-study"
 HELP = "write a study spec (maneuvers/NAME.toml) for an aircraft from its trim, truth and modes"
-# the method, for --help: toolkit/simulate/study_template.py says the same with its sources
+# the method, for --help: toolkit/study/template.py says the same with its sources
 DESCRIPTION = ("Trim a speed ladder for the level envelope, take its middle (or --speed-kts) as the cruise, time a "
                "3-2-1-1 and doublets from the truth's modes, size each amplitude by flying it in calm air against "
                "the linear lift range and the briefing limits; write the validated spec, a comment on every number.")
@@ -26,7 +26,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> dict:
     from toolkit.paths import project_root
-    from toolkit.simulate.study_template import new_study_text
+    from toolkit.study.template import new_study_text
 
     out = args.out if args.out is not None else project_root() / "maneuvers" / f"{Path(args.aircraft).name}.toml"
     if out.exists():

@@ -33,6 +33,7 @@ from toolkit.errors import InputError
 from toolkit.estimation import stats
 from toolkit.inputs import InputDesign, design_from_mapping, metrics
 from toolkit.manifest import build_manifest, spec_hash, write_manifest
+from toolkit.study.mc_stats import estimate_stats
 from toolkit.tomlfile import read_toml
 from toolkit.units import DEG
 
@@ -157,10 +158,11 @@ STUDY_RECORD_S = 20.0
 
 
 def config_from_study(path: Path, data: Mapping[str, Any]) -> CompareConfig:
-    """The default comparison of a study spec: its first model, its [monte_carlo] runs and normalization, its
-    master seed, the amplitude of the model's first estimation maneuver as the reference peak."""
+    """The default comparison of a study spec: its first model, its [monte_carlo] runs, the comparison's default
+    normalization (equal peak input; a study spec has none of its own), its master seed, the amplitude of the
+    model's first estimation maneuver as the reference peak."""
     from toolkit.design.plants import plant_from_mapping
-    from toolkit.spec import load_study_spec
+    from toolkit.study.spec import load_study_spec
 
     spec = load_study_spec(path)
     model = spec.models[0]
@@ -173,7 +175,7 @@ def config_from_study(path: Path, data: Mapping[str, Any]) -> CompareConfig:
     designs = ({"name": "doublet", "kind": "doublet"}, {"name": "3211", "kind": "3211"},
                {"name": "multisine", "kind": "multisine", "band_hz": band, "duration_s": STUDY_MULTISINE_PERIOD_S})
     return CompareConfig(
-        plant=plant_table, designs=designs, normalization=spec.monte_carlo.normalization, runs=spec.monte_carlo.runs,
+        plant=plant_table, designs=designs, runs=spec.monte_carlo.runs,
         seed=spec.seed, dt=dt, record_s=STUDY_RECORD_S, reference_peak_rad=first.amplitude_rad,
         reference_output="alpha", primary=tuple(model.primary), methods=tuple(model.methods),
         source=f"{path} (default comparison of the study)",
@@ -293,25 +295,12 @@ def _estimators(results: Sequence[Mapping], methods: Sequence[str]) -> dict[str,
             for m in methods}
 
 
-def _stats(values: Sequence[float], truth: float) -> dict[str, float | None]:
-    if not values:
-        return {"mean": None, "bias": None, "std": None, "rmse": None}
-    v = np.asarray(values, float)
-    return {"mean": float(v.mean()), "bias": float(v.mean() - truth),
-            "std": float(v.std(ddof=1)) if v.size > 1 else 0.0,
-            "rmse": float(np.sqrt(np.mean((v - truth) ** 2)))}
-
-
 def _method_stats(results: Sequence[Mapping], method: str, name: str, truth: float) -> dict[str, Any]:
     ok = [r[method] for r in results if method in r and "error" not in r[method]]
-    st = _stats([r["values"][name] for r in ok], truth)
-    crbs = [r["std"][name] for r in ok if math.isfinite(r["std"][name])]
-    st["mean_crb"] = float(np.mean(crbs)) if crbs else None
-    st["sigma_ratio"] = st["std"] / st["mean_crb"] if st["std"] is not None and st["mean_crb"] else None
-    st["bias_over_std"] = st["bias"] / st["std"] if st["std"] else None
-    st["runs_used"] = len(ok)
-    st["runs_converged"] = sum(1 for r in ok if r["converged"])
-    return st
+    st = estimate_stats([r["values"][name] for r in ok], [r["std"][name] for r in ok], truth)
+    return {"mean": st.mean, "bias": st.bias, "std": st.std, "rmse": st.rmse, "mean_crb": st.mean_crb,
+            "sigma_ratio": st.std_over_crb, "bias_over_std": st.bias_over_std, "runs_used": len(ok),
+            "runs_converged": sum(1 for r in ok if r["converged"])}
 
 
 def _criterion(params: Mapping[str, Mapping[str, Any]], names: Sequence[str], key: str) -> float:

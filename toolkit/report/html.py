@@ -21,7 +21,7 @@ from toolkit.report import figures as fg
 from toolkit.report import tables as tb
 from toolkit.report.content import StudyReport
 from toolkit.report.decision import decide
-from toolkit.scoring import HIGH_CORRELATION
+from toolkit.study.scoring import HIGH_CORRELATION
 
 TEMPLATES = Path(__file__).resolve().parent / "templates"
 

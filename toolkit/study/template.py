@@ -30,6 +30,7 @@ from toolkit.simulate.linear import truth_matrices, truth_modes
 from toolkit.simulate.run import simulate
 from toolkit.simulate.trim import TrimPoint, surface_map_cached, trim, trimmed_fdm
 from toolkit.simulate.truth import Truth, _Evaluator, truth
+from toolkit.study.spec import validate_text
 from toolkit.timehistory import TimeHistory
 from toolkit.units import DEG, FT, G0, KT
 
@@ -219,7 +220,6 @@ def new_study_text(aircraft: str, speed_mps: float | None = None, altitude_m: fl
         maneuvers.append(m)
     text = _render(aircraft, ac.geometry_path is not None, tp, th, env, v_src, modes, roll, dalpha, travel,
                    maneuvers)
-    from toolkit.spec import validate_text  # the study layer validates its own schema (late: layering)
 
     validate_text(text, f"<new-study {aircraft}>")
     return text
@@ -239,7 +239,7 @@ def _render(aircraft: str, has_geometry: bool, tp: TrimPoint, th: Truth, env: En
     seed = zlib.crc32(aircraft.encode()) & 0x7FFFFFFF
     lines = [
         f"# Study spec for '{aircraft}', written by `python -m toolkit new-study` from the simulator (toolkit",
-        "# /simulate/study_template.py): every number says where it came from. Edit freely; run with",
+        "# /study/template.py): every number says where it came from. Edit freely; run with",
         f"# `make study AIRCRAFT={aircraft}` (or `python -m toolkit study THIS_FILE`). Schema: docs/study.md.",
         f"# Trim at the cruise: alpha {tp.state['alpha'] / DEG:.2f} deg, elevator {tp.controls['de'] / DEG:.2f} deg, "
         f"throttle {tp.controls['throttle']:.2f}.",
