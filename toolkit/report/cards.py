@@ -146,11 +146,11 @@ def limit_rows(rep: StudyReport, m: ManeuverRecord) -> tuple[LimitRow, ...]:
     row("pitch", f"{deg(th0 + dth):.0f}°", f"{deg(br.pitch_max_rad):.0f}°",
         lambda k: th0 + k * dth > br.pitch_max_rad)
     a0, da = trim.get("alpha", 0.0), ex.get("alpha_rad", 0.0)
-    a_lim = rep.limits.get("alpha_max_rad")
+    a_lim = br.alpha_max_rad
     row("α (AoA)", f"{deg(a0 + da):.1f}°", f"{deg(a_lim):.0f}°" if a_lim else "not given",
         lambda k: a_lim is not None and a0 + k * da > a_lim)
     beta = ex.get("beta_rad", 0.0)
-    b_lim = rep.limits.get("beta_max_rad")
+    b_lim = br.beta_max_rad
     row("β (sideslip)", f"{deg(beta):.1f}°", f"{deg(b_lim):.0f}°" if b_lim else "not given",
         lambda k: b_lim is not None and k * beta > b_lim)
     lo, hi = ex.get("nz_min", 1.0), ex.get("nz_max", 1.0)

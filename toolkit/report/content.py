@@ -69,9 +69,6 @@ class StudyReport:
     # (model, method) -> EstimationResult.prior_table(): per parameter with a prior its value and σ, the estimate,
     # the posterior σ (CRB with the prior), σ_post/σ_prior and the shift (estimate − prior)/σ_prior
     priors: Mapping[tuple[str, str], Sequence[Mapping[str, Any]]] = field(default_factory=dict)
-    # flight limits the cards show beside the briefing's own: "alpha_max_rad", "beta_max_rad" (the aircraft's
-    # linear range or the spec's limit); absent keys are shown as "not given"
-    limits: Mapping[str, float] = field(default_factory=dict)
     # maneuver -> estimation.validation.compatibility.CompatibilityCheck of its rehearsal record (rates vs attitude)
     compatibility: Mapping[str, Any] = field(default_factory=dict)
 

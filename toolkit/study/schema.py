@@ -147,6 +147,12 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "vlos_range_m": Key("float", 300.0, lo=30.0, hi=3000.0),
         "battery_min_pct": Key("float", 30.0, lo=0.0, hi=100.0),
         "surface_throw_deg": Key("table", {}, doc="full servo throw per surface, for % of stick on the card"),
+        "alpha_max_deg": Key("float", 0.0, lo=0.0, hi=45.0,
+                             doc="angle-of-attack knock-it-off limit (the aircraft's linear range); 0: not given"),
+        "beta_max_deg": Key("float", 0.0, lo=0.0, hi=45.0, doc="sideslip knock-it-off limit; 0: not given"),
+        "accept_limit_violations": Key("bool", False,
+                                       doc="run the study even when a rehearsal breaks a knock-it-off limit (the "
+                                           "card is then marked NOT FLYABLE AS PLANNED); false: such a study stops"),
     },
 }
 ARRAY_TABLES = ("conditions", "maneuvers", "models")

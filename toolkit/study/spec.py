@@ -120,6 +120,9 @@ class BriefingSpec:
     vlos_range_m: float
     battery_min_pct: float
     surface_throw_rad: Mapping[str, float]
+    alpha_max_rad: float | None = None  # None: not given
+    beta_max_rad: float | None = None
+    accept_limit_violations: bool = False
 
 
 @dataclass(frozen=True)
@@ -387,6 +390,9 @@ def _build(path: Path, c: dict[str, Any], digest: str) -> StudySpec:
         load_factor_min=br["load_factor_min"], load_factor_max=br["load_factor_max"], wind_max_mps=br["wind_max_mps"],
         turbulence_max=br["turbulence_max"], vlos_range_m=br["vlos_range_m"], battery_min_pct=br["battery_min_pct"],
         surface_throw_rad={k: deg_to_rad(float(v)) for k, v in br["surface_throw_deg"].items()},
+        alpha_max_rad=deg_to_rad(br["alpha_max_deg"]) if br["alpha_max_deg"] > 0 else None,
+        beta_max_rad=deg_to_rad(br["beta_max_deg"]) if br["beta_max_deg"] > 0 else None,
+        accept_limit_violations=br["accept_limit_violations"],
     )
     return StudySpec(
         path=path, sha256=digest, aircraft=st["aircraft"], title=st["title"] or f"{st['aircraft']} study",

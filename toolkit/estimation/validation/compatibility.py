@@ -46,14 +46,16 @@ class CompatibilityCheck:
 
 
 def _integrate(t: np.ndarray, rates: np.ndarray, att0: np.ndarray, bias: np.ndarray) -> np.ndarray:
-    """φ, θ from the rates minus the biases: RK4 with rates linear between samples (the textbook input rule)."""
+    """φ, θ (N, B, 2) from the rates minus the biases, for B parameter sets at once (att0 (B, 2), bias (B, 3)):
+    RK4 with the rates linear between samples (the textbook input rule)."""
     def f(a: np.ndarray, w: np.ndarray) -> np.ndarray:
-        phi, th = a
-        p, q, r = w - bias
-        return np.array([p + np.tan(th) * (q * np.sin(phi) + r * np.cos(phi)), q * np.cos(phi) - r * np.sin(phi)])
+        phi, th = a[:, 0], a[:, 1]
+        p, q, r = (w[None] - bias).T
+        sf, cf = np.sin(phi), np.cos(phi)
+        return np.stack([p + np.tan(th) * (q * sf + r * cf), q * cf - r * sf], axis=1)
 
-    out = np.empty((t.size, 2))
-    a = np.asarray(att0, dtype=float).copy()
+    out = np.empty((t.size, *att0.shape))
+    a = np.array(att0, dtype=float)
     out[0] = a
     for k in range(t.size - 1):
         h = t[k + 1] - t[k]
@@ -82,19 +84,18 @@ def attitude_compatibility(time: np.ndarray, channels: Mapping[str, np.ndarray])
     z = np.column_stack([np.asarray(channels[c], dtype=float) for c in ("phi", "theta")])
     z[:, 0] = np.unwrap(z[:, 0])
     theta = np.concatenate([np.zeros(3), z[0]])  # Δp, Δq, Δr, φ0, θ0
+    steps = np.vstack([np.zeros(theta.size), BIAS_STEP * np.eye(theta.size)])  # nominal and one per parameter
 
     def model(th: np.ndarray) -> np.ndarray:
-        return _integrate(t, rates, th[3:], th[:3])
+        return _integrate(t, rates, th[None, 3:], th[None, :3])[:, 0]
 
     before = np.sqrt(np.mean((z - model(theta)) ** 2, axis=0))
-    J = np.empty((z.size, theta.size))
     for _ in range(GN_ITERATIONS):
-        y = model(theta)
+        batch = theta[None] + steps
+        ys = _integrate(t, rates, batch[:, 3:], batch[:, :3])  # (N, 1 + n, 2)
+        y = ys[:, 0]
         e = (z - y).ravel()
-        for j in range(theta.size):
-            d = np.zeros(theta.size)
-            d[j] = BIAS_STEP
-            J[:, j] = ((model(theta + d) - y) / BIAS_STEP).ravel()
+        J = np.stack([((ys[:, j + 1] - y) / BIAS_STEP).ravel() for j in range(theta.size)], axis=1)
         step, *_ = np.linalg.lstsq(J, e, rcond=None)
         theta = theta + step
         if np.max(np.abs(step)) < 1e-10:
