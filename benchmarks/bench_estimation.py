@@ -50,7 +50,7 @@ def _fresh_process(case: str, method: str, env: dict[str, str] | None = None) ->
 
 def _fresh_library(case: str, method: str) -> tuple[float, float]:
     """(wall, CPU) seconds of a new interpreter that imports toolkit.estimation and runs one case."""
-    code = ("import warnings; warnings.simplefilter('ignore'); from toolkit.estimation import estimate, load_case; "
+    code = ("import warnings; warnings.simplefilter('ignore'); from toolkit.cases import estimate, load_case; "
             f"estimate(load_case({str(CASES / case)!r}), {method!r})")
     c0 = _children_cpu()
     t0 = time.perf_counter()
@@ -59,8 +59,8 @@ def _fresh_library(case: str, method: str) -> tuple[float, float]:
 
 
 def _in_process(case: str, method: str) -> tuple[float, float, int]:
+    from toolkit.cases import estimate, load_case
     from toolkit.errors import ToolkitWarning
-    from toolkit.estimation import estimate, load_case
 
     c = load_case(CASES / case)
     with warnings.catch_warnings():

@@ -36,8 +36,7 @@ def _lag_loop(S: np.ndarray, v: np.ndarray, RI: np.ndarray, L: int) -> np.ndarra
 
 
 def main() -> None:
-    from toolkit.estimation import estimate, load_case
-    from toolkit.estimation.case import split_case
+    from toolkit.cases import estimate, load_case, split_case
     from toolkit.estimation.validation import validate
     from toolkit.estimation.validation.residuals import coloured_middle
 

@@ -8,9 +8,9 @@ from pathlib import Path
 
 import pytest
 
+from toolkit.cases import estimate, load_case
 from toolkit.cli import main
 from toolkit.errors import ToolkitWarning
-from toolkit.estimation import estimate, load_case
 from toolkit.paths import project_root
 
 UNSTABLE = project_root() / "maneuvers" / "reference" / "unstable_ac.toml"

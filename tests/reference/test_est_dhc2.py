@@ -10,8 +10,8 @@ import warnings
 
 import pytest
 
+from toolkit.cases import estimate, load_case
 from toolkit.errors import ToolkitWarning
-from toolkit.estimation import estimate, load_case
 from toolkit.paths import project_root, verify_sha256
 
 pytestmark = pytest.mark.reference

@@ -11,9 +11,9 @@ import warnings
 import numpy as np
 import pytest
 
+from toolkit.cases import estimate as _estimate
+from toolkit.cases import load_case
 from toolkit.errors import ToolkitWarning
-from toolkit.estimation import estimate as _estimate
-from toolkit.estimation import load_case
 from toolkit.paths import project_root, verify_sha256
 
 pytestmark = pytest.mark.reference

@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import pytest
 
+from toolkit.cases import estimate, load_case
 from toolkit.errors import ToolkitWarning
-from toolkit.estimation import estimate, load_case
 from toolkit.estimation.validation import validate
 from toolkit.paths import project_root
 

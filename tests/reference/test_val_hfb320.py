@@ -13,8 +13,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from toolkit.cases import load_case
 from toolkit.errors import ToolkitWarning
-from toolkit.estimation import Maneuver, build_problem, filter_error, load_case, output_error
+from toolkit.estimation import Maneuver, build_problem, filter_error, output_error
 from toolkit.estimation.validation import validate
 from toolkit.paths import project_root
 

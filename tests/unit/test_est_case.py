@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from toolkit.cases import estimate, load_case
 from toolkit.errors import IdentifiabilityError, InputError, SpecError, ToolkitWarning
-from toolkit.estimation import estimate, load_case
 from toolkit.estimation.linear import linear_model
 from toolkit.estimation.simulate import simulate_outputs
 

@@ -8,8 +8,8 @@ import time
 import warnings
 from pathlib import Path
 
+from toolkit.cases import estimate, load_case, start_from_equation_error
 from toolkit.errors import ToolkitWarning
-from toolkit.estimation import estimate, load_case, start_from_equation_error
 
 VERB = "estimate"
 HELP = "estimate model parameters from a case file (filter error, output error, equation error)"

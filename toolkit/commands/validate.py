@@ -7,9 +7,8 @@ import math
 import warnings
 from pathlib import Path
 
+from toolkit.cases import estimate, load_case, split_case
 from toolkit.errors import InputError, ToolkitWarning
-from toolkit.estimation import estimate, load_case
-from toolkit.estimation.case import split_case
 from toolkit.estimation.validation import validate
 
 VERB = "validate"

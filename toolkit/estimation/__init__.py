@@ -7,13 +7,11 @@ Public API (see docs/estimation.md):
   parameter vector
 - ``equation_error``, ``output_error``, ``filter_error``, ``filter_error_linear`` with ``EEMOptions``,
   ``OEMOptions``, ``FEMOptions`` — the estimators, each returning an ``EstimationResult``
-- ``load_case``, ``estimate``, ``start_from_equation_error`` — TOML case files
 - ``cramer_rao`` — information matrix and CRB along a noise-free response
 - ``with_priors`` — a priori values and σ on a problem (a priori weighting); ``toolkit.estimation.validation``
   — proof of match, residual analysis, modes, signs (docs/validation.md)
 """
 
-from toolkit.estimation.case import Case, estimate, load_case, start_from_equation_error
 from toolkit.estimation.crb import cramer_rao, input_maneuver
 from toolkit.estimation.eem import EEMOptions, equation_error
 from toolkit.estimation.fem import FEMOptions, filter_error
@@ -33,9 +31,9 @@ from toolkit.estimation.problem import (
 from toolkit.estimation.result import EstimationResult
 
 __all__ = [
-    "Case", "EEMOptions", "EstimationResult", "FEMOptions", "Maneuver", "Model", "OEMOptions", "Parameter",
-    "Problem", "build_problem", "cramer_rao", "equation_error", "estimate", "filter_error",
-    "filter_error_linear", "input_maneuver", "linear_model", "load_case", "maneuver_from_timehistory",
+    "EEMOptions", "EstimationResult", "FEMOptions", "Maneuver", "Model", "OEMOptions", "Parameter",
+    "Problem", "build_problem", "cramer_rao", "equation_error", "filter_error",
+    "filter_error_linear", "input_maneuver", "linear_model", "maneuver_from_timehistory",
     "output_error", "pack",
-    "priors_from", "start_from_equation_error", "unpack", "with_priors",
+    "priors_from", "unpack", "with_priors",
 ]

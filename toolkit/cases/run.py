@@ -1,0 +1,80 @@
+"""Running a loaded case: one estimator with the case's settings, equation-error start values, a split into
+estimation and validation parts."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import fields, replace
+from typing import Any
+
+import numpy as np
+
+from toolkit.cases.case import METHODS, Case
+from toolkit.errors import InputError, SpecError
+from toolkit.estimation.problem import Maneuver, Problem
+
+
+def split_case(case: Case, at_s: float) -> Case:
+    """The case estimated on its single maneuver up to ``at_s`` seconds and validated on the rest (a
+    [[validation]] segment starting at the measured states, as ``load_case`` builds one)."""
+    if len(case.problem.maneuvers) != 1:
+        raise SpecError(f"{case.path}: splitting needs a case with one maneuver, it has "
+                        f"{len(case.problem.maneuvers)}")
+    m = case.problem.maneuvers[0]
+    k = int(np.searchsorted(m.time, m.time[0] + float(at_s)))
+    if not 2 <= k <= m.n - 2:
+        raise InputError(f"{case.path}: split at {at_s:g} s leaves fewer than two samples on one side "
+                         f"(record {m.time[-1] - m.time[0]:g} s)")
+    model = case.model
+    x0 = m.x0.copy()
+    for j, s in enumerate(model.states):
+        if s in model.outputs:
+            x0[j] = m.z[k, model.outputs.index(s)]
+    est = Maneuver(m.name, m.time[:k], m.u[:k], m.z[:k], m.x0)
+    val = Maneuver(f"{m.name}_after_{at_s:g}s", m.time[k:] - m.time[k], m.u[k:], m.z[k:], x0)
+    p = case.problem
+    return replace(case, problem=Problem(model, (est,), p.parameters, p.sys_index, p.noise_index, p.x0_index,
+                                         p.output_names), validation=(val, *case.validation))
+
+
+def _options(cls: type, given: Mapping[str, Any], where: str) -> Any:
+    known = {f.name for f in fields(cls)}
+    bad = [k for k in given if k not in known]
+    if bad:
+        raise SpecError(f"{where}: unknown setting '{bad[0]}' (known: {', '.join(sorted(known))})")
+    kw = {k: tuple(v) if isinstance(v, list) else v for k, v in given.items()}
+    return cls(**kw)
+
+
+def start_from_equation_error(case: Case) -> Case:
+    """The case with the free model parameters started at their equation-error estimates (book Ch. 6)."""
+    from toolkit.estimation.eem import EEMOptions, equation_error
+
+    eem = equation_error(case.problem, _options(EEMOptions, case.settings.get("eem", {}),
+                                                f"{case.path} [settings.eem]"))
+    est = dict(zip(eem.names, eem.values, strict=True))
+    values = np.array([est[p.name] if p.kind == "model" and p.free and p.name in est else p.value
+                       for p in case.problem.parameters])
+    return replace(case, problem=case.problem.with_values(values))
+
+
+def estimate(case: Case, method: str = "fem", **overrides: Any) -> Any:
+    """Run ``method`` (fem, fem-linear, oem, eem) on a loaded case with its settings (plus overrides)."""
+    from toolkit.estimation.eem import EEMOptions, equation_error
+    from toolkit.estimation.fem import FEMOptions, filter_error
+    from toolkit.estimation.fem_linear import filter_error_linear
+    from toolkit.estimation.oem import OEMOptions, output_error
+
+    if method not in METHODS:
+        raise InputError(f"unknown method '{method}' (use {', '.join(METHODS)})")
+    given = {**case.settings.get(method, {}), **overrides}
+    where = f"{case.path} [settings.{method}]"
+    if method == "oem":
+        return output_error(case.problem, _options(OEMOptions, given, where))
+    if method == "eem":
+        return equation_error(case.problem, _options(EEMOptions, given, where))
+    if case.problem.noise_index is None:
+        raise SpecError(f"{case.path}: filter error needs a [process_noise] table (one entry per state)")
+    if method == "fem":
+        return filter_error(case.problem, _options(FEMOptions, given, where))
+    return filter_error_linear(case.problem, _options(FEMOptions, given, where))
