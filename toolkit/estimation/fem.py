@@ -169,8 +169,21 @@ class FilterError:
         delta, _ = stats.bounded_step(ne.M, ne.G, self.p.free_names, values[idx], self.p.lower[idx],
                                       self.p.upper[idx])
         if self.opt.constrain_kc:
-            delta = constrain_kc(delta, ne.M, np.concatenate(kc0), np.concatenate(gradKC, axis=0))
+            delta = constrain_kc(delta, ne.M, *binding_rows(delta, kc0, gradKC))
         return delta, ne.M
+
+
+def binding_rows(delta: np.ndarray, kc: list[np.ndarray], grad: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """One diag(KC) ≤ 1 row per state: of the maneuvers' rows (each maneuver has its own gain) the one with the
+    largest linearised value at ``delta``. The maneuvers' rows of one state are nearly equal, and projecting onto
+    all of them at once solves a near-singular system (cond 1e4-2e6 on the HFB-320 record split in two): a
+    step several times the Gauss-Newton step that left the run in a point with diag(KC) > 1 (issue 22)."""
+    if len(kc) == 1:
+        return kc[0], grad[0]
+    K, G = np.stack(kc), np.stack(grad)  # (nm, nx), (nm, nx, p)
+    worst = np.argmax(K + G @ delta, axis=0)
+    cols = np.arange(K.shape[1])
+    return K[worst, cols], G[worst, cols]
 
 
 def constrain_kc(delta: np.ndarray, M: np.ndarray, kc: np.ndarray, grad: np.ndarray) -> np.ndarray:
