@@ -69,5 +69,5 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
-    return 0
+    return int(getattr(args, "exit_status", 0))  # a verb sets it for a completed run that failed (estimate: 3)
 

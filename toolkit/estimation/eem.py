@@ -44,8 +44,9 @@ def _residuals(problem: Problem, rows: np.ndarray, Xm: list, Xd: list, cols: np.
         theta, _, _ = problem.split(rows, k)
         th = theta[:, None, :]
         x, u = Xm[k][None], m.u[None]
-        rf = Xd[k][None] - model.f(m.time[None], x, u, th)
-        rg = m.z[None] - model.g(m.time[None], x, u, th)
+        shape = (rows.shape[0], m.n)  # a model function that ignores θ (g = lambda t, x, u, th: x) returns one row
+        rf = np.broadcast_to(Xd[k][None] - model.f(m.time[None], x, u, th), (*shape, model.nx))
+        rg = np.broadcast_to(m.z[None] - model.g(m.time[None], x, u, th), (*shape, model.ny))
         out.append(np.concatenate([rf, rg[..., cols]], axis=-1))
     return np.concatenate(out, axis=1)
 

@@ -48,9 +48,9 @@ from toolkit.estimation.validation.residuals import (
     ColouredBounds,
     Whiteness,
     coloured_bounds,
+    corrected_bounds,
     whiteness,
 )
-from toolkit.estimation.validation.sensitivity import sensitivities
 
 THEIL_ACCEPT = 0.3  # Theil U below this on every output: an acceptable proof of match (Jategaonkar 2015, Ch. 11
 # quotes 0.25-0.3 as the usual limit; section not verified)
@@ -140,11 +140,7 @@ def validate(result: EstimationResult, problem: Problem, validation_maneuvers: S
     if any("@" in n for n in p.names if not n.startswith("x0_")) and validation_maneuvers:
         notes.append("per-maneuver parameters: the first maneuver's copy is used on validation maneuvers")
     white = whiteness(p.model.outputs, result.residuals)
-    bounds = None
-    if coloured and p.free_index.size:
-        S, V, RI = sensitivities(result, p)
-        terms = p.prior_terms()
-        bounds = coloured_bounds(p.free_names, S, V, RI, None if terms is None else terms[1], max_lag, cross)
+    bounds = corrected_bounds(result, problem, max_lag, cross) if coloured else None
     modes = identified_modes(p, values, trim)
     comparison: list[ModeComparison] = []
     by_source: dict[str, list[Any]] = {}

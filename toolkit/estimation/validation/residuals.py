@@ -35,7 +35,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from toolkit.errors import IdentifiabilityError
+from toolkit.errors import IdentifiabilityError, InputError
+from toolkit.estimation.problem import Problem
+from toolkit.estimation.result import EstimationResult
+from toolkit.estimation.validation.metrics import result_problem
+from toolkit.estimation.validation.sensitivity import sensitivities
 
 WHITENESS_LAGS = 20  # h: lags in the Ljung-Box statistic (a common choice for records of a few hundred samples)
 WHITENESS_ALPHA = 0.05  # significance level of the whiteness test
@@ -193,3 +197,18 @@ def coloured_bounds(names: Sequence[str], S: Sequence[np.ndarray], V: Sequence[n
         raise IdentifiabilityError(f"coloured bounds: singular information matrix ({', '.join(names)})") from None
     cov = Mi @ B @ Mi
     return ColouredBounds(tuple(names), np.sqrt(np.abs(np.diag(Mi))), np.sqrt(np.abs(np.diag(cov))))
+
+
+def corrected_bounds(result: EstimationResult, problem: Problem, max_lag: int | str | None = "auto",
+                     cross: bool = True) -> ColouredBounds | None:
+    """Plain and coloured-residual bounds of an output-error or filter-error ``result`` of ``problem`` (the problem
+    it was estimated on), from one more sensitivity evaluation at the estimates; None without free parameters.
+    The one method behind ``validate``'s and ``estimate``'s corrected σ."""
+    if result.method == "eem":
+        raise InputError("coloured-residual bounds: equation error has no output sensitivities (use oem or fem)")
+    p = result_problem(result, problem)
+    if not p.free_index.size:
+        return None
+    S, V, RI = sensitivities(result, p)
+    terms = p.prior_terms()
+    return coloured_bounds(p.free_names, S, V, RI, None if terms is None else terms[1], max_lag, cross)
