@@ -112,3 +112,9 @@ def test_equation_error_on_the_documented_model_shape(tmp_path: Path, capsys) ->
     assert "R (residual variances)" not in out and "equation residual variances: dw/dt" in out
     assert doc["parameters"]["Mq"]["value"] == pytest.approx(TRUE["Mq"], rel=0.5)
     assert np.isfinite(doc["parameters"]["Mq"]["std"])
+
+
+def test_validate_not_converged_exits_3(tmp_path: Path, capsys) -> None:
+    case = _case(tmp_path, extra="[settings.oem]\nmax_iterations = 1\n")
+    assert main(["validate", str(case), "--method", "oem", "--split-at", "5"]) == 3
+    assert "error: oem did not converge" in capsys.readouterr().err

@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 import warnings
 from pathlib import Path
 
 from toolkit.cases import estimate, load_case, split_case
+from toolkit.commands.estimate import NOT_CONVERGED
 from toolkit.errors import InputError, ToolkitWarning
 from toolkit.estimation.validation import validate
 
@@ -71,11 +73,14 @@ def run(args: argparse.Namespace) -> dict:
             print(f"unexpected sign: {s.name} = {s.value:.4g} (expected {s.expected}: {s.reason})")
     print(report.verdict())
     for w in out["warnings"]:
-        print(f"warning: {w}")
+        print(f"warning: {w}", file=sys.stderr)
     if args.plots is not None:
         from toolkit.report.validation_plots import write_validation_plots
 
         paths = write_validation_plots(report, args.plots, f"{case.name}_{args.method}")
         out["plots"] = [str(p) for p in paths]
         print(f"figures: {', '.join(str(p) for p in paths)}")
+    if not result.converged:  # the exit status of estimate (toolkit.commands.estimate.NOT_CONVERGED)
+        print(f"error: {args.method} did not converge: {result.stop_reason}", file=sys.stderr)
+        args.exit_status = NOT_CONVERGED
     return out
