@@ -190,3 +190,22 @@ def test_json_of_a_loaded_case_keeps_notes(tmp_path: Path, rows: np.ndarray) -> 
     case = load_case(_write(tmp_path, _case_text("sp.asc", extra='[initial_state]\nq = "measured"\n')))
     assert json.dumps(list(case.notes))  # plain strings
     assert case.parameter_order == ("Zw", "Mw", "Mq", "Zde", "Mde")
+
+
+def test_gravity_constant_from_a_gps_position(tmp_path: Path) -> None:
+    """[model.constants] g = { normal_gravity = {...} } reaches the model factory as the WGS-84 value."""
+    import math
+
+    from toolkit.gravity import normal_gravity
+
+    module = MODULE.replace('return linear_model("sp",', 'return linear_model(repr((constants or {}).get("g")),')
+    (tmp_path / "models.py").write_text(module, encoding="utf-8")
+    p = _function_case(tmp_path, "models.py:sp")
+    text = p.read_text().replace("[parameters]", "[model.constants]\ng = { normal_gravity = { latitude_deg = 52.3, "
+                                 "height_m = 120.0 } }\n[parameters]")
+    p.write_text(text, encoding="utf-8")
+    g = float(load_case(p).model.name)  # the factory named its model after the g it was given
+    assert g == pytest.approx(normal_gravity(math.radians(52.3), 120.0), abs=1e-12) and 9.812 < g < 9.813
+    p.write_text(text.replace("latitude_deg = 52.3", "latitude_deg = 152.3"), encoding="utf-8")
+    with pytest.raises(SpecError, match=r"\[model.constants\].g: normal gravity reads"):
+        load_case(p)

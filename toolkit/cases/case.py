@@ -8,6 +8,7 @@ at fault; ``toolkit.cases.run.estimate(case, method)`` runs one estimator on it.
 from __future__ import annotations
 
 import importlib.util
+import math
 import sys
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -22,6 +23,7 @@ from toolkit.errors import InputError, SpecError
 from toolkit.estimation.linear import linear_model
 from toolkit.estimation.model import Model
 from toolkit.estimation.problem import Maneuver, Problem, build_problem
+from toolkit.gravity import normal_gravity
 from toolkit.paths import resolve_path, verify_sha256
 from toolkit.tomlfile import read_toml
 
@@ -92,6 +94,26 @@ def _factory(ref: str, case_dir: Path, where: str) -> Callable[..., Any]:
     return factory
 
 
+def _constants(given: Any, where: str) -> dict[str, Any] | None:
+    """[model.constants], with ``NAME = { normal_gravity = { latitude_deg = φ, height_m = h } }`` resolved to the
+    WGS-84 normal gravity at a log's GPS position (``toolkit.gravity.normal_gravity``)."""
+    if given is None:
+        return None
+    if not isinstance(given, Mapping):
+        raise SpecError(f"{where}: must be a table")
+    out = dict(given)
+    for name, value in given.items():
+        if isinstance(value, Mapping) and "normal_gravity" in value:
+            pos = value["normal_gravity"]
+            if set(value) != {"normal_gravity"} or not isinstance(pos, Mapping) or set(pos) - {"latitude_deg",
+                                                                                               "height_m"} \
+                    or not isinstance(pos.get("latitude_deg"), int | float) or not -90 <= pos["latitude_deg"] <= 90:
+                raise SpecError(f"{where}.{name}: normal gravity reads {{ normal_gravity = {{ latitude_deg = -90..90, "
+                                f"height_m = ... }} }}, got {dict(value)}")
+            out[name] = normal_gravity(math.radians(pos["latitude_deg"]), float(pos.get("height_m", 0.0)))
+    return out
+
+
 def _load_model(spec: Mapping, where: str, case_dir: Path) -> Model:
     kind = spec.get("type", "function")
     if kind == "linear":
@@ -109,7 +131,7 @@ def _load_model(spec: Mapping, where: str, case_dir: Path) -> Model:
     ref = spec.get("function")
     if not isinstance(ref, str) or ":" not in ref:
         raise SpecError(f"{where} [model]: 'function' must read 'package.module:factory' or 'file.py:factory'")
-    model = _factory(ref, case_dir, where)(spec.get("constants"))
+    model = _factory(ref, case_dir, where)(_constants(spec.get("constants"), f"{where} [model.constants]"))
     if not isinstance(model, Model):
         raise SpecError(f"{where} [model]: '{ref}' returned {type(model).__name__}, not a Model "
                         f"(toolkit.estimation.Model)")
