@@ -118,3 +118,14 @@ def test_validate_not_converged_exits_3(tmp_path: Path, capsys) -> None:
     case = _case(tmp_path, extra="[settings.oem]\nmax_iterations = 1\n")
     assert main(["validate", str(case), "--method", "oem", "--split-at", "5"]) == 3
     assert "error: oem did not converge" in capsys.readouterr().err
+
+
+def test_case_declares_an_expected_sign_for_validate(tmp_path: Path, capsys) -> None:
+    """[signs] overrides the toolkit's table: Mde < 0 in these data, declared "+", is reported as unexpected."""
+    out = tmp_path / "v.json"
+    case = _case(tmp_path, extra='[signs]\nMde = { sign = "+", reason = "elevator positive trailing edge up" }\n')
+    assert main(["validate", str(case), "--method", "oem", "--split-at", "5", "--json", str(out)]) == 0
+    checks = {s["name"]: s for s in json.loads(out.read_text())["validation"]["signs"]}
+    assert checks["Mde"]["ok"] is False and "trailing edge up" in capsys.readouterr().out
+    bad = _case(tmp_path, extra='[signs]\nMde = "positive"\n')
+    assert main(["validate", str(bad), "--method", "oem"]) == 2

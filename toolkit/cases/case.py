@@ -29,7 +29,7 @@ from toolkit.tomlfile import read_toml
 
 METHODS = ("fem", "fem-linear", "oem", "eem")
 _TOP = {"name", "title", "reference", "data", "model", "parameters", "process_noise", "initial_state",
-        "maneuvers", "settings", "validation"}
+        "maneuvers", "settings", "validation", "signs"}
 _DATA_KEYS = {"file", "sha256", "dt", "columns", "units", "derived", "variable"}
 _SEGMENT_KEYS = ("name", "rows", "initial_state", "file")
 MEASURED_SAMPLES = 5  # default samples of the straight-line fit behind initial_state = "measured": at 10-50 Hz
@@ -52,6 +52,7 @@ class Case:
     parameter_order: tuple[str, ...] = ()  # [parameters] as the case file lists them
     channel_units: Mapping[str, str] = field(default_factory=dict)  # unit each channel is given in ([data.units])
     notes: tuple[str, ...] = ()  # how initial states were measured, derived channels and their units
+    signs: Mapping[str, tuple[str, str]] = field(default_factory=dict)  # [signs]: expected signs for validate
 
 
 def _table(d: Mapping, key: str, where: str, required: bool = True) -> Mapping:
@@ -111,6 +112,26 @@ def _constants(given: Any, where: str) -> dict[str, Any] | None:
                 raise SpecError(f"{where}.{name}: normal gravity reads {{ normal_gravity = {{ latitude_deg = -90..90, "
                                 f"height_m = ... }} }}, got {dict(value)}")
             out[name] = normal_gravity(math.radians(pos["latitude_deg"]), float(pos.get("height_m", 0.0)))
+    return out
+
+
+def _signs(given: Any, model: Model, where: str) -> dict[str, tuple[str, str]]:
+    """[signs]: NAME = "+" | "-" | { sign = "+", reason = "..." } — the expected sign of a derivative for
+    ``validate``'s sign check, over the toolkit's table (e.g. an elevator positive trailing edge up: Cmde = "+")."""
+    if given is None:
+        return {}
+    if not isinstance(given, Mapping):
+        raise SpecError(f"{where}: must be a table")
+    out = {}
+    for name, entry in given.items():
+        sign, reason = (entry, "declared in the case file") if isinstance(entry, str) else (
+            (entry.get("sign"), str(entry.get("reason", "declared in the case file"))) if isinstance(entry, Mapping)
+            else (None, ""))
+        if sign not in ("+", "-"):
+            raise SpecError(f"{where}.{name}: a sign \"+\" or \"-\" (or {{ sign = ..., reason = ... }}), got {entry!r}")
+        if name not in model.parameters:
+            raise SpecError(f"{where}.{name}: not a parameter of model '{model.name}'")
+        out[name] = (sign, reason)
     return out
 
 
@@ -380,4 +401,4 @@ def load_case(path: str | Path) -> Case:
     paths = tuple(r.path for r in records.values())
     return Case(p, str(doc.get("name", p.stem)), str(doc.get("title", "")), model, problem, paths[0],
                 {k: dict(v) for k, v in settings.items()}, tuple(validation), paths, tuple(params), units,
-                tuple(seg.notes))
+                tuple(seg.notes), _signs(doc.get("signs"), model, f"{where} [signs]"))

@@ -11,7 +11,7 @@ from pathlib import Path
 from toolkit.cases import estimate, load_case, split_case
 from toolkit.commands.estimate import NOT_CONVERGED
 from toolkit.errors import InputError, ToolkitWarning
-from toolkit.estimation.validation import validate
+from toolkit.estimation.validation import expected_signs, validate
 
 VERB = "validate"
 HELP = "estimate a case file and validate the model on maneuvers not used for estimation"
@@ -49,7 +49,8 @@ def run(args: argparse.Namespace) -> dict:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", ToolkitWarning)
         result = estimate(case, args.method)
-        report = validate(result, case.problem, case.validation, trim=trim, gain=args.gain)
+        signs = {**expected_signs(), **case.signs} if case.signs else None  # [signs] of the case over the table
+        report = validate(result, case.problem, case.validation, trim=trim, gain=args.gain, signs=signs)
     out = {"case": case.name, "estimation": result.to_dict(), "validation": report.to_dict(),
            "warnings": [str(w.message) for w in caught if issubclass(w.category, ToolkitWarning)]}
     print(f"{case.name}: {args.method} {'converged' if result.converged else 'NOT CONVERGED'} "
