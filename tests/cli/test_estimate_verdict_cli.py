@@ -129,3 +129,44 @@ def test_case_declares_an_expected_sign_for_validate(tmp_path: Path, capsys) -> 
     assert checks["Mde"]["ok"] is False and "trailing edge up" in capsys.readouterr().out
     bad = _case(tmp_path, extra='[signs]\nMde = "positive"\n')
     assert main(["validate", str(bad), "--method", "oem"]) == 2
+
+
+BIAS_SHIFT = 0.3  # m/s², an az offset on the validation rows only (a re-zeroed accelerometer, say)
+
+
+def _biased_case(tmp_path: Path, biases: str) -> Path:
+    data = _data(tmp_path / "sp.asc")
+    raw = np.loadtxt(data)
+    raw[90:, 2] += BIAS_SHIFT
+    np.savetxt(data, raw)
+    text = CASE.format(file="sp.asc", qcol=5, zw='"Zw"', params=PARAMS + "baz = 0.0\n")
+    text = text.replace("[model.D]", '[model.by]\naz = "baz"\n[model.D]')
+    text += f'[[maneuvers]]\nrows = [1, 90]\n[[validation]]\nname = "later"\nrows = [91, 160]\n{biases}'
+    (tmp_path / "sp.toml").write_text(text, encoding="utf-8")
+    return tmp_path / "sp.toml"
+
+
+def _theil_az(tmp_path: Path, case: Path) -> tuple[float, list[str]]:
+    out = tmp_path / "v.json"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ToolkitWarning)
+        assert main(["validate", str(case), "--method", "oem", "--json", str(out)]) == 0
+    doc = json.loads(out.read_text())["validation"]
+    fits = {f["output"]: f["theil"] for f in doc["matches"][0]["fits"]}
+    return fits["az"], doc["notes"]
+
+
+def test_validation_maneuver_biases_given_or_estimated(tmp_path: Path) -> None:
+    first, _ = _theil_az(tmp_path, _biased_case(tmp_path, ""))
+    given, notes = _theil_az(tmp_path, _biased_case(tmp_path, f"biases = {{ baz = {BIAS_SHIFT} }}\n"))
+    fitted, _ = _theil_az(tmp_path, _biased_case(tmp_path, 'biases = { baz = "estimated" }\n'))
+    assert given < 0.5 * first and fitted <= given * 1.05  # the offset no longer counts as misfit
+    assert any("later: biases" in n for n in notes)
+    case = load_case(_biased_case(tmp_path, 'biases = { baz = "estimated" }\n'))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ToolkitWarning)
+        res = estimate(case, "oem")
+    from toolkit.cases import validation_values
+
+    v = validation_values(case, res)["later"]
+    assert v[list(res.names).index("baz")] == pytest.approx(BIAS_SHIFT, abs=0.02)  # az noise 0.02 m/s²

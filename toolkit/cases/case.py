@@ -53,6 +53,7 @@ class Case:
     channel_units: Mapping[str, str] = field(default_factory=dict)  # unit each channel is given in ([data.units])
     notes: tuple[str, ...] = ()  # how initial states were measured, derived channels and their units
     signs: Mapping[str, tuple[str, str]] = field(default_factory=dict)  # [signs]: expected signs for validate
+    validation_biases: Mapping[str, Mapping[str, float | str]] = field(default_factory=dict)  # per [[validation]]
 
 
 def _table(d: Mapping, key: str, where: str, required: bool = True) -> Mapping:
@@ -132,6 +133,21 @@ def _signs(given: Any, model: Model, where: str) -> dict[str, tuple[str, str]]:
         if name not in model.parameters:
             raise SpecError(f"{where}.{name}: not a parameter of model '{model.name}'")
         out[name] = (sign, reason)
+    return out
+
+
+def _biases(given: Any, model: Model, where: str) -> dict[str, float | str]:
+    """[[validation]] biases = { NAME = value | "estimated" }: a model parameter's value on this validation maneuver
+    (default: the first estimation maneuver's); "estimated" fits it to the maneuver with all else fixed."""
+    if not isinstance(given, Mapping) or not given:
+        raise SpecError(f"{where}: a table NAME = value or \"estimated\", got {given!r}")
+    out: dict[str, float | str] = {}
+    for name, v in given.items():
+        if name not in model.parameters:
+            raise SpecError(f"{where}.{name}: not a parameter of model '{model.name}'")
+        if v != "estimated" and (isinstance(v, bool) or not isinstance(v, int | float)):
+            raise SpecError(f"{where}.{name}: a number or \"estimated\", got {v!r}")
+        out[name] = v if v == "estimated" else float(v)
     return out
 
 
@@ -309,9 +325,10 @@ class _Segments:
     notes: list[str] = field(default_factory=list)
 
     def build(self, ms: Mapping, mw: str, default_name: str, default_file: str, validation: bool) -> Maneuver:
-        bad = [k for k in ms if k not in _SEGMENT_KEYS]
+        keys = (*_SEGMENT_KEYS, "biases") if validation else _SEGMENT_KEYS
+        bad = [k for k in ms if k not in keys]
         if bad:
-            raise SpecError(f"{mw}: unknown key '{bad[0]}' (allowed: {', '.join(_SEGMENT_KEYS)})")
+            raise SpecError(f"{mw}: unknown key '{bad[0]}' (allowed: {', '.join(keys)})")
         fname = ms.get("file", default_file)
         if not isinstance(fname, str):
             raise SpecError(f"{mw}.file: a path, got {fname!r}")
@@ -387,6 +404,8 @@ def load_case(path: str | Path) -> Case:
                  for i, ms in enumerate(mspecs)]
     validation = [seg.build(ms, f"{where} [[validation]] #{i + 1}", f"v{i + 1}", files[0][0], True)
                   for i, ms in enumerate(doc.get("validation", []))]
+    biases = {m.name: _biases(ms.get("biases"), model, f"{where} [[validation]] #{i + 1}.biases")
+              for i, (m, ms) in enumerate(zip(validation, doc.get("validation", []), strict=True)) if "biases" in ms}
     names = [m.name for m in (*maneuvers, *validation)]
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
@@ -401,4 +420,4 @@ def load_case(path: str | Path) -> Case:
     paths = tuple(r.path for r in records.values())
     return Case(p, str(doc.get("name", p.stem)), str(doc.get("title", "")), model, problem, paths[0],
                 {k: dict(v) for k, v in settings.items()}, tuple(validation), paths, tuple(params), units,
-                tuple(seg.notes), _signs(doc.get("signs"), model, f"{where} [signs]"))
+                tuple(seg.notes), _signs(doc.get("signs"), model, f"{where} [signs]"), biases)

@@ -11,7 +11,8 @@ import numpy as np
 
 from toolkit.cases.case import METHODS, Case
 from toolkit.errors import InputError, SpecError
-from toolkit.estimation.problem import Maneuver, Problem
+from toolkit.estimation.problem import Maneuver, Problem, build_problem
+from toolkit.estimation.result import EstimationResult
 
 
 def split_case(case: Case, at_s: float) -> Case:
@@ -78,3 +79,32 @@ def estimate(case: Case, method: str = "fem", **overrides: Any) -> Any:
     if method == "fem":
         return filter_error(case.problem, _options(FEMOptions, given, where))
     return filter_error_linear(case.problem, _options(FEMOptions, given, where))
+
+
+def validation_values(case: Case, result: EstimationResult) -> dict[str, np.ndarray]:
+    """Per validation maneuver with ``biases``: the result's value vector with those parameters set — given, or
+    "estimated" by output error on that maneuver with every other parameter fixed at the result. The values go
+    where the validation reads a new maneuver's θ (the shared entry, or the first maneuver's copy)."""
+    from toolkit.estimation.oem import OEMOptions, output_error
+    from toolkit.estimation.validation.metrics import result_problem
+
+    p = result_problem(result, case.problem)
+    base = np.asarray(result.values, float)
+    theta0 = {n: float(base[p.sys_index[0, j]]) for j, n in enumerate(case.model.parameters)}
+    out = {}
+    for m in case.validation:
+        spec = case.validation_biases.get(m.name)
+        if not spec:
+            continue
+        values = dict(theta0)
+        values.update({n: float(v) for n, v in spec.items() if v != "estimated"})
+        fit = [n for n, v in spec.items() if v == "estimated"]
+        if fit:
+            sub = build_problem(case.model, [m], {n: {"start": values[n], "free": n in fit} for n in values})
+            res = output_error(sub, OEMOptions())
+            values.update({n: res.value(n) for n in fit})
+        v = base.copy()
+        for j, n in enumerate(case.model.parameters):
+            v[p.sys_index[0, j]] = values[n]
+        out[m.name] = v
+    return out

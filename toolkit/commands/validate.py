@@ -6,12 +6,14 @@ import argparse
 import math
 import sys
 import warnings
+from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
-from toolkit.cases import estimate, load_case, split_case
+from toolkit.cases import estimate, load_case, split_case, validation_values
 from toolkit.commands.estimate import NOT_CONVERGED
 from toolkit.errors import InputError, ToolkitWarning
-from toolkit.estimation.validation import expected_signs, validate
+from toolkit.estimation.validation import expected_signs, proof_of_match, validate
 
 VERB = "validate"
 HELP = "estimate a case file and validate the model on maneuvers not used for estimation"
@@ -37,6 +39,18 @@ def _f(x: float) -> str:
     return "-" if not math.isfinite(x) else f"{x:.4g}"
 
 
+def with_validation_biases(report: Any, case: Any, result: Any, gain: str) -> Any:
+    """The proof of match of each [[validation]] maneuver with ``biases`` redone with its own values."""
+    values = validation_values(case, result)
+    if not values:
+        return report
+    by_name = {m.name: m for m in case.validation}
+    redone = {n: proof_of_match(replace(result, values=v), case.problem, [by_name[n]], gain) for n, v in values.items()}
+    matches = [r for m in report.matches for r in (redone.pop(m.maneuver, ()) if m.maneuver in values else (m,))]
+    notes = (*report.notes, *(f"{n}: biases {dict(case.validation_biases[n])}" for n in values))
+    return replace(report, matches=tuple(matches), notes=notes)
+
+
 def run(args: argparse.Namespace) -> dict:
     case = load_case(args.case)
     if args.split_at is not None:
@@ -51,6 +65,7 @@ def run(args: argparse.Namespace) -> dict:
         result = estimate(case, args.method)
         signs = {**expected_signs(), **case.signs} if case.signs else None  # [signs] of the case over the table
         report = validate(result, case.problem, case.validation, trim=trim, gain=args.gain, signs=signs)
+        report = with_validation_biases(report, case, result, args.gain)
     out = {"case": case.name, "estimation": result.to_dict(), "validation": report.to_dict(),
            "warnings": [str(w.message) for w in caught if issubclass(w.category, ToolkitWarning)]}
     print(f"{case.name}: {args.method} {'converged' if result.converged else 'NOT CONVERGED'} "
