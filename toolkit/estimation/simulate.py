@@ -5,14 +5,14 @@ rule of the textbook code (Jategaonkar, Flight Vehicle System Identification, 2n
 u(k) at the first stage, ½(u(k) + u(k+1)) at the two middle stages, u(k+1) at the last. Every call works
 on a leading batch axis B of parameter vectors, so all perturbed-parameter runs of one Gauss-Newton step
 share a single time loop. Where the model can be traced, both run as generated scalar code instead
-(``toolkit.estimation.kernel``; same arithmetic, checked against the numpy loop at first use).
+(``toolkit.estimation.accel.kernel``; same arithmetic, checked against the numpy loop at first use).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from toolkit.estimation import kernel as _kernel
+from toolkit.estimation.accel import kernel as _kernel
 from toolkit.estimation.model import Model, freeze
 
 VERIFY_RTOL = 1e-9  # kernel vs numpy loop on the first samples: both are IEEE double, only libm ulps differ
@@ -43,10 +43,9 @@ def _verify(k: _kernel.Kernel, model: Model, time: np.ndarray, u: np.ndarray, z:
     n = min(time.size, 4)
     th = np.asarray(theta[:1], float)
     x = np.broadcast_to(x0, (theta.shape[0], model.nx))[:1]
-    checks = [None]
+    checks: list[np.ndarray | None] = [None]
     if z is not None:
-        K = gain[:1] if gain is not None and np.any(gain[:1]) else np.full((1, model.nx, model.ny), 1e-3)
-        checks.append(K)
+        checks.append(gain[:1] if gain is not None and np.any(gain[:1]) else np.full((1, model.nx, model.ny), 1e-3))
     with np.errstate(all="ignore"):
         for K in checks:
             zz = z[:n] if z is not None else np.zeros((n, model.ny))

@@ -13,6 +13,7 @@ from collections.abc import Sequence
 
 import numpy as np
 from matplotlib.figure import Figure
+from scipy.signal import welch
 
 from toolkit.report.content import ManeuverRecord, Mode, StudyReport
 from toolkit.report.display import display_unit
@@ -22,9 +23,23 @@ MEASURED = dict(color="0.25", lw=1.0, label="measured")
 ESTIMATED = dict(color="tab:red", lw=1.0, ls="--", label="estimated")
 
 
-def png_bytes(fig: Figure, dpi: int = 80) -> bytes:
+DENSE_POINTS = 400  # a line with more points than this is drawn as an embedded raster inside the SVG
+RASTER_DPI = 150  # resolution of those rasters: sharp in print at the report's figure widths
+
+
+def svg_bytes(fig: Figure) -> bytes:
+    """The figure as SVG: axes, ticks, labels and sparse lines as vectors (text as paths, so it looks the same
+    everywhere); lines of more than ``DENSE_POINTS`` points (measured time histories, residuals) as embedded
+    rasters, which keeps the file a few hundred kB and its rendering fast without a visible difference."""
+    for ax in fig.axes:
+        for line in ax.get_lines():
+            if np.size(line.get_xdata()) > DENSE_POINTS:
+                line.set_rasterized(True)
+        for coll in ax.collections:
+            if np.shape(coll.get_offsets())[0] > DENSE_POINTS or sum(len(p) for p in coll.get_paths()) > DENSE_POINTS:
+                coll.set_rasterized(True)
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
+    fig.savefig(buf, format="svg", dpi=RASTER_DPI)
     return buf.getvalue()
 
 
@@ -111,14 +126,17 @@ def autocorrelation(e: np.ndarray, max_lag: int) -> np.ndarray:
 
 
 def residuals_figure(fit: Fit, max_lag: int = 40) -> Figure:
-    """Residual time histories (left) and their autocorrelation with the 95 % whiteness bounds ±1.96/√N."""
+    """Residual time histories (left), their autocorrelation with the 95 % whiteness bounds ±1.96/√N (middle) and
+    their power spectral density (right; Welch, Hann window, 50 % overlap): white residuals have a flat spectrum
+    at the dashed level (the variance spread over 0..f_Nyquist), coloured ones show where the model misses."""
     ny = len(fit.output_names)
     fig = Figure(figsize=(8.5, 1.4 * ny + 0.6))
-    axes = fig.subplots(ny, 2, squeeze=False, gridspec_kw={"width_ratios": [2.2, 1]})
-    t = _concat_time(fit.time, fit.segments, _dt(fit.time))
+    axes = fig.subplots(ny, 3, squeeze=False, gridspec_kw={"width_ratios": [2.0, 1, 1]})
+    dt = _dt(fit.time)
+    t = _concat_time(fit.time, fit.segments, dt)
     res = fit.residuals
     n = res.shape[0]
-    lag_s = np.arange(max_lag + 1) * _dt(fit.time)
+    lag_s = np.arange(max_lag + 1) * dt
     for i, name in enumerate(fit.output_names):
         unit, k = display_unit(fit.output_units[i])
         axes[i, 0].plot(t, k * res[:, i], color="0.3", lw=0.7)
@@ -129,10 +147,16 @@ def residuals_figure(fit: Fit, max_lag: int = 40) -> Figure:
         axes[i, 1].axhline(b, color="k", ls="--", lw=0.7)
         axes[i, 1].axhline(-b, color="k", ls="--", lw=0.7)
         axes[i, 1].set_ylabel("autocorr. [-]", fontsize=8)
+        f, psd = welch(k * res[:, i], fs=1.0 / dt, nperseg=min(256, n))
+        axes[i, 2].semilogy(f[1:], psd[1:], color="tab:blue", lw=0.9)
+        axes[i, 2].axhline(float(np.var(k * res[:, i])) * 2 * dt, color="k", ls="--", lw=0.7)
+        axes[i, 2].set_ylabel(f"[{unit}²/Hz]", fontsize=8)
     axes[-1, 0].set_xlabel("time, maneuvers end to end [s]")
     axes[-1, 1].set_xlabel("lag [s]")
+    axes[-1, 2].set_xlabel("frequency [Hz]")
     axes[0, 0].set_title(f"{fit.model} — {fit.method.upper()}: residuals", fontsize=9)
     axes[0, 1].set_title("autocorrelation, 95 % bounds", fontsize=9)
+    axes[0, 2].set_title("PSD (white: dashed)", fontsize=9)
     fig.tight_layout()
     return fig
 
@@ -178,7 +202,9 @@ def input_spectra_figure(maneuvers: Sequence[ManeuverRecord], modes: Sequence[Mo
 
 # Display window of value/|truth|: derivatives whose truth is nearly zero (Np, Yda …) would otherwise stretch the
 # axis; points outside are drawn on the edge as open triangles.
-RATIO_WINDOW = (-1.0, 3.0)
+# estimate / truth: 1 is the truth for every derivative whatever its sign; the window shows 0..2 (a sign error or a
+# value off by more than 100 % is drawn as a marker at the edge)
+RATIO_WINDOW = (0.0, 2.0)
 
 
 def _clip(x: float) -> tuple[float, bool]:
@@ -187,7 +213,8 @@ def _clip(x: float) -> tuple[float, bool]:
 
 
 def estimate_vs_truth_figure(cards: Sequence[Scorecard]) -> Figure:
-    """Estimates ±2σ (per method), truth and prediction, each divided by |truth| so all fit one axis."""
+    """Estimates ±2σ (per method) and the prediction divided by the truth (signed), so the truth is 1 for every
+    derivative and a negative derivative 1 % off lies at 0.99 or 1.01 like a positive one."""
     names = list(dict.fromkeys(r.name for c in cards for r in c.rows if r.truth))
     fig = Figure(figsize=(8.5, max(2.8, 0.28 * len(names) + 1.2)))
     ax = fig.subplots()
@@ -198,7 +225,7 @@ def estimate_vs_truth_figure(cards: Sequence[Scorecard]) -> Figure:
             if not r.truth:
                 continue
             y = names.index(r.name) - 0.3 + (k + 0.5) * width
-            x, out = _clip(r.estimate / abs(r.truth))
+            x, out = _clip(r.estimate / r.truth)
             if out:
                 ox.append(x)
                 oy.append(y)
@@ -213,10 +240,10 @@ def estimate_vs_truth_figure(cards: Sequence[Scorecard]) -> Figure:
     for c in cards:
         for r in c.rows:
             if r.truth and r.name in names:
-                tx.append(math.copysign(1.0, r.truth))
+                tx.append(1.0)
                 ty.append(names.index(r.name))
                 if r.prediction is not None:
-                    px.append(_clip(r.prediction / abs(r.truth))[0])
+                    px.append(_clip(r.prediction / r.truth)[0])
                     py.append(names.index(r.name))
     ax.plot(tx, ty, "k|", ms=14, mew=2, label="truth")
     if px:
@@ -224,7 +251,7 @@ def estimate_vs_truth_figure(cards: Sequence[Scorecard]) -> Figure:
     ax.set_yticks(np.arange(len(names)), names, fontsize=7)
     ax.set_xlim(RATIO_WINDOW[0] - 0.1, RATIO_WINDOW[1] + 0.1)
     ax.invert_yaxis()
-    ax.set_xlabel("value / |truth| [-]  (▷ outside the window)")
+    ax.set_xlabel("value / truth [-]  (▷ outside the window: off by more than 100 % or of the wrong sign)")
     ax.set_title("estimate vs truth vs prediction", fontsize=9)
     ax.grid(True, axis="x", alpha=0.3)
     ax.legend(fontsize=7, loc="lower right")

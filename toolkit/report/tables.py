@@ -7,7 +7,7 @@ from collections.abc import Iterator, Mapping
 from typing import Any
 
 from toolkit.report.content import ManeuverRecord, StudyReport
-from toolkit.report.display import deg, fmt
+from toolkit.report.display import deg, derivative_unit, fmt
 from toolkit.scoring import SMALL_REL_STD_PCT, Fit, Scorecard, ScoreRow, ValidationRecord
 
 # A proof-of-match Theil coefficient below 0.3 is the usual "good agreement" threshold (Jategaonkar 2015,
@@ -62,7 +62,8 @@ def maneuver_row(m: ManeuverRecord) -> list[str]:
 
 def score_cells(r: ScoreRow) -> dict[str, str]:
     return {
-        "name": r.name, "estimate": fmt(r.estimate), "std": fmt(r.std, 3), "rel": fmt(r.rel_std_pct, 3),
+        "name": r.name, "unit": derivative_unit(r.name), "estimate": fmt(r.estimate), "std": fmt(r.std, 3),
+        "rel": fmt(r.rel_std_pct, 3),
         "truth": fmt(r.truth), "prediction": fmt(r.prediction), "err_sigma": fmt(r.error_sigma, 3),
         "err_pct": fmt(r.error_pct, 3), "pred_pct": fmt(r.prediction_error_pct, 3), "verdict": r.verdict,
         "reason": r.reason, "css": ("primary " if r.primary else "") + r.verdict,
@@ -132,6 +133,18 @@ def monte_carlo_rows(rep: StudyReport) -> list[list[str]]:
     return rows
 
 
+def _mode_cells(lam: complex) -> tuple[str, str]:
+    """(ω_n, ζ) of an oscillatory mode; (λ, τ) of a real root with the signed time constant τ = −1/λ [s]
+    (negative: divergent, the time to grow by e is |τ|)."""
+    if abs(lam.imag) > 1e-9 * max(abs(lam), 1.0):
+        wn = abs(lam)
+        return f"{wn:.3f}", f"{-lam.real / wn:.3f}"
+    if lam.real == 0:
+        return "λ 0", "τ ∞"
+    tau = -1.0 / lam.real
+    return f"λ {lam.real:.3f}", f"τ {tau:.2f} s" + (" (divergent)" if tau < 0 else "")
+
+
 def check_rows(rep: StudyReport) -> list[dict[str, Any]]:
     """Per (model, method): the validation verdict, residual whiteness per output (Ljung-Box), the identified
     modes beside the truth's and the prediction's, and primary-derivative signs against the expected ones."""
@@ -139,8 +152,8 @@ def check_rows(rep: StudyReport) -> list[dict[str, Any]]:
     for (model, method), chk in rep.checks.items():
         white = [(w.output, f"{w.q:.1f}", str(w.dof), f"{w.p_value:.3f}", "white" if w.white else "coloured")
                  for w in chk.whiteness]
-        modes = [(c.name.replace("_", " "), c.source, f"{c.identified.omega_n:.3f}", f"{c.identified.zeta:.3f}",
-                  f"{c.omega_n:.3f}", f"{c.zeta:.3f}", f"{100 * c.eigenvalue_error:.1f}")
+        modes = [(c.name.replace("_", " "), c.source, *_mode_cells(c.identified.eigenvalue),
+                  *_mode_cells(c.reference_eigenvalue), f"{100 * c.eigenvalue_error:.1f}")
                  for c in chk.mode_comparison]
         signs = [(s.name, f"{s.value:.4g}", s.expected, "ok" if s.ok else "WRONG SIGN") for s in chk.signs]
         rows.append({"model": model, "method": method, "verdict": chk.verdict(), "white": white, "modes": modes,
@@ -192,3 +205,21 @@ def prior_summary(rep: StudyReport) -> list[str]:
             if r["dominated"] else "; the data narrowed every one"
         lines.append(f"{r['model']} / {r['method']}: constrained by priors: {names}{dom if r['rows'] else ''}")
     return lines
+
+
+# A record is kinematically consistent when the attitude left after the rate-bias fit is below 0.5 deg rms: above
+# the attitude noise of the shipped sensor suites (0.1-0.3 deg), below the drift a 10 % gyro scale error leaves over
+# a maneuver (several deg).
+COMPATIBILITY_RMS_RAD = math.radians(0.5)
+
+
+def compatibility_rows(rep: StudyReport) -> list[list[str]]:
+    """Per maneuver: fitted rate biases ± σ [deg/s], attitude rms before / after the fit [deg], verdict."""
+    rows = []
+    for name, chk in rep.compatibility.items():
+        b = [f"{deg(chk.biases[k]):+.3f} ± {deg(chk.bias_std[k]):.3f}" for k in ("p", "q", "r")]
+        before = f"{deg(chk.rms_before['phi']):.2f} / {deg(chk.rms_before['theta']):.2f}"
+        after = f"{deg(chk.rms['phi']):.3f} / {deg(chk.rms['theta']):.3f}"
+        rows.append([name, *b, before, after, "consistent" if chk.consistent(COMPATIBILITY_RMS_RAD) else
+                     "NOT CONSISTENT"])
+    return rows

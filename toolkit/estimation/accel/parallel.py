@@ -1,7 +1,7 @@
 """Split independent rows of work between this process and one forked worker (the second core).
 
 The perturbed-parameter passes of a Gauss-Newton step are independent (book Sec. 5.5: each perturbed
-parameter gets its own gain and filter run). With the compiled kernels (``toolkit.estimation.kernel``)
+parameter gets its own gain and filter run). With the compiled kernels (``toolkit.estimation.accel.kernel``)
 their cost is proportional to the number of rows, so on a 2-core machine the upper half of the rows runs
 in a worker process while this process computes the lower half.
 
@@ -277,9 +277,10 @@ def split_rows(run: Callable[[int, int], list[list[float]]], n_rows: int, row_le
         elif answer[:1] == b"\x00":
             return None
         else:  # the worker failed otherwise or died: its rows here
-            rest = local(half, n_rows)
-            if rest is None:
+            here = local(half, n_rows)
+            if here is None:
                 return None
+            rest = here
         return np.concatenate([mine, rest])
     finally:
         _lock.release()
