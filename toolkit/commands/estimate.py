@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from toolkit.cases import Case, estimate, load_case, start_from_equation_error
+from toolkit.commands import NOT_CONVERGED
 from toolkit.errors import InputError, ToolkitWarning
 
 VERB = "estimate"
@@ -21,7 +22,6 @@ DESCRIPTION = ("Estimate the free parameters of a case file (maneuvers/reference
                "analytic sensitivities), oem (output error), eem (equation error); in the frequency domain "
                "(docs/frequency.md) fd-oem (output error) and fd-eem (Fourier-transform regression). Exit status: "
                "0 converged, 3 not converged (the reason on stderr), 2 bad input or usage; warnings go to stderr.")
-NOT_CONVERGED = 3  # exit status of a run that did not converge (its results are still printed and written)
 CORRECTED = ("fem", "fem-linear", "oem")  # methods with time-domain output sensitivities for the corrected bounds
 
 

@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from toolkit.cases import estimate, load_case, split_case, validation_values
-from toolkit.commands.estimate import NOT_CONVERGED
+from toolkit.commands import NOT_CONVERGED
 from toolkit.errors import InputError, ToolkitWarning
 from toolkit.estimation.validation import expected_signs, proof_of_match, validate
 
@@ -96,7 +96,7 @@ def run(args: argparse.Namespace) -> dict:
         paths = write_validation_plots(report, args.plots, f"{case.name}_{args.method}")
         out["plots"] = [str(p) for p in paths]
         print(f"figures: {', '.join(str(p) for p in paths)}")
-    if not result.converged:  # the exit status of estimate (toolkit.commands.estimate.NOT_CONVERGED)
+    if not result.converged:  # the exit status of estimate
         print(f"error: {args.method} did not converge: {result.stop_reason}", file=sys.stderr)
         args.exit_status = NOT_CONVERGED
     return out
