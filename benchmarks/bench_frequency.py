@@ -24,7 +24,7 @@ HFB_TRIM_LEVEL = ("CD0", "CL0", "Cm0")
 
 
 def _time(case: object, method: str, repeat: int) -> tuple[float, float, int]:
-    from toolkit.estimation import estimate
+    from toolkit.cases import estimate
     from toolkit.estimation.frequency.cases import estimate_case
 
     best_wall, best_cpu, it = float("inf"), float("inf"), 0
@@ -42,8 +42,8 @@ def _time(case: object, method: str, repeat: int) -> tuple[float, float, int]:
 
 
 def main() -> None:
+    from toolkit.cases import load_case
     from toolkit.errors import ToolkitWarning
-    from toolkit.estimation import load_case
 
     repeat = int(os.environ.get("SYSID_BENCH_REPEAT", "3"))
     warnings.simplefilter("ignore", ToolkitWarning)

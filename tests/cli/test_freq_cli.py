@@ -69,7 +69,7 @@ def test_frequency_response_names_a_missing_channel(tmp_path: Path, capsys) -> N
 
 def test_frequency_response_overlays_an_estimated_case_model(tmp_path: Path, shared_file) -> None:
     """The unstable aircraft's record, its fd-oem estimates overlaid: the overlay is the model at those values."""
-    from toolkit.estimation import load_case
+    from toolkit.cases import load_case
 
     shared_file("flight_test/unstable_ac_sim/unStabAC_sim.asc")
     case = load_case(UNSTABLE)

@@ -14,8 +14,8 @@ import warnings
 
 import pytest
 
+from toolkit.cases import load_case, start_from_equation_error
 from toolkit.errors import ToolkitWarning
-from toolkit.estimation import load_case, start_from_equation_error
 from toolkit.estimation.frequency.cases import estimate_case
 from toolkit.paths import project_root, verify_sha256
 

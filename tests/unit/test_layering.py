@@ -29,9 +29,10 @@ CORE = ("estimation", "inputs", "predict", "sensors")
 LAYERS = (
     Layer("errors", ("errors", "")),
     Layer("foundation: units, names, files", ("units", "channels", "paths", "atomic", "jsonutil", "tomlfile",
-                                              "milspec")),
+                                              "milspec", "gravity")),
     Layer("records: time histories, manifests, aircraft folders", ("timehistory", "manifest", "aircraft")),
     Layer("numeric core", CORE, independent=True),
+    Layer("case files", ("cases",)),
     Layer("simulator and logs", ("simulate", "io"), independent=True),
     Layer("study", ("study", "spec", "spec_lines", "study_structures", "study_lon_gust", "study_stages",
                     "experiment", "scoring")),
@@ -66,11 +67,11 @@ def test_numeric_core_is_free_of_simulator_logs_and_plotting() -> None:
 
 def test_filter_error_formulations_sit_below_their_dispatcher() -> None:
     """fem (the dispatcher) imports fem_relaxation, fem_exact, fem_ekf; none of the estimation modules but the
-    package's ``__init__`` and the case files import it back."""
+    package's ``__init__`` imports it back (the case files are toolkit.cases, above the core)."""
     graph = import_graph(TOOLKIT)
     users = sorted(m for m in graph.files if m.startswith("toolkit.estimation")
                    and "toolkit.estimation.fem" in graph.internal(m))
-    assert set(users) <= {"toolkit.estimation", "toolkit.estimation.case"}, users
+    assert set(users) <= {"toolkit.estimation"}, users
     assert {"toolkit.estimation.fem_relaxation", "toolkit.estimation.fem_exact",
             "toolkit.estimation.fem_ekf"} <= graph.internal("toolkit.estimation.fem")
 

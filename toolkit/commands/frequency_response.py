@@ -53,7 +53,7 @@ def _case_model(args: argparse.Namespace, f_hz: np.ndarray, inputs: tuple[str, .
                 ) -> tuple[str, np.ndarray]:
     import json
 
-    from toolkit.estimation import load_case
+    from toolkit.cases import load_case
     from toolkit.estimation.frequency.cases import model_response
 
     case = load_case(args.case)

@@ -4,13 +4,16 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 import warnings
+from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
+from toolkit.cases import estimate, load_case, split_case, validation_values
+from toolkit.commands import NOT_CONVERGED
 from toolkit.errors import InputError, ToolkitWarning
-from toolkit.estimation import estimate, load_case
-from toolkit.estimation.case import split_case
-from toolkit.estimation.validation import validate
+from toolkit.estimation.validation import expected_signs, proof_of_match, validate
 
 VERB = "validate"
 HELP = "estimate a case file and validate the model on maneuvers not used for estimation"
@@ -36,6 +39,18 @@ def _f(x: float) -> str:
     return "-" if not math.isfinite(x) else f"{x:.4g}"
 
 
+def with_validation_biases(report: Any, case: Any, result: Any, gain: str) -> Any:
+    """The proof of match of each [[validation]] maneuver with ``biases`` redone with its own values."""
+    values = validation_values(case, result)
+    if not values:
+        return report
+    by_name = {m.name: m for m in case.validation}
+    redone = {n: proof_of_match(replace(result, values=v), case.problem, [by_name[n]], gain) for n, v in values.items()}
+    matches = [r for m in report.matches for r in (redone.pop(m.maneuver, ()) if m.maneuver in values else (m,))]
+    notes = (*report.notes, *(f"{n}: biases {dict(case.validation_biases[n])}" for n in values))
+    return replace(report, matches=tuple(matches), notes=notes)
+
+
 def run(args: argparse.Namespace) -> dict:
     case = load_case(args.case)
     if args.split_at is not None:
@@ -48,7 +63,9 @@ def run(args: argparse.Namespace) -> dict:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", ToolkitWarning)
         result = estimate(case, args.method)
-        report = validate(result, case.problem, case.validation, trim=trim, gain=args.gain)
+        signs = {**expected_signs(), **case.signs} if case.signs else None  # [signs] of the case over the table
+        report = validate(result, case.problem, case.validation, trim=trim, gain=args.gain, signs=signs)
+        report = with_validation_biases(report, case, result, args.gain)
     out = {"case": case.name, "estimation": result.to_dict(), "validation": report.to_dict(),
            "warnings": [str(w.message) for w in caught if issubclass(w.category, ToolkitWarning)]}
     print(f"{case.name}: {args.method} {'converged' if result.converged else 'NOT CONVERGED'} "
@@ -72,11 +89,14 @@ def run(args: argparse.Namespace) -> dict:
             print(f"unexpected sign: {s.name} = {s.value:.4g} (expected {s.expected}: {s.reason})")
     print(report.verdict())
     for w in out["warnings"]:
-        print(f"warning: {w}")
+        print(f"warning: {w}", file=sys.stderr)
     if args.plots is not None:
         from toolkit.report.validation_plots import write_validation_plots
 
         paths = write_validation_plots(report, args.plots, f"{case.name}_{args.method}")
         out["plots"] = [str(p) for p in paths]
         print(f"figures: {', '.join(str(p) for p in paths)}")
+    if not result.converged:  # the exit status of estimate
+        print(f"error: {args.method} did not converge: {result.stop_reason}", file=sys.stderr)
+        args.exit_status = NOT_CONVERGED
     return out

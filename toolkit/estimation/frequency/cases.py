@@ -1,4 +1,4 @@
-"""A case file (``toolkit.estimation.case``) estimated with ``fd-eem`` or ``fd-oem`` (the ``estimate`` verb)."""
+"""A case file (``toolkit.cases``) estimated with ``fd-eem`` or ``fd-oem`` (the ``estimate`` verb)."""
 
 from __future__ import annotations
 
