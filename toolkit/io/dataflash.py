@@ -58,6 +58,8 @@ INGEST_TYPES: tuple[str, ...] = (
 
 MIN_ISLAND_RECORDS = 3  # a run of fewer contiguous records between two chain breaks is taken as garbage
 _PADDING = (0x00, 0xFF)  # erased flash / block padding at the end of a log: not a truncation
+_HEAD = (0xA3, 0x95)  # the two sync bytes of every DataFlash record (then one type byte)
+_HEADER_BYTES = 3
 
 
 @contextlib.contextmanager
@@ -103,7 +105,20 @@ def _open(path: Path) -> Any:  # pymavlink.DFReader.DFReader_binary (imported la
         with _quiet():
             return DFReader.DFReader_binary(str(path), zero_time_base=True)
     except Exception as exc:  # pymavlink raises bare exceptions on malformed FMT records
+        _close_half_made(exc, DFReader.DFReader_binary)
         raise LogError(f"{path}: not a readable DataFlash log ({type(exc).__name__}: {exc})") from None
+
+
+def _close_half_made(exc: BaseException, cls: type) -> None:
+    """Close the file of a reader whose constructor raised (pymavlink leaves it open; its map goes with the
+    reader, and cannot be closed while the failing frame still holds views of it)."""
+    import traceback
+
+    for frame, _ in traceback.walk_tb(exc.__traceback__):
+        obj = frame.f_locals.get("self")
+        if isinstance(obj, cls) and getattr(obj, "filehandle", None) is not None:
+            obj.filehandle.close()
+            return
 
 
 def read_dataflash(path: str | Path, types: Iterable[str] | None = INGEST_TYPES) -> LogData:
@@ -144,6 +159,8 @@ def _read(p: Path, reader: Any, wanted: set[str] | None) -> LogData:
         warn.append(f"log ends inside a record ({formats[int(typ[k])].name}) at offset {int(ofs[k])} "
                     f"({size - int(ofs[k])} of {int(lens[k])} bytes): truncated, the incomplete record is dropped")
         ofs, lens, typ = ofs[complete], lens[complete], typ[complete]
+        if not ofs.size:
+            raise LogError(f"{p}: {warn[0]}; no complete record before it")
 
     # Time stamps of every record whose first column is TimeUS (uint64).
     has_us = np.zeros(256, dtype=bool)
@@ -177,19 +194,16 @@ def _read(p: Path, reader: Any, wanted: set[str] | None) -> LogData:
     gap_after = np.flatnonzero(k_ofs[1:] != k_end[:-1])
     t_k = tus[kept_idx]
     for g in gap_after:
-        before = t_k[: g + 1][np.isfinite(t_k[: g + 1])]
-        after = t_k[g + 1:][np.isfinite(t_k[g + 1:])]
-        t0 = float(before.max()) if before.size else float("nan")
-        t1 = float(after[: 50].min()) if after.size else float("nan")
+        t0, t1 = _gap_times(t_k[: g + 1][np.isfinite(t_k[: g + 1])], t_k[g + 1:][np.isfinite(t_k[g + 1:])])
         lost.append(LostSpan(int(k_end[g]), int(k_ofs[g + 1] - k_end[g]), t0, t1))
     if kept_idx[0] > 0 or k_ofs[0] > 0:
         first = t_k[np.isfinite(t_k)]
         lost.insert(0, LostSpan(0, int(k_ofs[0]), float("nan"), float(first[0]) if first.size else float("nan")))
     tail = size - int(k_end[-1])
-    if tail >= 3 and not warn:
-        tail_bytes = buf[int(k_end[-1]):]
-        if not np.all(np.isin(tail_bytes, _PADDING)):
-            warn.append(f"{tail} unreadable bytes at the end of the log (offset {int(k_end[-1])}): dropped")
+    if tail and not warn:
+        tail_msg = _tail_note(buf[int(k_end[-1]):], int(k_end[-1]))
+        if tail_msg:
+            warn.append(tail_msg)
     for sp in lost:
         warn.append(sp.describe())
     ofs, typ, tus = ofs[keep], typ[keep], tus[keep]
@@ -240,6 +254,35 @@ def _read(p: Path, reader: Any, wanted: set[str] | None) -> LogData:
     span = (float(finite.min()), float(finite.max())) if finite.size else (float("nan"), float("nan"))
     return LogData(p, "dataflash", streams, counts, params, sorted(texts), sorted(modes), schema, lost, warn, span,
                    history)
+
+
+GAP_WINDOW = 50  # time stamps on each side of a gap that bound its lost span (several cycles of every stream)
+
+
+def _gap_times(before: np.ndarray, after: np.ndarray) -> tuple[float, float]:
+    """The lost span of a gap from the stamps [s] of the readable records before and after it: the latest
+    stamp before that is not later than the typical stamp after (the median of GAP_WINDOW), and the earliest
+    after that is not earlier than the typical one before. The medians keep a record whose TimeUS bytes were
+    corrupted (but which still chains) from stretching the span beyond the log's time range."""
+    b, a = before[-GAP_WINDOW:], after[:GAP_WINDOW]
+    if not b.size or not a.size:
+        return (float(b.max()) if b.size else float("nan")), (float(a.min()) if a.size else float("nan"))
+    mb, ma = float(np.median(b)), float(np.median(a))
+    b_ok, a_ok = b[b <= ma], a[a >= mb]
+    t0 = float(b_ok.max()) if b_ok.size else mb
+    t1 = float(a_ok.min()) if a_ok.size else ma
+    return t0, max(t0, t1)
+
+
+def _tail_note(tail: np.ndarray, offset: int) -> str | None:
+    """What the bytes after the last readable record are: padding (None), a record cut inside its 3-byte
+    header (truncated) or unreadable bytes."""
+    if np.all(np.isin(tail, _PADDING)):
+        return None
+    if tail.size < _HEADER_BYTES and tail[0] == _HEAD[0] and (tail.size < 2 or tail[1] == _HEAD[1]):
+        return (f"log ends inside a record header at offset {offset} ({tail.size} of {_HEADER_BYTES} header bytes): "
+                "truncated, the incomplete record is dropped")
+    return f"{tail.size} unreadable bytes at the end of the log (offset {offset}): dropped"
 
 
 def _fmtu(buf: np.ndarray, ofs: np.ndarray, typ: np.ndarray, formats: dict) -> tuple[dict, dict]:

@@ -1,4 +1,5 @@
-"""MAVLink telemetry logs (``.tlog``): read with pymavlink's mavutil, write with its generated encoder.
+"""MAVLink telemetry logs (``.tlog``): frames found and checksum-checked here, decoded and written with pymavlink's
+generated ardupilotmega dialect.
 
 A tlog record is an 8-byte big-endian µs GCS receive time followed by one MAVLink v1/v2 frame
 (../shared/notes/mavlink.md sections 1 and 8). The GCS time carries radio latency and jitter, so streams
@@ -19,7 +20,7 @@ from __future__ import annotations
 import math
 import struct
 import warnings
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -53,29 +54,18 @@ def read_tlog(path: str | Path) -> LogData:
         raise LogError(f"{p}: no such file")
     if p.stat().st_size < 14:
         raise LogError(f"{p}: too short for a telemetry log ({p.stat().st_size} bytes)")
-    from pymavlink import mavutil
-
-    try:
-        conn = mavutil.mavlink_connection(str(p), dialect="ardupilotmega")
-    except Exception as exc:  # pymavlink raises bare exceptions on malformed files
-        raise LogError(f"{p}: not a readable telemetry log ({type(exc).__name__}: {exc})") from None
+    data = p.read_bytes()
+    good, damage = _scan(data)
     rows: dict[str, list[tuple[float, dict]]] = {t: [] for t in _TYPES}
-    damage = _damage(p.read_bytes())
-    try:
-        while True:
-            m = conn.recv_match(type=_TYPES)
-            if m is None:
-                break
-            name = m.get_type()
-            if name in rows:
-                rows[name].append((float(m._timestamp), m.to_dict()))
-    finally:
-        conn.close()
+    for ofs, m in _decoded(data, good):
+        name = m.get_type()
+        if name in rows:
+            rows[name].append((_stamp(data, ofs), m.to_dict()))
     log, offset = _to_logdata(p, rows)
-    if not damage:
+    if not damage and not log.notes:
         return log
     lost = [LostSpan(a, b - a, t0 + offset, t1 + offset) for a, b, t0, t1 in damage if b > a]
-    notes = [sp.describe() for sp in lost]
+    notes = [sp.describe() for sp in lost] + log.notes
     tail = [d for d in damage if d[1] <= d[0]]
     if tail:
         notes.append(f"log ends inside a frame at offset {tail[0][0]}: truncated, the incomplete frame is dropped")
@@ -85,44 +75,127 @@ def read_tlog(path: str | Path) -> LogData:
                    notes, log.span)
 
 
+RESYNC_RECORDS = 3  # after damage, reading resumes where this many chained, CRC-valid records start (or the end)
+_V1, _V2 = 0xFE, 0xFD  # MAVLink v1 / v2 start-of-frame markers
+_HEAD_BYTES = {_V1: 6, _V2: 10}  # frame header bytes before the payload (marker included)
+
+
 def _frame_len(data: bytes, ofs: int) -> int:
     """Length of the tlog record at ``ofs`` (8-byte stamp + MAVLink frame), 0 when no frame starts there."""
     if ofs + 10 > len(data):
         return 0
     marker, plen = data[ofs + 8], data[ofs + 9]
-    if marker == 0xFE:
+    if marker == _V1:
         return 8 + plen + 8
-    if marker == 0xFD:
+    if marker == _V2:
         signed = ofs + 10 < len(data) and data[ofs + 10] & 0x01
         return 8 + plen + 12 + (13 if signed else 0)
     return 0
 
 
-def _damage(data: bytes) -> list[tuple[int, int, float, float]]:
-    """Byte ranges outside the chain of records, with the GCS times [s] of the intact records around them.
+def _crc_ok(data: bytes, ofs: int) -> bool:
+    """The MAVLink X.25 checksum of the frame of the record at ``ofs`` (complete) matches; a message id the
+    dialect does not know cannot be checked and counts as intact (pymavlink skips it; it carries nothing read)."""
+    from pymavlink.dialects.v20 import ardupilotmega as mav
 
-    A range with end <= start marks a truncated last frame (start = its offset).
+    f = ofs + 8
+    marker, plen = data[f], data[f + 1]
+    head = _HEAD_BYTES[marker]
+    msgid = data[f + 5] if marker == _V1 else int.from_bytes(data[f + 7:f + 10], "little")
+    cls = mav.mavlink_map.get(msgid)
+    if cls is None:
+        return True
+    crc = mav.x25crc(data[f + 1:f + head + plen])
+    crc.accumulate(bytes((cls.crc_extra,)))
+    return crc.crc == int.from_bytes(data[f + head + plen:f + head + plen + 2], "little")
+
+
+def _record_len(data: bytes, ofs: int) -> int:
+    """Length of the complete, checksum-valid record at ``ofs``; 0 when there is none."""
+    n = _frame_len(data, ofs)
+    return n if n and ofs + n <= len(data) and _crc_ok(data, ofs) else 0
+
+
+def _at_end(data: bytes, ofs: int) -> bool:
+    """``ofs`` is the end of the log or the start of a last record that the end cuts."""
+    rest = len(data) - ofs
+    return rest < 10 or (_frame_len(data, ofs) > rest)
+
+
+def _stamp(data: bytes, ofs: int) -> float:
+    return struct.unpack_from(">Q", data, ofs)[0] * 1e-6
+
+
+def _resyncs(data: bytes, ofs: int) -> bool:
+    """A chain of RESYNC_RECORDS valid records with non-decreasing GCS stamps starts at ``ofs`` (or runs to the end)."""
+    last = -math.inf
+    for _ in range(RESYNC_RECORDS):
+        if _at_end(data, ofs):
+            return True
+        n = _record_len(data, ofs)
+        if not n or _stamp(data, ofs) < last:
+            return False
+        last = _stamp(data, ofs)
+        ofs += n
+    return True
+
+
+def _plausible(stamps: np.ndarray) -> np.ndarray:
+    """Stamps in order with both neighbours: a GCS writes its log in receive order, so a stamp out of order
+    with a neighbour (bytes of the stamp corrupted; it is outside the frame's checksum) is not used for a span."""
+    ok = np.ones(stamps.size, dtype=bool)
+    ok[1:] &= stamps[1:] >= stamps[:-1]
+    ok[:-1] &= stamps[:-1] <= stamps[1:]
+    return ok
+
+
+def _decoded(data: bytes, good: list[int]) -> Iterator[tuple[int, Any]]:
+    """(offset, pymavlink message) of every intact record; ids the dialect does not know are skipped."""
+    from pymavlink.dialects.v20 import ardupilotmega as mav
+
+    link = mav.MAVLink(None)
+    for ofs in good:
+        try:
+            yield ofs, link.decode(bytearray(data[ofs + 8:ofs + _frame_len(data, ofs)]))
+        except mav.MAVError:
+            continue
+
+
+def _scan(data: bytes) -> tuple[list[int], list[tuple[int, int, float, float]]]:
+    """Offsets of the chain of valid records, and the byte ranges outside it with the GCS times [s] of the
+    intact records around them. A range with end <= start marks a truncated last frame (start = its offset).
     """
-    out: list[tuple[int, int, float, float]] = []
-    ofs, last_t = 0, float("nan")
-    stamp = lambda o: struct.unpack_from(">Q", data, o)[0] * 1e-6  # noqa: E731
     size = len(data)
-    chains = lambda o, n: n > 0 and o + n <= size and (size - (o + n) < 10 or _frame_len(data, o + n) > 0)  # noqa: E731
+    good: list[int] = []
+    gaps: list[tuple[int, int]] = []
+    ofs = 0
     while ofs < size:
-        n = _frame_len(data, ofs)
-        if chains(ofs, n):
-            last_t = stamp(ofs)
+        n = _record_len(data, ofs)
+        if n:
+            good.append(ofs)
             ofs += n
             continue
-        if size - ofs < 10 or (n and ofs + n > size):
-            out.append((ofs, ofs, last_t, last_t))
+        if _at_end(data, ofs):
+            gaps.append((ofs, ofs))
             break
         start = ofs
         ofs += 1
-        while ofs < size and not chains(ofs, _frame_len(data, ofs)):  # resync on a record that chains on
+        while ofs < size and not _resyncs(data, ofs):  # resync on a run of records that chain on
             ofs += 1
-        out.append((start, ofs, last_t, stamp(ofs) if ofs + 8 <= size else last_t))
-    return out
+        gaps.append((start, ofs))
+    if not gaps:
+        return good, []
+    g_ofs = np.array(good, dtype=np.int64)
+    g_t = np.array([_stamp(data, o) for o in good])
+    ok = _plausible(g_t)
+    g_ofs, g_t = g_ofs[ok], g_t[ok]
+    out: list[tuple[int, int, float, float]] = []
+    for a, b in gaps:
+        before = g_t[g_ofs < a]
+        after = g_t[g_ofs >= max(b, a + 1)]
+        t0 = float(before[-1]) if before.size else float("nan")
+        out.append((a, b, t0, float(after[0]) if after.size and b > a else t0))
+    return good, out
 
 
 def _vehicle_time(rows: list[tuple[float, dict]], key: str) -> np.ndarray:
@@ -144,7 +217,9 @@ def _stream(p: Path, name: str, t: np.ndarray, fields: dict[str, np.ndarray], un
 
 
 def _to_logdata(p: Path, rows: dict[str, list[tuple[float, dict]]]) -> tuple[LogData, float]:
-    """The LogData of a tlog, and the offset boot − GCS time [s] (0 without ATTITUDE)."""
+    """The LogData of a tlog (``notes``: messages dropped for damaged GCS stamps), and the offset boot − GCS
+    time [s] (0 without ATTITUDE)."""
+    notes: list[str] = []
     streams: dict[str, Stream] = {}
     schema: dict[str, str] = {"units": "MAVLink message definitions (ardupilotmega dialect)"}
     col = lambda r, k: np.array([d[k] for _, d in r], dtype=float)  # noqa: E731
@@ -189,8 +264,10 @@ def _to_logdata(p: Path, rows: dict[str, list[tuple[float, dict]]]) -> tuple[Log
         if offset is None:
             raise LogError(f"{p}: {name} has no vehicle time stamp and there is no ATTITUDE to map GCS time")
         t = np.array([g for g, _ in r]) + offset
-        ok = t >= np.maximum.accumulate(t)  # GCS stamps damaged next to lost bytes: drop, not an error
+        ok = _plausible(t)  # a damaged GCS stamp (outside the frame's checksum): that message is dropped, said so
         if not ok.all():
+            notes.append(f"{int(np.sum(~ok))} {name} message(s) with a GCS time stamp out of order dropped "
+                         f"(the first is {name} message {int(np.flatnonzero(~ok)[0])})")
             r = [x for x, good in zip(r, ok, strict=True) if good]
             t = t[ok]
         if name == "VFR_HUD":
@@ -208,7 +285,7 @@ def _to_logdata(p: Path, rows: dict[str, list[tuple[float, dict]]]) -> tuple[Log
         raise LogError(f"{p}: no telemetry messages with data (found {', '.join(counts) or 'none'})")
     span = (min(float(s.time[0]) for s in streams.values() if s.n),
             max(float(s.time[-1]) for s in streams.values() if s.n))
-    return LogData(p, "tlog", streams, counts, params, texts, modes, schema, [], [], span), offset or 0.0
+    return LogData(p, "tlog", streams, counts, params, texts, modes, schema, [], notes, span), offset or 0.0
 
 
 def _modes(hb: list[tuple[float, dict]], offset: float) -> list[tuple[float, str]]:
