@@ -11,7 +11,7 @@ from pathlib import Path
 from types import ModuleType
 
 from toolkit import __version__, jsonutil
-from toolkit.atomic import write_text
+from toolkit.atomic import check_writable, write_text
 from toolkit.errors import ToolkitError
 
 
@@ -60,9 +60,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return 2
     try:
+        if args.json is not None:
+            check_writable(args.json, "--json")  # before the verb writes anything else
         result = verbs[args.verb].run(args)
         if args.json is not None and result is not None:
-            write_text(args.json, jsonutil.dumps(result) + "\n")
+            write_text(args.json, jsonutil.dumps(result) + "\n", "--json")
     except ToolkitError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

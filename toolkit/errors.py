@@ -36,3 +36,11 @@ class LogError(InputError):
 
 class ToolkitWarning(UserWarning):
     """Warnings the toolkit issues on purpose (high correlation, not converged, data lost)."""
+
+
+class OutputError(InputError):
+    """An output path cannot be written (the message names the path, the option when known, and the cause)."""
+
+
+class LimitError(InputError):
+    """A request beyond a stated resource limit (duration, rate, sample count, memory); names option and limit."""

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from toolkit.atomic import check_writable
 from toolkit.errors import InputError
 from toolkit.inputs import KINDS, Constraints, design_input
 from toolkit.units import DEG
@@ -48,6 +49,9 @@ def run(args: argparse.Namespace) -> dict:
         raise InputError(f"--out {args.out}: use a .csv or .npz file")
     if not args.rate_hz > 0:
         raise InputError(f"--rate-hz must be positive, got {args.rate_hz}")
+    check_writable(args.out, "--out")
+    if not args.no_figure:
+        check_writable(args.figure or args.out.with_suffix(".png"), "--figure")
     cons = Constraints(
         peak_rad=args.peak_deg * DEG if args.peak_deg else None,
         rate_rad_s=args.rate_limit_deg_s * DEG if args.rate_limit_deg_s else None,

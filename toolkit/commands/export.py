@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import math
+
+RATE_TOL = 1e-6  # relative: a record's rate from 1/dt carries rounding of its time stamps
 
 VERB = "export"
 HELP = "write a time-history record as an ArduPilot DataFlash .bin, a .tlog, CSV or MATLAB .mat"
@@ -24,8 +27,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "'all=100' sets every data message)")
 
 
-def parse_rates(items: list[str], fmt: str) -> dict[str, float] | None:
-    from toolkit.errors import InputError
+def parse_rates(items: list[str], fmt: str, record_hz: float | None = None) -> dict[str, float] | None:
+    """``MSG=HZ`` items; a rate must be positive and not above the record's own sample rate ``record_hz`` (a
+    logger cannot write samples the record does not have: it would silently log at the record's rate)."""
+    from toolkit.errors import InputError, LimitError
     from toolkit.io.dfwrite import RATES_HZ
     from toolkit.io.tlog import TLOG_RATES_HZ
 
@@ -37,8 +42,10 @@ def parse_rates(items: list[str], fmt: str) -> dict[str, float] | None:
             hz = float(value)
         except ValueError:
             hz = float("nan")
-        if not hz > 0:
+        if not (hz > 0 and math.isfinite(hz)):
             raise InputError(f"--rate '{item}': expected MSG=HZ with a positive rate")
+        if record_hz is not None and hz > record_hz * (1 + RATE_TOL):
+            raise LimitError(f"--rate '{item}': above the record's sample rate ({record_hz:.6g} Hz)")
         if name == "all":
             out.update(dict.fromkeys(known, hz))
         elif name in known:
@@ -49,11 +56,17 @@ def parse_rates(items: list[str], fmt: str) -> dict[str, float] | None:
 
 
 def run(args: argparse.Namespace) -> dict:
+    import numpy as np
+
+    from toolkit.atomic import check_writable
     from toolkit.io import export_record
     from toolkit.timehistory import TimeHistory
 
+    check_writable(args.out, "--out")
     th = TimeHistory.load(args.record)
-    path = export_record(th, args.format, args.out, aircraft=args.aircraft, rates=parse_rates(args.rate, args.format))
+    step = float(np.median(np.diff(th.time))) if th.n > 1 else 0.0
+    rates = parse_rates(args.rate, args.format, 1.0 / step if step > 0 else None)
+    path = export_record(th, args.format, args.out, aircraft=args.aircraft, rates=rates)
     size = path.stat().st_size
     print(f"wrote {path} ({args.format}, {size} bytes, {th.duration:.3f} s of record)")
     return {"out": str(path), "format": args.format, "bytes": size, "duration_s": th.duration}

@@ -58,11 +58,18 @@ def run(args: argparse.Namespace) -> dict:
 
 
 def _run(args: argparse.Namespace) -> dict:
+    from toolkit import limits
+    from toolkit.atomic import check_writable
     from toolkit.io import format_listing, ingest, list_segments, parse_segment, parse_switch, read_log, save_record
 
     switch = parse_switch(args.switch) if args.switch else None
     if args.out is None and not (args.list_segments or args.servo_template):
         raise InputError("ingest: give --out FILE (or --list-segments, or --servo-template FILE)")
+    for option, path in (("--out", args.out), ("--servo-template", args.servo_template)):
+        if path is not None:
+            check_writable(path, option)
+    if args.rate is not None:
+        limits.rate(args.rate, "--rate")
     result: dict = {}
     if args.list_segments:
         log, segs = list_segments(args.log, switch)
@@ -86,6 +93,6 @@ def _template(log: LogData, path: str, result: dict) -> None:
     from toolkit.atomic import write_text
     from toolkit.io.servos import servo_template
 
-    write_text(path, servo_template(log.params, str(log.path)))
+    write_text(path, servo_template(log.params, str(log.path)), "--servo-template")
     print(f"wrote servo calibration skeleton {path} (fill in the measured deflections)")
     result["servo_template"] = str(path)

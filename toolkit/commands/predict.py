@@ -6,7 +6,7 @@ import argparse
 import math
 from typing import Any
 
-from toolkit import units
+from toolkit import limits, units
 from toolkit.errors import InputError
 
 VERB = "predict"
@@ -63,14 +63,33 @@ def _truth_dicts(aircraft: str, speed_mps: float, altitude_m: float) -> dict[str
     return out
 
 
+MAX_TRIM_CL = 10.0  # no wing lifts this much (CLmax of a high-lift wing ~ 3): the geometry or speed is wrong
+
+
+def _check_lift(aircraft: str, speed: float, altitude: float, speed_kts: float) -> None:
+    """The level-flight lift coefficient W / (q S) before the prediction (weight_lbf = 1e300 overflowed in the
+    drag polar): above MAX_TRIM_CL the message names weight_lbf, the wing area and the speed."""
+    from toolkit.predict.atmosphere import isa
+    from toolkit.predict.geometry import load_geometry
+
+    g = load_geometry(aircraft)
+    q = 0.5 * isa(altitude).rho * speed**2
+    cl = g.weight / (q * g.S) if q * g.S > 0 else math.inf
+    if not (math.isfinite(cl) and abs(cl) <= MAX_TRIM_CL):
+        raise InputError(f"{g.source}: weight_lbf {g.weight / units.LBF:.6g} on a wing of {g.S:.4g} m^2 at "
+                         f"{speed_kts:g} kt needs a lift coefficient of {cl:.3g} (more than {MAX_TRIM_CL:g}): "
+                         "check weight_lbf, the wing area and --speed-kts")
+
+
 def run(args: argparse.Namespace) -> dict[str, Any]:
     from toolkit.predict import predict
 
     if not args.speed_kts > 0:
         raise InputError(f"--speed-kts {args.speed_kts}: must be positive")
-    speed = units.kt_to_mps(args.speed_kts)
-    alt = units.ft_to_m(args.altitude_ft)
+    speed = units.kt_to_mps(limits.finite(args.speed_kts, "--speed-kts", "kt"))
+    alt = units.ft_to_m(limits.finite(args.altitude_ft, "--altitude-ft", "ft"))
     try:
+        _check_lift(args.aircraft, speed, alt, args.speed_kts)
         p = predict(args.aircraft, speed, alt)
     except ValueError as exc:
         if isinstance(exc, InputError):

@@ -31,6 +31,36 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, required=True, help="output time history (.npz lossless, .csv, .mat)")
 
 
+RECORD_CHANNELS = 40  # channels of a true record with sensors (33 true + measured copies): the memory estimate
+
+
+def check_options(args: argparse.Namespace) -> None:
+    """Range, limit and file checks of the options, before JSBSim starts or anything is written."""
+    from toolkit import limits
+    from toolkit.atomic import check_writable
+
+    check_writable(args.out, "--out")
+    limits.duration(args.duration, "--duration")
+    if args.rate_hz is not None:
+        limits.rate(args.rate_hz, "--rate-hz")
+    if args.record_hz is not None:
+        limits.rate(args.record_hz, "--record-hz")
+        if args.rate_hz is not None and args.record_hz > args.rate_hz:
+            raise InputError(f"--record-hz {args.record_hz:g}: above the integration rate --rate-hz {args.rate_hz:g}")
+    if args.w20_kts is not None:
+        limits.non_negative(args.w20_kts, "--w20-kts", "kt (a wind speed)")
+    for opt in ("speed_kts", "altitude_ft", "gamma_deg"):
+        if getattr(args, opt) is not None:
+            limits.finite(getattr(args, opt), f"--{opt.replace('_', '-')}", opt.rsplit("_", 1)[1])
+    if args.inputs is not None and not args.inputs.is_file():
+        raise InputError(f"--inputs {args.inputs}: no such file")
+    record_hz = args.record_hz or DEFAULT_RECORD_RATE_HZ
+    limits.record_memory(args.duration * record_hz, RECORD_CHANNELS, "--duration/--record-hz", "the record")
+
+
+DEFAULT_RECORD_RATE_HZ = 120.0  # the simulator's default record rate (largest rate/n <= 120 Hz): the estimate
+
+
 def run(args: argparse.Namespace) -> dict:
     import numpy as np
 
@@ -42,6 +72,7 @@ def run(args: argparse.Namespace) -> dict:
         raise InputError("give either --inputs or --doublet, not both")
     if args.out.suffix.lower() not in (".npz", ".csv", ".mat"):
         raise InputError(f"--out {args.out}: use .npz, .csv or .mat")
+    check_options(args)
     ac, v, h, g = condition(args)
     inputs = csv_inputs(args.inputs) if args.inputs else (
         doublet_inputs(args.doublet, args.duration) if args.doublet else None)

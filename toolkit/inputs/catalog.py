@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from toolkit import limits
 from toolkit.errors import InputError
 from toolkit.inputs.design import Constraints, InputDesign
 from toolkit.inputs.multisine import multisine
@@ -31,6 +33,7 @@ def design_input(
     if kind not in KINDS:
         raise InputError(f"unknown input kind '{kind}' (known: {', '.join(KINDS)})")
     c = constraints or Constraints()
+    _check_size(kind, dt, duration_s, step_s, band_hz, cycles, len(surfaces), c)
     if kind in SHAPES or kind == "multistep":
         if len(surfaces) != 1:
             raise InputError(f"a {kind} excites one surface, got {', '.join(surfaces)}")
@@ -51,6 +54,28 @@ def design_input(
     rule = phases or ("schroeder" if kind == "schroeder" else "optimized")
     return multisine(list(surfaces), band_hz[0], band_hz[1], duration_s, amplitude, dt, phases=rule, cycles=cycles,
                      seed=seed, constraints=c, name=name, harmonics=harmonics)
+
+
+MAX_STEP_S = 60.0  # one multistep step: a minute is far beyond any mode's period (phugoid ~ 30 s)
+
+
+def _check_size(kind: str, dt: float, duration_s: float | None, step_s: float | None,
+                band_hz: tuple[float, float] | None, cycles: int, n_surfaces: int, c: Constraints) -> None:
+    """Rates, durations and the record's size against toolkit.limits, before any array is made (a multisine
+    also holds a samples x harmonics table: its harmonics are the multiples of 1/duration_s up to f_max)."""
+    rate = limits.rate(1.0 / limits.positive(dt, "dt (1 / --rate-hz)", "s"), "rate_hz (--rate-hz)")
+    if duration_s is not None:
+        limits.duration(duration_s, "duration_s (--duration-s)")
+    if step_s is not None:
+        limits.duration(step_s, "step_s (--step-s)", MAX_STEP_S)
+    if not isinstance(cycles, int) or cycles < 1:
+        raise InputError(f"cycles (--cycles) {cycles!r}: must be a whole number >= 1")
+    total = (duration_s or 0.0) * cycles + c.quiet_before_s + c.quiet_after_s
+    limits.duration(total, "the whole input (duration_s x cycles + quiet times)")
+    columns = n_surfaces + 1
+    if kind in ("schroeder", "multisine") and band_hz is not None and duration_s is not None:
+        columns += math.ceil(limits.finite(band_hz[1], "band_hz (--band-hz) f_max", "Hz") * duration_s)
+    limits.record_memory(total * rate, columns, "--duration-s/--rate-hz/--band-hz", "the input")
 
 
 def design_from_mapping(spec: Mapping[str, Any], dt: float, where: str = "design") -> InputDesign:

@@ -29,8 +29,9 @@ from typing import Any
 import numpy as np
 from scipy.ndimage import uniform_filter1d
 
+from toolkit import limits
 from toolkit.channels import unit_of
-from toolkit.errors import LogError, ToolkitWarning
+from toolkit.errors import LimitError, LogError, ToolkitWarning
 from toolkit.io import airdata
 from toolkit.io.logdata import LogData, Stream
 from toolkit.io.servos import FUNCTIONS, ServoSet, demix_elevons
@@ -68,6 +69,19 @@ def _zoh(s: Stream, x: np.ndarray, t: np.ndarray) -> np.ndarray:
     return np.asarray(x)[np.clip(k, 0, s.n - 1)]
 
 
+GRID_CHANNELS = 24  # channels of an ingested record (rates, attitudes, accelerations, air data, surfaces)
+
+
+def _check_rate(log: LogData, imu: Stream, rate_hz: float, span_s: float) -> None:
+    """``--rate`` against the IMU's own rate (at most MAX_UPSAMPLING times it) and the record's memory."""
+    limits.rate(rate_hz, "--rate")
+    imu_hz = imu.rate_hz
+    if imu_hz > 0 and rate_hz > limits.MAX_UPSAMPLING * imu_hz:
+        raise LimitError(f"--rate {rate_hz:g} Hz: more than {limits.MAX_UPSAMPLING:g} x the rate of {imu.name} in "
+                         f"{log.path} ({imu_hz:.4g} Hz); the limit is {limits.MAX_UPSAMPLING * imu_hz:.4g} Hz")
+    limits.record_memory(span_s * rate_hz, GRID_CHANNELS, "--rate", f"the record of {log.path}")
+
+
 def make_grid(log: LogData, rate_hz: float | None, required: list[Stream],
               window: tuple[float, float] | None) -> tuple[np.ndarray, float]:
     imu = required[0]
@@ -87,6 +101,8 @@ def make_grid(log: LogData, rate_hz: float | None, required: list[Stream],
         t0, t1 = max(t0, window[0]), min(t1, window[1])
     start_k = np.searchsorted(imu.time, t0 - ZOH_TOL_S)
     start = float(imu.time[min(start_k, imu.n - 1)])
+    if rate_hz is not None:
+        _check_rate(log, imu, rate_hz, t1 - start)
     n = math.floor((t1 - start) * rate + 1e-6) + 1
     if n < 2:
         raise LogError(f"{log.path}: fewer than two samples between {t0:.3f} and {t1:.3f} s")
