@@ -6,7 +6,6 @@ at fault; ``estimate(case, method)`` runs one estimator on it.
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
@@ -18,6 +17,7 @@ from toolkit.errors import InputError, SpecError
 from toolkit.estimation.linear import linear_model
 from toolkit.estimation.model import Model
 from toolkit.estimation.problem import Maneuver, Problem, build_problem
+from toolkit.estimation.settings import model_from_function, sample_interval
 from toolkit.paths import resolve_path, verify_sha256
 from toolkit.tomlfile import read_toml
 from toolkit.units import TO_SI, to_si
@@ -68,15 +68,7 @@ def _load_model(spec: Mapping, where: str) -> Model:
     ref = spec.get("function")
     if not isinstance(ref, str) or ":" not in ref:
         raise SpecError(f"{where} [model]: 'function' must read 'package.module:factory'")
-    mod_name, _, attr = ref.partition(":")
-    try:
-        factory = getattr(importlib.import_module(mod_name), attr)
-    except (ImportError, AttributeError) as exc:
-        raise SpecError(f"{where} [model]: cannot load model function '{ref}' ({exc})") from None
-    model = factory(spec.get("constants"))
-    if not isinstance(model, Model):
-        raise SpecError(f"{where} [model]: '{ref}' did not return a Model")
-    return model
+    return model_from_function(ref, spec.get("constants"), where)  # issue 23: checked (toolkit.estimation.settings)
 
 
 def _read_matrix(path: Path, where: str) -> np.ndarray:
@@ -156,7 +148,7 @@ def load_case(path: str | Path) -> Case:
     U = _columns(data, cols, model.inputs, units, data_file, where, "input")
     Z = _columns(data, cols, model.outputs, units, data_file, where, "output")
     if "dt" in dspec:
-        time = float(dspec["dt"]) * np.arange(data.shape[0])
+        time = sample_interval(dspec["dt"], where) * np.arange(data.shape[0])
     elif "time" in cols:
         time = _columns(data, cols, ("time",), {}, data_file, where, "time")[:, 0]
     else:
@@ -242,7 +234,10 @@ def _options(cls: type, given: Mapping[str, Any], where: str) -> Any:
     if bad:
         raise SpecError(f"{where}: unknown setting '{bad[0]}' (known: {', '.join(sorted(known))})")
     kw = {k: tuple(v) if isinstance(v, list) else v for k, v in given.items()}
-    return cls(**kw)
+    try:
+        return cls(**kw)
+    except InputError as exc:  # issue 23: toolkit.estimation.settings.validate names the setting
+        raise SpecError(f"{where}: {exc}") from None
 
 
 def start_from_equation_error(case: Case) -> Case:

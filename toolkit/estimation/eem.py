@@ -22,7 +22,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from toolkit.errors import InputError
-from toolkit.estimation import stats
+from toolkit.estimation import settings, stats
 from toolkit.estimation.blas import single_threaded
 from toolkit.estimation.oem import perturbations
 from toolkit.estimation.problem import Problem
@@ -34,6 +34,9 @@ class EEMOptions:
     max_iterations: int = 20
     tolerance: float = 1e-6  # relative change of the parameters
     step: float = 1e-6
+
+    def __post_init__(self) -> None:
+        settings.validate(self)  # issue 23: types and ranges of the settings
 
 
 def _residuals(problem: Problem, rows: np.ndarray, Xm: list, Xd: list, cols: np.ndarray) -> np.ndarray:

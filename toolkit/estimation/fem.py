@@ -17,7 +17,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from toolkit.errors import ConvergenceError, InputError
-from toolkit.estimation import stats
+from toolkit.estimation import identifiability, settings, stats
 from toolkit.estimation.blas import single_threaded_blas
 from toolkit.estimation.oem import perturbations
 from toolkit.estimation.problem import Problem
@@ -45,6 +45,9 @@ class FEMOptions:
     # estimated and a full innovation covariance (``fem_exact``), started from the textbook result; "ekf": the same
     # likelihood along the time-varying extended Kalman filter instead of the constant gain (``fem_ekf``)
     formulation: str = "relaxation"
+
+    def __post_init__(self) -> None:
+        settings.validate(self)  # issue 23: types and ranges of the settings
 
 
 @dataclass
@@ -373,6 +376,8 @@ def run_filter_error(problem: Problem, opt: FEMOptions, fe: FilterError, method:
         comp_pending = True
     assert ev is not None
     cost = ev.cost if merit.prior is None else stats.cost_det(ev.R)  # reported: the textbook det R̂
+    identifiability.check(lambda rows: fe.outputs(rows, [np.broadcast_to(k, (len(rows), *k.shape)) for k in ev.K]),
+                          problem, values, method, RI)  # issue 23: predictions with the gain held
     return make_result(problem, method, values, M, cost=cost, iterations=it, converged=converged,
                        stop_reason=reason, history_values=hist_v, history_cost=hist_c, outputs=ev.Y, R=ev.R,
                        F=values[nidx], K=ev.K, settings=asdict(opt))

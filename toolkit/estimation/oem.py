@@ -14,7 +14,7 @@ from typing import Literal
 import numpy as np
 
 from toolkit.errors import ConvergenceError
-from toolkit.estimation import stats
+from toolkit.estimation import identifiability, settings, stats
 from toolkit.estimation.blas import single_threaded
 from toolkit.estimation.problem import Problem
 from toolkit.estimation.result import EstimationResult, make_result
@@ -31,6 +31,9 @@ class OEMOptions:
     max_halvings: int = 10
     optimizer: Literal["gauss-newton", "levenberg-marquardt"] = "gauss-newton"
     lm_lambda: float = 1e-3
+
+    def __post_init__(self) -> None:
+        settings.validate(self)  # issue 23: types and ranges of the settings
 
 
 def perturbations(values: np.ndarray, idx: np.ndarray, step: float) -> np.ndarray:
@@ -139,6 +142,7 @@ def output_error(problem: Problem, options: OEMOptions | None = None) -> Estimat
         khalf = 0
     Y = [y[0] for y in oem_outputs(problem, values[None])]
     R = stats.residual_covariance([m.z - y for m, y in zip(problem.maneuvers, Y, strict=True)])
+    identifiability.check(lambda rows: oem_outputs(problem, rows), problem, values, "oem", 1.0 / R)  # issue 23
     return make_result(problem, "oem", values, M, cost=stats.cost_det(R), iterations=it, converged=converged,
                        stop_reason=reason, history_values=hist_v, history_cost=hist_c, outputs=Y, R=R,
                        settings=asdict(opt))

@@ -168,6 +168,10 @@ def _newton_fixed_b(P: np.ndarray, phi: np.ndarray, qd: np.ndarray, g: np.ndarra
 def steady_gain(A: np.ndarray, C: np.ndarray, F: np.ndarray, RI: np.ndarray, dt: float,
                 method: str = "potter") -> np.ndarray:
     """K = P Cᵀ R⁻¹ (Eq. 5.48) for diagonal process noise F (B, nx); ``method`` "discrete": ``discrete_gain``."""
+    if not (np.isfinite(A).all() and np.isfinite(C).all() and np.isfinite(RI).all()):
+        # issue 23: a model that overflows at these parameters (a start value of 1e6) has no gain; NaN is the
+        # divergence the filter error's iteration reports (it was a LinAlgError in the eigensolver)
+        return np.full((*A.shape[:-1], C.shape[-2]), np.nan)
     if method == "discrete":
         return discrete_gain(A, C, F, RI, dt)
     P = riccati_p(A, C, F, RI, dt, method)
