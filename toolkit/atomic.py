@@ -10,11 +10,12 @@ from __future__ import annotations
 
 import contextlib
 import os
+import re
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
-from toolkit.errors import OutputError
+from toolkit.errors import InputError, OutputError
 
 
 def _where(target: Path, option: str | None) -> str:
@@ -107,3 +108,108 @@ def write_text(path: str | os.PathLike[str], text: str, option: str | None = Non
     """Write ``text`` to ``path`` atomically (UTF-8)."""
     with atomic_path(path, option) as tmp:
         tmp.write_text(text, encoding="utf-8")
+
+
+# --- issue 23 defect 5: staging folders of runs, names, SIGTERM ------------------------------------------------
+
+STAGING_SUFFIX = ".partial"
+LOCK_NAME = ".lock"  # in a runs folder: held while a run id is chosen
+_SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._+-]{0,127}")
+
+
+def safe_name(name: str, what: str) -> str:
+    """``name`` as one path component (an aircraft name, a run id): letters, digits and ``._+-``, not starting
+    with a dot, at most 128 characters; anything else (``../trainer``, ``a/b``) is an InputError naming ``what``,
+    raised before any folder is made."""
+    if not isinstance(name, str) or not _SAFE_NAME.fullmatch(name) or name in (".", ".."):
+        raise InputError(f"{what} {name!r}: not a plain name (letters, digits and . _ + -, no '/' or leading '.')")
+    return name
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # exists, another user's
+        return True
+    return True
+
+
+def staging_name(name: str, pid: int | None = None) -> str:
+    """The hidden staging folder of ``name`` written by process ``pid`` (default: this one)."""
+    return f".{name}.{os.getpid() if pid is None else pid}{STAGING_SUFFIX}"
+
+
+def clean_stale_staging(root: str | os.PathLike[str]) -> list[Path]:
+    """Remove the staging folders in ``root`` whose writing process is gone (killed, crashed): the folders
+    :func:`reserve_staging` made, named ``.<name>.<pid>.partial``. Returns the ones removed."""
+    import shutil
+
+    removed = []
+    folder = Path(root)
+    if not folder.is_dir():
+        return removed
+    for p in folder.glob(f".*{STAGING_SUFFIX}"):
+        stem = p.name[1:-len(STAGING_SUFFIX)]
+        _, _, pid = stem.rpartition(".")
+        if p.is_dir() and pid.isdigit() and not _pid_alive(int(pid)):
+            shutil.rmtree(p, ignore_errors=True)
+            removed.append(p)
+    return removed
+
+
+@contextlib.contextmanager
+def _locked(folder: Path) -> Iterator[None]:
+    """An exclusive lock on ``folder/.lock`` (flock) for the short reservation step of concurrent runs."""
+    import fcntl
+
+    fd = os.open(folder / LOCK_NAME, os.O_CREAT | os.O_RDWR, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)  # releases the lock
+
+
+def reserve_staging(root: str | os.PathLike[str], name: str, *, exact: bool = False,
+                    max_tries: int = 1000) -> tuple[str, Path]:
+    """A unique name in ``root`` (``name``, else ``name-2``, ``name-3`` ...; with ``exact`` only ``name``) and
+    its staging folder ``.<name>.<pid>.partial``, made here. Stale staging folders of dead processes are removed
+    first; the choice is made under a lock on ``root/.lock``, so two runs started in the same second (the
+    default run id has one-second resolution) get different names and never share a staging folder."""
+    folder = Path(root)
+    safe_name(name, "run id")
+    folder.mkdir(parents=True, exist_ok=True)
+    clean_stale_staging(folder)
+    with _locked(folder):
+        for k in range(1, max_tries + 1):
+            candidate = name if k == 1 else f"{name}-{k}"
+            if not (folder / candidate).exists() and not any(folder.glob(f".{candidate}.*{STAGING_SUFFIX}")):
+                staging = folder / staging_name(candidate)
+                staging.mkdir()
+                return candidate, staging
+            if exact:
+                raise InputError(f"{folder / candidate} exists or is being written: give another --run-id")
+    raise InputError(f"{folder}: no free run id after {name}-{max_tries}")
+
+
+@contextlib.contextmanager
+def terminate_as_interrupt() -> Iterator[None]:
+    """SIGTERM raises KeyboardInterrupt while the block runs (the main thread only), so the clean-up that runs
+    for Ctrl-C (staging folders and temporary files removed) runs for ``kill`` too."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def _raise(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt(f"signal {signum}")
+
+    previous = signal.signal(signal.SIGTERM, _raise)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)

@@ -11,7 +11,7 @@ from pathlib import Path
 from types import ModuleType
 
 from toolkit import __version__, jsonutil
-from toolkit.atomic import check_writable, write_text
+from toolkit.atomic import check_writable, terminate_as_interrupt, write_text
 from toolkit.errors import ToolkitError
 
 
@@ -62,7 +62,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.json is not None:
             check_writable(args.json, "--json")  # before the verb writes anything else
-        result = verbs[args.verb].run(args)
+        with terminate_as_interrupt():  # issue 23: kill cleans up like Ctrl-C
+            result = verbs[args.verb].run(args)
         if args.json is not None and result is not None:
             write_text(args.json, jsonutil.dumps(result) + "\n", "--json")
     except ToolkitError as exc:

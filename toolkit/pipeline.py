@@ -27,8 +27,7 @@ from typing import Any
 import numpy as np
 
 from toolkit import experiment
-from toolkit.atomic import write_text
-from toolkit.errors import InputError
+from toolkit.atomic import reserve_staging, safe_name, write_text
 from toolkit.jsonutil import json_default
 from toolkit.manifest import build_manifest, write_manifest
 from toolkit.paths import project_root
@@ -172,20 +171,9 @@ def run_study(spec: StudySpec, *, out_root: Path | None = None, run_id: str | No
     from toolkit.report.pdf import write_pdf
 
     st = _Stages(progress, len(STAGES) + (1 if spec.monte_carlo.runs else 0))
-    root = (out_root or reports_root()) / spec.aircraft
-    if run_id is None:
-        base = run_id = default_run_id(spec)
-        k = 1
-        while (root / run_id).exists():
-            k += 1
-            run_id = f"{base}-{k}"
-    final = root / run_id
-    if final.exists():
-        raise InputError(f"{final} exists: give another --run-id")
-    staging = root / f".{run_id}.partial"
-    root.mkdir(parents=True, exist_ok=True)
-    shutil.rmtree(staging, ignore_errors=True)
-    staging.mkdir()
+    root = (out_root or reports_root()) / safe_name(spec.aircraft, "aircraft")  # issue 23: checked before mkdir
+    run_id, staging = reserve_staging(root, run_id or default_run_id(spec), exact=run_id is not None)  # unique id,
+    final = root / run_id  # stale staging folders of dead runs removed (toolkit.atomic)
     try:
         with st.stage(STAGES[0]):
             ctx = experiment.prepare(spec)
