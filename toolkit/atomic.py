@@ -146,7 +146,7 @@ def clean_stale_staging(root: str | os.PathLike[str]) -> list[Path]:
     :func:`reserve_staging` made, named ``.<name>.<pid>.partial``. Returns the ones removed."""
     import shutil
 
-    removed = []
+    removed: list[Path] = []
     folder = Path(root)
     if not folder.is_dir():
         return removed

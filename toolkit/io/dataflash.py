@@ -116,8 +116,9 @@ def _close_half_made(exc: BaseException, cls: type) -> None:
 
     for frame, _ in traceback.walk_tb(exc.__traceback__):
         obj = frame.f_locals.get("self")
-        if isinstance(obj, cls) and getattr(obj, "filehandle", None) is not None:
-            obj.filehandle.close()
+        handle = getattr(obj, "filehandle", None) if isinstance(obj, cls) else None
+        if handle is not None:
+            handle.close()
             return
 
 
