@@ -180,7 +180,10 @@ def reserve_staging(root: str | os.PathLike[str], name: str, *, exact: bool = Fa
     default run id has one-second resolution) get different names and never share a staging folder."""
     folder = Path(root)
     safe_name(name, "run id")
-    folder.mkdir(parents=True, exist_ok=True)
+    try:
+        _make_parents(folder, str(folder))
+    except OSError as exc:
+        raise OutputError(f"{folder}: cannot be written ({_reason(exc)})") from None
     clean_stale_staging(folder)
     with _locked(folder):
         for k in range(1, max_tries + 1):

@@ -21,6 +21,7 @@ from toolkit.cli import main
 REAL_LOG = "logs/ardupilot_plane_test.BIN"
 UNSTABLE = ROOT / "maneuvers" / "reference" / "unstable_ac.toml"
 GEOMETRY = ROOT / "aircraft_models" / "trainer" / "geometry.toml"
+TRAINER_SPEC = ROOT / "maneuvers" / "trainer.toml"
 
 
 @pytest.fixture(scope="module")
@@ -128,6 +129,10 @@ ERRORS: list[tuple[str, str, str]] = [
     ("estimate-zx-oem", "estimate {IN}/zx.toml --method oem", "cannot be told apart"),
     ("estimate-zx-eem", "estimate {IN}/zx.toml --method eem", "cannot be told apart"),
     ("estimate-os-system", "estimate {IN}/os_system.toml", "'os:system' is in the Python standard library"),
+    ("study-out-unwritable", "study " + str(TRAINER_SPEC) + " --quiet --out {F}/reports",
+     "{F}/reports/trainer: cannot"),
+    ("study-run-id-traversal", "study " + str(TRAINER_SPEC) + " --quiet --out {OUT} --run-id ../evil",
+     "run id '../evil': not a plain name"),
     ("estimate-json-unwritable", "estimate " + str(UNSTABLE) + " --method eem --json {F}/e.json", "--json {F}/e.json"),
 ]
 

@@ -14,7 +14,7 @@ import pytest
 
 from tests.conftest import ROOT
 from toolkit.atomic import STAGING_SUFFIX, clean_stale_staging, reserve_staging, safe_name, staging_name
-from toolkit.errors import InputError
+from toolkit.errors import InputError, OutputError
 
 SIGTERM_AFTER_S = 3.0  # the simulation (600 s of flight, ~20 s of work) is still flying when the signal comes
 SIGTERM_WAIT_S = 60.0  # the child exits within this after the signal (it was 0.1 s when measured)
@@ -64,6 +64,12 @@ def test_names_that_are_not_one_path_component(tmp_path, name) -> None:
     with pytest.raises(InputError, match="not a plain name"):
         reserve_staging(tmp_path / "runs", name)
     assert not (tmp_path / "runs").exists()  # checked before anything is made
+
+
+def test_runs_folder_through_a_file_is_one_output_error(tmp_path) -> None:
+    (tmp_path / "a_file").write_text("x")
+    with pytest.raises(OutputError, match=r"a_file/runs/trainer: cannot be written \(.*a_file is not a folder\)"):
+        reserve_staging(tmp_path / "a_file" / "runs" / "trainer", "run")
 
 
 def test_sigterm_is_handled_like_ctrl_c(tmp_path) -> None:
