@@ -8,6 +8,7 @@ at fault; ``toolkit.cases.run.estimate(case, method)`` runs one estimator on it.
 from __future__ import annotations
 
 import importlib.util
+import inspect
 import math
 import sys
 from collections.abc import Callable, Mapping
@@ -23,6 +24,7 @@ from toolkit.errors import InputError, SpecError
 from toolkit.estimation.linear import linear_model
 from toolkit.estimation.model import Model
 from toolkit.estimation.problem import Maneuver, Problem, build_problem
+from toolkit.estimation.settings import sample_interval
 from toolkit.gravity import normal_gravity
 from toolkit.paths import resolve_path, verify_sha256
 from toolkit.tomlfile import read_toml
@@ -84,6 +86,8 @@ def _factory(ref: str, case_dir: Path, where: str) -> Callable[..., Any]:
             sys.modules[key] = module
             spec.loader.exec_module(module)
         else:
+            if mod_name.split(".")[0] in sys.stdlib_module_names:  # issue 23: `os:system` was called
+                raise SpecError(f"{where} [model]: '{ref}' is in the Python standard library, not a model factory")
             local = case_dir / (mod_name.replace(".", "/") + ".py")
             if local.is_file() and str(case_dir) not in sys.path:
                 sys.path.insert(0, str(case_dir))
@@ -91,8 +95,9 @@ def _factory(ref: str, case_dir: Path, where: str) -> Callable[..., Any]:
         factory = getattr(module, attr)
     except (ImportError, AttributeError, SyntaxError) as exc:
         raise SpecError(f"{where} [model]: cannot load model function '{ref}' ({exc})") from None
-    if not callable(factory):
-        raise SpecError(f"{where} [model]: '{ref}' is not callable (a factory(constants) returning a Model)")
+    if not inspect.isfunction(factory):
+        raise SpecError(f"{where} [model]: '{ref}' is a {type(factory).__name__}, not a model factory function "
+                        "(a factory(constants) returning a Model)")
     return factory
 
 
@@ -168,7 +173,12 @@ def _load_model(spec: Mapping, where: str, case_dir: Path) -> Model:
     ref = spec.get("function")
     if not isinstance(ref, str) or ":" not in ref:
         raise SpecError(f"{where} [model]: 'function' must read 'package.module:factory' or 'file.py:factory'")
-    model = _factory(ref, case_dir, where)(_constants(spec.get("constants"), f"{where} [model.constants]"))
+    factory = _factory(ref, case_dir, where)
+    constants = _constants(spec.get("constants"), f"{where} [model.constants]")
+    try:
+        model = factory(constants)
+    except Exception as exc:  # a user's factory: any failure is reported against the case file
+        raise SpecError(f"{where} [model]: model function '{ref}' failed ({type(exc).__name__}: {exc})") from None
     if not isinstance(model, Model):
         raise SpecError(f"{where} [model]: '{ref}' returned {type(model).__name__}, not a Model "
                         f"(toolkit.estimation.Model)")
@@ -251,7 +261,7 @@ def _record(path: Path, dspec: Mapping, model: Model, where: str, sha: str | Non
         raise SpecError(f"{where} [data.columns]: no column for {kind} '{missing[0]}' ({path.name}: give it in "
                         f"[data.columns] or [data.derived])")
     if "dt" in dspec:
-        time = float(dspec["dt"]) * np.arange(table.n_rows)
+        time = sample_interval(dspec["dt"], where) * np.arange(table.n_rows)
     elif "time" in ch:
         time = ch["time"]
     else:

@@ -44,7 +44,10 @@ def _options(cls: type, given: Mapping[str, Any], where: str) -> Any:
     if bad:
         raise SpecError(f"{where}: unknown setting '{bad[0]}' (known: {', '.join(sorted(known))})")
     kw = {k: tuple(v) if isinstance(v, list) else v for k, v in given.items()}
-    return cls(**kw)
+    try:
+        return cls(**kw)
+    except InputError as exc:  # issue 23: toolkit.estimation.settings.validate names the setting and its range
+        raise SpecError(f"{where}: {exc}") from None
 
 
 def start_from_equation_error(case: Case) -> Case:

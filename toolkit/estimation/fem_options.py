@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from toolkit.estimation import settings
+
 FORMULATIONS = ("relaxation", "exact", "ekf")  # FEMOptions.formulation (its comment)
 
 
@@ -28,3 +30,6 @@ class FEMOptions:
     # estimated and a full innovation covariance (``fem_exact``), started from the textbook result; "ekf": the same
     # likelihood along the time-varying extended Kalman filter instead of the constant gain (``fem_ekf``)
     formulation: str = "relaxation"
+
+    def __post_init__(self) -> None:
+        settings.validate(self)  # issue 23: types and ranges of the settings

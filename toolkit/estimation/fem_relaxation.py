@@ -18,7 +18,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from toolkit.errors import ConvergenceError, InputError
-from toolkit.estimation import stats
+from toolkit.estimation import identifiability, stats
 from toolkit.estimation.fem_options import FEMOptions
 from toolkit.estimation.oem import perturbations
 from toolkit.estimation.problem import Problem
@@ -414,6 +414,9 @@ class _Relaxation:
             pass
         ev = self.ev
         cost = ev.cost if self.merit.prior is None else stats.cost_det(ev.R)  # reported: the textbook det R̂
+        identifiability.check(lambda rows: self.fe.outputs(rows, [np.broadcast_to(k, (len(rows), *k.shape))
+                                                                  for k in ev.K]),
+                              self.p, self.values, method, self.RI)  # issue 23: predictions with the gain held
         return make_result(self.p, method, self.values, self.M, cost=cost, iterations=self.it,
                            converged=self.converged, stop_reason=self.reason, history_values=self.hist_v,
                            history_cost=self.hist_c, outputs=ev.Y, R=ev.R, F=self.values[self.nidx], K=ev.K,
