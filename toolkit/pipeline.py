@@ -2,12 +2,14 @@
 
 trim → prediction → truth → input design timed from the predicted modes → simulate every maneuver with
 turbulence and sensors → equation error start values → filter error and output error per model structure →
-score against truth and prediction → report.html, report.pdf, briefing.pdf, estimates.json, manifest.json.
+score against truth and prediction → report.html, report.pdf, briefing.pdf with one ArduPilot Lua script per card
+(scripts/), estimates.json, manifest.json. A rehearsal that breaks the briefing's knock-it-off limits stops the study
+after the flights unless the spec accepts it.
 
 The run is written into a hidden staging folder and renamed into place only when every file is complete; a
 failed run leaves nothing behind. ``reports/<aircraft>/latest`` is then switched to the new run atomically.
-``estimates.json`` holds only numbers that depend on the spec and the seeds, so two runs with the same spec and
-seeds produce byte-identical files.
+``estimates.json`` (``toolkit.report.estimates``) holds the run (id, time) and, beside it, only numbers that depend
+on the spec and the seeds: two runs with the same spec and seeds differ in the "run" entry's id and time alone.
 """
 
 from __future__ import annotations
@@ -27,6 +29,10 @@ from typing import Any
 import numpy as np
 
 from toolkit.atomic import reserve_staging, safe_name, write_text
+from toolkit.errors import InputError
+from toolkit.estimation.validation.compatibility import REQUIRED as COMPAT_CHANNELS
+from toolkit.estimation.validation.compatibility import attitude_compatibility
+from toolkit.io.servos import servos_for
 from toolkit.jsonutil import json_default
 from toolkit.manifest import build_manifest, write_manifest
 from toolkit.paths import project_root
@@ -147,6 +153,40 @@ def estimate_tables(cards: tuple[Scorecard, ...], result: experiment.ExperimentR
     return out
 
 
+def check_envelope(spec: StudySpec, trim: dict[str, float], maneuvers: tuple[ManeuverRecord, ...]) -> None:
+    """Stop the study when a rehearsed maneuver breaks the briefing's knock-it-off limits (issue 23), unless the
+    spec accepts it (``[briefing] accept_limit_violations``; its cards are then marked NOT FLYABLE AS PLANNED)."""
+    from toolkit.report.cards import envelope_violations
+
+    if spec.briefing.accept_limit_violations:
+        return
+    probe = StudyReport(spec=spec, run_id="", manifest={}, trim=trim, modes=(), maneuvers=maneuvers, fits=(),
+                        scorecards=())
+    bad = envelope_violations(probe)
+    if bad:
+        raise InputError(f"{spec.path}: the rehearsal breaks the briefing's knock-it-off limits: {'; '.join(bad)} "
+                         "(fly a smaller amplitude, or set [briefing] accept_limit_violations = true to run the "
+                         "study with these cards marked NOT FLYABLE AS PLANNED)")
+
+
+def compatibility_checks(records: dict[str, experiment.FlightRecord]) -> dict[str, Any]:
+    """Attitude kinematic consistency of every measured record that has rates and attitude (data compatibility)."""
+    out = {}
+    for name, rec in records.items():
+        th = rec.measured
+        if all(c in th for c in COMPAT_CHANNELS):
+            out[name] = attitude_compatibility(th.time, {c: th[c] for c in COMPAT_CHANNELS})
+    return out
+
+
+def _has_servos(aircraft: str) -> bool:
+    try:
+        servos_for(aircraft)
+    except InputError:
+        return False
+    return True
+
+
 def _json(obj: Any) -> str:
     return json.dumps(obj, indent=1, sort_keys=True, default=json_default, allow_nan=True) + "\n"
 
@@ -163,8 +203,10 @@ def run_study(spec: StudySpec, *, out_root: Path | None = None, run_id: str | No
               progress: Progress | None = print) -> StudyRun:
     """Run the whole study of ``spec``; every artefact goes to ``<out_root>/<aircraft>/<run-id>/``."""
     from toolkit.report.briefing import write_briefing
+    from toolkit.report.estimates import study_document
     from toolkit.report.figures import report_figures
-    from toolkit.report.html import write_html
+    from toolkit.report.html import render_html
+    from toolkit.report.lua_script import card_scripts, write_lua
     from toolkit.report.pdf import write_pdf
 
     st = _Stages(progress, len(STAGES) + (1 if spec.monte_carlo.runs else 0))
@@ -179,18 +221,20 @@ def run_study(spec: StudySpec, *, out_root: Path | None = None, run_id: str | No
             for name, rec in records.items():
                 rec.measured.save(staging / "records" / f"{name}.npz")
                 rec.true.save(staging / "records" / f"{name}.true.npz")
+            first = ctx.trims[spec.conditions[0].name]
+            maneuvers = maneuver_records(spec, ctx, records)
+            check_envelope(spec, trim_summary(first), maneuvers)
         with st.stage(STAGES[2]):
             result = experiment.identify(spec, ctx, records, progress=lambda m: st.say(f"      {m}"))
         with st.stage(STAGES[3]):
             primary = {m.name: m.primary for m in spec.models}
             cards = tuple(score(f, ctx.truth, ctx.prediction, primary[f.model]) for f in result.fits)
-            write_text(staging / "estimates.json", _json(estimate_tables(cards, result)))
+            tables = estimate_tables(cards, result)
         mc = None
         if spec.monte_carlo.runs:
             with st.stage(MC_STAGE):
                 mc = monte_carlo(spec, ctx, progress=st.say)
                 write_text(staging / "monte_carlo.json", _json(mc))
-        first = ctx.trims[spec.conditions[0].name]
         manifest = build_manifest(
             seeds={"master": spec.seed, "turbulence": {k: r.seeds["turbulence"] for k, r in records.items()},
                    "sensors": "numpy SeedSequence children of the master seed, one per maneuver"},
@@ -200,17 +244,23 @@ def run_study(spec: StudySpec, *, out_root: Path | None = None, run_id: str | No
         rep = StudyReport(spec=spec, run_id=run_id, manifest=manifest, trim=trim_summary(first),
                           modes=tuple(Mode(m.name.replace("_", " "), m.omega_n, m.zeta, m.source)
                                       for m in (*ctx.modes, *ctx.truth_modes)),
-                          maneuvers=maneuver_records(spec, ctx, records), fits=result.fits, scorecards=cards,
+                          maneuvers=maneuvers, fits=result.fits, scorecards=cards,
                           validations=result.validations, truth=ctx.truth, prediction=ctx.prediction,
                           monte_carlo=mc, stage_seconds=st.seconds, notes=ctx.notes + result.notes,
                           checks=result.checks,
-                          priors={k: r.prior_table() for k, r in result.results.items()})
+                          priors={k: r.prior_table() for k, r in result.results.items()},
+                          compatibility=compatibility_checks(records))
+        write_text(staging / "estimates.json", _json(study_document(rep, tables)))
         with st.stage(STAGES[4]):
             figs = report_figures(rep)
-            write_html(rep, staging / "report.html", figs)
-            write_pdf(rep, staging / "report.pdf", figs)
+            html = render_html(rep, figs)
+            write_text(staging / "report.html", html)
+            write_pdf(rep, staging / "report.pdf", html=html)
         with st.stage(STAGES[5]):
-            write_briefing(rep, staging / "briefing.pdf")
+            scripts = card_scripts(rep, servos_for(spec.aircraft).by_channel()) if _has_servos(spec.aircraft) else {}
+            for name, cs in scripts.items():
+                write_lua(cs, staging / "scripts" / name)
+            write_briefing(rep, staging / "briefing.pdf", tuple(scripts))
         write_text(staging / "spec.toml", spec.path.read_text(encoding="utf-8"))
         write_manifest(staging / "manifest.json", {**manifest, "stage_seconds": st.seconds,
                                                    "files": sorted(p.name for p in staging.iterdir())})

@@ -73,11 +73,34 @@ def test_artefacts_manifest_and_latest(runs: tuple[StudyRun, StudyRun]) -> None:
 
 
 def test_same_seeds_give_identical_estimate_tables(runs: tuple[StudyRun, StudyRun]) -> None:
+    """Two runs of one spec and seed: estimates.json differs in the run entry alone (id, creation time), and
+    carries what downstream tools need (issue 24, acceptance 5)."""
+    from toolkit.report.estimates import deterministic
+
     first, second = runs
-    a = (first.run_dir / "estimates.json").read_bytes()
-    assert a == (second.run_dir / "estimates.json").read_bytes()
-    tables = json.loads(a)
-    assert set(tables) == {m.name for m in first.report.spec.models}
+    a, b = (json.loads((r.run_dir / "estimates.json").read_bytes()) for r in runs)
+    assert a != b and deterministic(a) == deterministic(b)
+    assert a["run"]["run_id"] == first.run_id and b["run"]["run_id"] == second.run_id
+    assert set(a["models"]) == {m.name for m in first.report.spec.models}
+    for model, methods in a["models"].items():
+        for method, e in methods.items():
+            assert e["verdict"] in ("ACCEPT", "REVIEW"), (model, method)
+            assert e["units"] and e["correlation"]["names"] and e["whiteness"], (model, method)
+            assert e["modes"]["identified"] and e["validation"], (model, method)
+    assert "go" in a["decision"]
+
+
+def test_card_scripts_and_data_compatibility(runs: tuple[StudyRun, StudyRun]) -> None:
+    """One Lua script per card beside the briefing (issue 24, acceptance 4); the rehearsal records are
+    kinematically consistent (rates against attitude after the rate-bias fit)."""
+    run = runs[0]
+    scripts = sorted(p.name for p in (run.run_dir / "scripts").glob("*.lua"))
+    assert len(scripts) == len(run.report.maneuvers)
+    luac = shutil.which("luac5.4")
+    if luac:
+        for p in (run.run_dir / "scripts").glob("*.lua"):
+            subprocess.run([luac, "-p", str(p)], check=True, capture_output=True, timeout=30)
+    assert run.report.compatibility and all(c.consistent(math.radians(0.5)) for c in run.report.compatibility.values())
 
 
 def test_primary_derivatives_within_3_sigma_longitudinal(runs: tuple[StudyRun, StudyRun]) -> None:

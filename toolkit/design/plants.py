@@ -47,10 +47,15 @@ class Plant(Protocol):
     """What a comparison needs from a plant. Inputs ``u`` (N, len(input_names)) are surface deflections from
     trim [rad] sampled at ``dt`` from t = 0."""
 
-    dt: float
-    input_names: tuple[str, ...]
-    output_names: tuple[str, ...]
-    linear: bool  # outputs scale with the input (equal_peak_output needs no iteration)
+    # read-only: the implementations are frozen dataclasses
+    @property
+    def dt(self) -> float: ...
+    @property
+    def input_names(self) -> tuple[str, ...]: ...
+    @property
+    def output_names(self) -> tuple[str, ...]: ...
+    @property
+    def linear(self) -> bool: ...  # outputs scale with the input (equal_peak_output needs no iteration)
 
     def parameter_names(self) -> tuple[str, ...]: ...
     def truth(self) -> dict[str, float]: ...

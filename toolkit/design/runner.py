@@ -141,11 +141,11 @@ def _iter_local(task: Task, todo: Sequence[RunSpec], master_seed: int,
                 done, _ = wait(pending, return_when=FIRST_COMPLETED)
                 for fut in done:
                     s = pending.pop(fut)
-                    exc = fut.exception()
-                    if isinstance(exc, BrokenProcessPool):
-                        raise ToolkitError(f"a worker process died while running '{s.key}' ({exc}); finished "
-                                           f"runs are kept, restart to resume") from exc
-                    yield s, (None if exc else fut.result()), exc
+                    err = fut.exception()
+                    if isinstance(err, BrokenProcessPool):
+                        raise ToolkitError(f"a worker process died while running '{s.key}' ({err}); finished "
+                                           f"runs are kept, restart to resume") from err
+                    yield s, (None if err else fut.result()), err
         finally:
             for fut in pending:
                 fut.cancel()

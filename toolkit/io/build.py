@@ -99,7 +99,7 @@ def make_grid(log: LogData, rate_hz: float | None, required: list[Stream],
             raise LogError(f"segment {window[0]:g}:{window[1]:g} s lies outside the log's data "
                            f"({t0:.3f}..{t1:.3f} s since boot)")
         t0, t1 = max(t0, window[0]), min(t1, window[1])
-    start_k = np.searchsorted(imu.time, t0 - ZOH_TOL_S)
+    start_k = int(np.searchsorted(imu.time, t0 - ZOH_TOL_S))
     start = float(imu.time[min(start_k, imu.n - 1)])
     if rate_hz is not None:
         _check_rate(log, imu, rate_hz, t1 - start)
@@ -255,7 +255,7 @@ def _commands(log: LogData, servos: ServoSet | None, t: np.ndarray, src: dict,
             raise LogError(f"{log.path}: {', '.join(sorted(changed))} changed between {t[0]:.3f} and {t[-1]:.3f} s; "
                            "ingest a segment before or after the change")
         servos.check_against(log.params_at(float(t[0])), log.path, logged)
-        aetr = log.stream("AETR")
+        aetr = log.stream("AETR") if input_source == "aetr" else None  # the demands the inputs come from
         if input_source == "aetr" and aetr is None:
             raise LogError(f"{log.path}: --inputs aetr, but the log has no AETR messages")
         if input_source == "aetr" and "elevon_left" in servos.by_channel():
@@ -263,7 +263,7 @@ def _commands(log: LogData, servos: ServoSet | None, t: np.ndarray, src: dict,
         for channel, group in servos.groups().items():
             parts = []
             for s in group:  # several servos on one channel (split elevator): the mean deflection
-                if input_source == "aetr":
+                if aetr is not None:  # input_source == "aetr"
                     f, scale = _AETR_FIELD[s.channel]
                     u = _zoh(aetr, aetr.fields[f] / scale, t)
                     parts.append(u if s.channel == "throttle" else s.deflection(s.pwm_from_normalised(u)))

@@ -331,8 +331,9 @@ def _streams(f: Any, rec: np.ndarray, fmult: list[float | None], ulabels: list[s
         if c == "TimeUS" or rec.dtype[c].kind == "S" or rec.dtype[c].shape:
             continue
         v = rec[c].astype(float)
-        if fmult[i] is not None:
-            v = v / round(1.0 / fmult[i])
+        mult = fmult[i]
+        if mult is not None:
+            v = v / round(1.0 / mult)
         elif mlist is not None and i < len(mlist) and mlist[i] != 1.0:
             v = v * mlist[i]
         fields[c] = v

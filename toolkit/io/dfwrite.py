@@ -21,6 +21,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from toolkit.atomic import atomic_path
 from toolkit.errors import InputError
@@ -144,7 +145,7 @@ def _blocks(fl: Flight, rates: Mapping[str, float]) -> list[tuple[np.ndarray, np
     blocks: list[tuple[np.ndarray, np.ndarray]] = [(np.full(len(DEFS) + 1, -1, dtype=np.int64), _fmt_records())]
     units = sorted(UNIT_IDS.items())
     mults = sorted(MULT_IDS.items())
-    head = [
+    head: list[tuple[str, int, Mapping[str, ArrayLike]]] = [
         ("UNIT", len(units), {"Id": [ord(k) for k, _ in units], "Label": [lab.encode() for _, lab in units]}),
         ("MULT", len(mults), {"Id": [ord(k) for k, _ in mults], "Mult": [m for _, m in mults]}),
         ("FMTU", len(DEFS), {"FmtType": [d.type for d in DEFS.values()],
@@ -161,7 +162,7 @@ def _blocks(fl: Flight, rates: Mapping[str, float]) -> list[tuple[np.ndarray, np
             c = {k: np.asarray(x) for k, x in cols.items()}
             blocks.append((np.full(n, t0, dtype=np.int64), _pack(DEFS[name], n, {"TimeUS": t0, **c})))
 
-    def stream(name: str, cols: Mapping[str, object]) -> None:
+    def stream(name: str, cols: Mapping[str, ArrayLike]) -> None:
         idx = decimate(fl.time_us, rates[name])
         sel = {k: (np.asarray(x)[idx] if np.ndim(x) else x) for k, x in cols.items()}
         blocks.append((fl.time_us[idx], _pack(DEFS[name], idx.size, {"TimeUS": fl.time_us[idx], **sel})))
@@ -169,8 +170,8 @@ def _blocks(fl: Flight, rates: Mapping[str, float]) -> list[tuple[np.ndarray, np
     imu_rate = rates["IMU"]
     stream("IMU", {k: v[k] for k in ("GyrX", "GyrY", "GyrZ", "AccX", "AccY", "AccZ")} |
            {"T": 40.0, "GH": 1, "AH": 1, "GHz": imu_rate, "AHz": imu_rate})
-    att = {"Roll": v["Roll"], "Pitch": v["Pitch"], "Yaw": v["Yaw"], "DesRoll": v["Roll"], "DesPitch": v["Pitch"],
-           "DesYaw": v["Yaw"], "AEKF": 3}
+    att: dict[str, ArrayLike] = {"Roll": v["Roll"], "Pitch": v["Pitch"], "Yaw": v["Yaw"], "DesRoll": v["Roll"],
+                                 "DesPitch": v["Pitch"], "DesYaw": v["Yaw"], "AEKF": 3}
     stream("ATT", att)
     stream("ARSP", {"Airspeed": v["EAS"], "DiffPress": v["DiffPress"], "RawPress": v["DiffPress"],
                     "Temp": v["Temp"], "U": 1, "H": 1})
@@ -190,19 +191,21 @@ def _blocks(fl: Flight, rates: Mapping[str, float]) -> list[tuple[np.ndarray, np
         pwm = {f"C{k}": p for k, p in fl.pwm.items()}
         stream("RCOU", pwm)
         stream("RCIN", pwm | {f"C{k}": p for k, p in fl.rcin.items()})
-        n = fl.normalised
+        norm = fl.normalised
         zero = 0.0 * v["EAS"]
-        stream("AETR", {"Ail": 4500.0 * n.get("da", zero), "Elev": 4500.0 * n.get("de", zero),
-                        "Rudd": 4500.0 * n.get("dr", zero), "Thr": 100.0 * n.get("throttle", zero), "SS": 1.0})
+        stream("AETR", {"Ail": 4500.0 * norm.get("da", zero), "Elev": 4500.0 * norm.get("de", zero),
+                        "Rudd": 4500.0 * norm.get("dr", zero), "Thr": 100.0 * norm.get("throttle", zero),
+                        "SS": 1.0})
     if fl.sysid is not None:  # AP_SystemID: every loop with ATTITUDE_FAST + MED, every 4th with MED only
         fast = "ATTITUDE_FAST" in setup_bits(rates)
-        blocks += _sysid(fl, imu_rate if fast else imu_rate / 4.0)
+        blocks += _sysid(fl, fl.sysid, imu_rate if fast else imu_rate / 4.0)
     return blocks
 
 
-def _sysid(fl: Flight, rate: float) -> list[tuple[np.ndarray, np.ndarray]]:
-    """SIDS once at the start of the sweep, SIDD at the IMU rate while it runs (ArduPlane SystemID mode)."""
-    targ, freq, axis = fl.sysid
+def _sysid(fl: Flight, sysid: tuple[np.ndarray, np.ndarray, int], rate: float) -> list[tuple[np.ndarray, np.ndarray]]:
+    """SIDS once at the start of the sweep, SIDD at the IMU rate while it runs (ArduPlane SystemID mode);
+    ``sysid`` is ``fl.sysid`` (waveform, frequency [Hz], axis number)."""
+    targ, freq, axis = sysid
     idx = decimate(fl.time_us, rate)
     idx = idx[freq[idx] > 0]
     if idx.size == 0:

@@ -69,6 +69,12 @@ class Servo:
     table_us: tuple[float, ...] = ()
     table_deg: tuple[float, ...] = ()
 
+    def _slope(self) -> float:
+        """``deg_per_us`` of a linear calibration (InputError when the servo has neither it nor a table)."""
+        if self.deg_per_us is None:
+            raise InputError(f"servo output {self.output} ({self.channel}): no deg_per_us and no table_us/table_deg")
+        return float(self.deg_per_us)
+
     def deflection(self, pwm: np.ndarray) -> np.ndarray:
         """Surface deflection [rad] (or throttle 0..1) from PWM [µs]."""
         pwm = np.asarray(pwm, dtype=float)
@@ -76,7 +82,7 @@ class Servo:
             return np.clip((pwm - self.min_us) / (self.max_us - self.min_us), 0.0, 1.0)
         if self.table_us:
             return np.interp(pwm, self.table_us, self.table_deg) * DEG
-        return (pwm - self.trim_us) * float(self.deg_per_us) * DEG
+        return (pwm - self.trim_us) * self._slope() * DEG
 
     def pwm(self, value: np.ndarray) -> np.ndarray:
         """Inverse of :meth:`deflection`: PWM [µs, float] for a deflection [rad] or throttle 0..1."""
@@ -87,7 +93,7 @@ class Servo:
             deg, us = np.asarray(self.table_deg), np.asarray(self.table_us)
             order = np.argsort(deg)
             return np.interp(v / DEG, deg[order], us[order])
-        return self.trim_us + v / DEG / float(self.deg_per_us)
+        return self.trim_us + v / DEG / self._slope()
 
     def normalised(self, pwm: np.ndarray) -> np.ndarray:
         """ArduPilot's normalised command u ∈ [−1, 1] (mavlink.md section 5)."""
@@ -110,7 +116,7 @@ class Servo:
         if self.table_us:
             slopes = np.abs(np.diff(self.table_deg) / np.diff(self.table_us))
             return float(slopes.max()) * DEG
-        return abs(float(self.deg_per_us)) * DEG
+        return abs(self._slope()) * DEG
 
 
 @dataclass(frozen=True)

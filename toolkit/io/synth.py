@@ -67,7 +67,10 @@ def flight_from_record(th: TimeHistory, servos: ServoSet | None) -> Flight:
     beta = th["beta"] if "beta" in th else np.zeros_like(V)
     u, v, w = airdata.body_velocity(V, alpha, beta)
     an, ae, ad = airdata.ned_from_body(u, v, w, phi, theta, psi)
-    wind = tuple(float(x) for x in th.meta.get("wind_ned_mps", (0.0, 0.0, 0.0)))
+    wind_meta = [float(x) for x in th.meta.get("wind_ned_mps", (0.0, 0.0, 0.0))]
+    if len(wind_meta) != 3:
+        raise InputError(f"record meta wind_ned_mps needs 3 values (north, east, down m/s), got {wind_meta}")
+    wind = (wind_meta[0], wind_meta[1], wind_meta[2])
     wn, we = np.full_like(V, wind[0]), np.full_like(V, wind[1])
     if all(c in th for c in ("ug", "vg", "wg")):  # gusts: body-axis wind velocity → its horizontal NED part
         gn, ge, _ = airdata.ned_from_body(th["ug"], th["vg"], th["wg"], phi, theta, psi)

@@ -47,8 +47,11 @@ STATES = {"idle": 0, "input": 1, "free": 2, "abort": 3, "done": 4}
 class PwmMap(Protocol):
     """A servo calibration: trim PWM [µs] and the PWM of a deflection [rad] (``toolkit.io.servos.Servo``)."""
 
-    output: int
-    trim_us: float
+    @property
+    def output(self) -> int: ...
+
+    @property
+    def trim_us(self) -> float: ...
 
     def pwm(self, value: np.ndarray) -> np.ndarray: ...
 

@@ -118,9 +118,9 @@ def rate_terms(folder: Path, model: str) -> dict[str, dict[str, list[str]]]:
         return found
 
     out: dict[str, dict[str, list[str]]] = {"alphadot": {}, "betadot": {}}
-    for axis, name in axes:
+    for axis_name, name in axes:
         for var in sorted(rates(name)):
-            out[var].setdefault(axis, []).append(name)
+            out[var].setdefault(axis_name, []).append(name)
     return out
 
 

@@ -11,8 +11,9 @@ anti-alias filtering and sampling. Turbulence is enabled and seeded after the tr
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass
+from typing import Any
 
 import numpy as np
 
@@ -195,7 +196,7 @@ def simulate(
     u = _input_arrays(inputs, t_sim)
 
     # Command sequences per JSBSim property (increments over the trim converted into commands).
-    writes: list[tuple[object, np.ndarray]] = []
+    writes: list[tuple[Any, np.ndarray]] = []  # (JSBSim property node, untyped; command per step)
     for ch, s in surfaces.items():
         if ch not in u:
             continue
@@ -254,7 +255,7 @@ def simulate(
     i_h = [c for c, _, _, _ in _STATE].index("h")
     h_floor_ft = props.get("position/terrain-elevation-asl-ft") + 1.0
     # input writes only at the steps where a command changes (zero-order hold: most steps write nothing)
-    events: dict[int, list[tuple[object, float]]] = {}
+    events: dict[int, list[tuple[Callable[[float], object], float]]] = {}
     for n, v in writes:
         n.set_double_value(float(v[0]))
         for k in (np.flatnonzero(np.diff(v) != 0) + 1).tolist():
@@ -278,10 +279,10 @@ def simulate(
                 raise InputError(f"simulation of {trim.aircraft} reached the ground or diverged at t = {k * dt:.3f} s "
                                  f"(altitude {vals[i_h] * FT:.1f} m); the aircraft flies free, without autopilot")
     if not np.all(np.isfinite(buf)):
-        bad = int(np.flatnonzero(~np.all(np.isfinite(buf), axis=1))[0])
-        raise InputError(f"simulation of {trim.aircraft} diverged (non-finite state) at t = {bad / rec:.3f} s")
+        bad_row = int(np.flatnonzero(~np.all(np.isfinite(buf), axis=1))[0])
+        raise InputError(f"simulation of {trim.aircraft} diverged (non-finite state) at t = {bad_row / rec:.3f} s")
     out = _to_record(trim, buf, surfaces, rec, rate, seed, turb_meta, inputs, ac.name)
-    return out.with_meta(integrators=dict(integrators)) if codes else out
+    return out.with_meta(integrators=dict(integrators)) if codes and integrators is not None else out
 
 
 def _integrator_codes(integrators: Mapping[str, str] | None) -> dict[str, int]:

@@ -178,7 +178,7 @@ def trimmed_fdm(
 
 
 def _engines(props: Props) -> list[str]:
-    out = []
+    out: list[str] = []
     while props.has(f"propulsion/engine[{len(out)}]/set-running"):
         out.append(f"propulsion/engine[{len(out)}]")
     return out
