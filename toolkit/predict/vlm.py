@@ -1,0 +1,169 @@
+"""Independent check of the prediction's lifting-surface derivatives: a vortex-lattice solution (AeroSandbox).
+
+``vlm_derivatives(geometry, speed_mps, altitude_m, tau_elevator=..., tau_aileron=...)`` builds the wing and the
+horizontal tail of a :class:`~toolkit.predict.geometry.Geometry` as thin lifting surfaces, solves them with
+AeroSandbox's ``VortexLatticeMethod`` (Drela's horseshoe-vortex lattice, incompressible) and returns CLalpha,
+Cmalpha, Cmq, CLde, Cmde, Clp, Clda by central differences (stability axes at α 0 of the fuselage reference line,
+moments about the geometry file's c.g., per rad, q̂ = qc̄/2V, p̂ = pb/2V).
+
+What the lattice models and the build-up also models: planform, spanwise loading, downwash at the tail from the
+wing's trailing vortices, the rate-induced angle over each surface. What it does not: the fuselage, the
+section lift slope below 2π, the wing wake's dynamic-pressure loss at the tail, viscous flap losses, the downwash
+lag (α̇ terms). A control surface is entered the DATCOM way: its span strip of the surface takes the equivalent
+angle τ·δ (Roskam Airplane Design Part VI, 2nd ed., §8.1.2.1: τ = c_lδ/c_lα), with the τ of the prediction, so
+the lattice checks the spanwise (three-dimensional) part of the control derivatives, not the flap charts.
+
+Compressibility: Göthert's rule (Anderson, *Fundamentals of Aerodynamics*, 5th ed., §11.4 and §12.3, the
+Prandtl-Glauert similarity for a wing): the loads on the wing at Mach M are those of the wing stretched by 1/β
+in x, at the same local angles, in incompressible flow (β = √(1 − M²)); pitching-moment arms are then 1/β too
+long (Cm × β) and a pitch rate gives the same local angles at q·β.
+
+AeroSandbox is an optional dependency (the ``vlm`` extra in pyproject.toml: casadi, pandas); it is imported here
+only, when a function is called, so ``toolkit.predict`` stays pure numpy.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+from typing import Any
+
+import numpy as np
+
+from toolkit.predict.atmosphere import isa
+from toolkit.predict.geometry import Geometry, Surface
+
+# Lattice density: panels per half wing (spanwise) and per chord. With 24 x 8 the seven derivatives change by
+# less than 0.5 % against 48 x 16 on the trainer and the c172p (tests/reference/test_predict_vlm.py checks it).
+SPANWISE_PANELS = 24
+CHORDWISE_PANELS = 8
+# Central-difference steps: the lattice is linear in the angles, so the step only has to be small against the
+# wake's geometry (trailing legs along x) and large against round-off.
+STEP_ALPHA_DEG = 1.0
+STEP_RATE_HAT = 0.01
+STEP_CONTROL_DEG = 1.0
+# Width of the short panel that carries a control's step in twist at its edge, as a fraction of the half span.
+EDGE_GAP_FRAC = 1e-3
+
+NAMES = ("CLalpha", "Cmalpha", "Cmq", "CLde", "Cmde", "Clp", "Clda")
+
+
+def available() -> bool:
+    """True when AeroSandbox can be imported (the ``vlm`` extra is installed)."""
+    return importlib.util.find_spec("aerosandbox") is not None
+
+
+def _asb() -> Any:
+    try:
+        import aerosandbox  # optional extra, imported lazily
+    except ImportError as exc:  # pragma: no cover - exercised where the extra is missing
+        raise ImportError("the vortex-lattice check needs AeroSandbox: pip install 'sysid-toolkit[vlm]' "
+                          "(aerosandbox>=4.2,<4.3)") from exc
+    return aerosandbox
+
+
+def _cos_stations(a: float, b: float, n: int) -> np.ndarray:
+    """n+1 stations from a to b, cosine spaced (dense at both ends)."""
+    t = 0.5 * (1.0 - np.cos(np.linspace(0.0, math.pi, max(n, 1) + 1)))
+    return a + (b - a) * t
+
+
+def _half_stations(s: Surface, edges: list[float], n_total: int) -> np.ndarray:
+    """Stations 0 … s/2 with the given edges (break, control ends) as panel boundaries."""
+    semi = s.span / 2.0
+    cuts = sorted({0.0, semi, *[e for e in edges if 0.0 < e < semi]})
+    out: list[float] = []
+    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+        n = max(2, round(n_total * (b - a) / semi))
+        st = _cos_stations(a, b, n)
+        out.extend(st[:-1])
+    out.append(semi)
+    return np.array(out)
+
+
+def _surface_xsecs(asb: Any, s: Surface, x_root_le: float, z: float, stretch: float, twist_of: Any,
+                   edges: list[float], full: bool) -> list[Any]:
+    """Cross-sections of a flat (uncambered) surface; twist_of(y) in degrees, y signed (right positive)."""
+    half = _half_stations(s, edges, SPANWISE_PANELS)
+    # a short panel beside each control edge carries the step in twist
+    gap = EDGE_GAP_FRAC * s.span / 2.0
+    extra = [e + gap for e in edges if 0.0 < e < s.span / 2.0 - gap] + [e - gap for e in edges if gap < e]
+    half = np.unique(np.concatenate([half, np.array(extra)]))
+    ys = np.concatenate([-half[::-1], half[1:]]) if full else half
+    foil = asb.Airfoil("naca0001")
+    xsecs = []
+    for y in ys:
+        ya = abs(float(y))
+        xle = (ya - s.break_y) * math.tan(s.sweep_le) if ya > s.break_y else 0.0
+        xsecs.append(asb.WingXSec(xyz_le=[(x_root_le + xle) / stretch, float(y), z],
+                                  chord=float(s.chord(ya)) / stretch, twist=float(twist_of(float(y))), airfoil=foil))
+    return xsecs
+
+
+def _airplane(asb: Any, g: Geometry, stretch: float, de_deg: float, da_deg: float) -> Any:
+    w, ht = g.wing, g.htail
+    _cmac, _ymac, xmac_le = w.mac()
+    x_root_le = -xmac_le  # the geometry frame's origin is the wing MAC leading edge
+    y_in, y_out = g.aileron_y_in, g.aileron_y_out
+
+    def wing_twist(y: float) -> float:
+        on = y_in - 1e-12 <= abs(y) <= y_out + 1e-12
+        return -da_deg * math.copysign(1.0, y) if on else 0.0  # +da: right aileron up (right wing down)
+
+    semi_h = ht.span / 2.0
+    y_e = semi_h * (1.0 - g.elevator_span_frac)  # elevator outboard of the fuselage cut-out
+
+    def tail_twist(y: float) -> float:
+        return de_deg if abs(y) >= y_e - 1e-12 else 0.0  # +de trailing edge down: the strip's angle rises by tau de
+
+    hcmac, _hy, hxmac_le = ht.mac()
+    x_h_root_le = g.htail_ac_x - 0.25 * hcmac - hxmac_le
+    wing = asb.Wing(name="wing", symmetric=False,
+                    xsecs=_surface_xsecs(asb, w, x_root_le, g.wing_z, stretch, wing_twist,
+                                         [w.break_y, y_in, y_out], True))
+    tail = asb.Wing(name="horizontal tail", symmetric=False,
+                    xsecs=_surface_xsecs(asb, ht, x_h_root_le, g.htail_z, stretch, tail_twist, [y_e], True))
+    return asb.Airplane(name=g.name, xyz_ref=[g.x_cg / stretch, 0.0, g.z_cg], wings=[wing, tail],
+                        s_ref=g.S, c_ref=g.cbar, b_ref=g.b)
+
+
+def vlm_derivatives(g: Geometry, speed_mps: float, altitude_m: float, *, tau_elevator: float,
+                    tau_aileron: float) -> dict[str, float]:
+    """The seven lifting-surface derivatives of ``g`` (wing + horizontal tail) by the vortex lattice.
+
+    ``tau_elevator``, ``tau_aileron``: flap effectiveness (the prediction's ``details['tau_elevator']`` …), so a
+    deflection δ enters as the angle τ·δ over the control's span strip. Per rad; stability axes at α 0."""
+    asb = _asb()
+    air = isa(altitude_m)
+    mach = speed_mps / air.a
+    if not 0.0 < mach < 0.7:
+        raise ValueError(f"vortex-lattice check: Mach {mach:.3f} outside (0, 0.7) (Göthert's rule, subsonic)")
+    beta = math.sqrt(1.0 - mach * mach)
+    V = float(speed_mps)
+    planes: dict[tuple[float, float], Any] = {}
+
+    def run(alpha_deg: float = 0.0, p_hat: float = 0.0, q_hat: float = 0.0, de: float = 0.0,
+            da: float = 0.0) -> dict[str, float]:
+        key = (de, da)
+        if key not in planes:
+            planes[key] = _airplane(asb, g, 1.0 / beta, de, da)
+        op = asb.OperatingPoint(velocity=V, alpha=alpha_deg, p=p_hat * 2.0 * V / g.b,
+                                q=beta * q_hat * 2.0 * V / g.cbar)
+        res = asb.VortexLatticeMethod(airplane=planes[key], op_point=op, spanwise_resolution=1,
+                                      chordwise_resolution=CHORDWISE_PANELS).run()
+        return {"CL": float(res["CL"]), "Cm": beta * float(res["Cm"]), "Cl": float(res["Cl"])}
+
+    da_rad, dq, dd = math.radians(STEP_ALPHA_DEG), STEP_RATE_HAT, math.radians(STEP_CONTROL_DEG)
+    a_p, a_m = run(alpha_deg=STEP_ALPHA_DEG), run(alpha_deg=-STEP_ALPHA_DEG)
+    q_p, q_m = run(q_hat=dq), run(q_hat=-dq)
+    p_p, p_m = run(p_hat=dq), run(p_hat=-dq)
+    e_p = run(de=math.degrees(tau_elevator * dd))
+    e_m = run(de=-math.degrees(tau_elevator * dd))
+    l_p = run(da=math.degrees(tau_aileron * dd))
+    l_m = run(da=-math.degrees(tau_aileron * dd))
+    return {
+        "CLalpha": (a_p["CL"] - a_m["CL"]) / (2 * da_rad), "Cmalpha": (a_p["Cm"] - a_m["Cm"]) / (2 * da_rad),
+        "Cmq": (q_p["Cm"] - q_m["Cm"]) / (2 * dq),
+        "CLde": (e_p["CL"] - e_m["CL"]) / (2 * dd), "Cmde": (e_p["Cm"] - e_m["Cm"]) / (2 * dd),
+        "Clp": (p_p["Cl"] - p_m["Cl"]) / (2 * dq), "Clda": (l_p["Cl"] - l_m["Cl"]) / (2 * dd),
+    }
