@@ -44,6 +44,37 @@ DIMENSIONAL_PARENT = {"Lp": "Clp", "Lr": "Clr", "Lda": "Clda", "Lv": "Clbeta", "
                       "Mw": "Cmalpha", "Mq": "Cmq", "Mde": "Cmde", "Mwdot": "Cmadot"}
 
 
+# Where each band comes from. The handbooks' own accuracy statements (DATCOM's substantiation tables per section,
+# Roskam Part VI's remarks) were not at hand in this work (docs/prediction.md: the books were not opened), so no
+# band below is a DATCOM or Roskam statement; each names the DATCOM section of the method used (where its
+# substantiation table is to be read) and the documented band it uses instead.
+_NOTE_BAND = "../shared/notes/prediction.md §4 (spread of DATCOM, AVL and Roskam on the C172, DATCOM on the Navion)"
+_NO_STATEMENT = "no DATCOM/Roskam accuracy statement at hand for {method}; documented band: " + _NOTE_BAND
+BAND_SOURCE: dict[str, str] = {
+    "CLalpha": _NO_STATEMENT.format(method="DATCOM 4.1.3.2 (Helmbold) + 4.4.1 (downwash)"),
+    "Clp": _NO_STATEMENT.format(method="DATCOM 7.1.2.1 (roll-damping chart)"),
+    "CLde": _NO_STATEMENT.format(method="DATCOM 6.1.1.1 (plain-flap charts)"),
+    "Cmalpha": _NO_STATEMENT.format(method="DATCOM 4.4.1 + Multhopp (Nelson 2nd ed. eq. 2.46)"),
+    "Cmq": _NO_STATEMENT.format(method="DATCOM 7.1.1 tail term (Nelson 2nd ed. §4.3, +10 % wing-body)"),
+    "Cmde": _NO_STATEMENT.format(method="DATCOM 6.1.1.1 x tail volume"),
+    "Clda": _NO_STATEMENT.format(method="DATCOM 6.2.1.1 (aileron chart)"),
+    "Clbeta": _NO_STATEMENT.format(method="DATCOM 5.2.2.1 / 6.2.1.1"),
+    "Cnbeta": _NO_STATEMENT.format(method="DATCOM 5.2.3.1 / 5.3.1.1"),
+    "CYbeta": _NO_STATEMENT.format(method="DATCOM 5.2.1.1 / 5.3.1.1"),
+    "Cnp": _NO_STATEMENT.format(method="lifting line + fin (Etkin & Reid 1996 §5.11)"),
+    "Clr": _NO_STATEMENT.format(method="strip theory + fin (Etkin & Reid 1996 §5.11)"),
+    "Cnr": _NO_STATEMENT.format(method="strip theory + fin (Etkin & Reid 1996 §5.11)"),
+    "Cnda": _NO_STATEMENT.format(method="lifting-line induced yaw"),
+    "Cmadot": _NO_STATEMENT.format(method="downwash lag (Nelson 2nd ed. §4.3)"),
+    "CLq": _NO_STATEMENT.format(method="DATCOM 7.1.1.1 wing + tail"),
+}
+
+
+def band_source(name: str) -> str | None:
+    """Where the accuracy band of ``name`` (non-dimensional or dimensional) comes from; None if it has none."""
+    return BAND_SOURCE.get(DIMENSIONAL_PARENT.get(name, name))
+
+
 def expected_accuracy() -> dict[str, float]:
     """Relative accuracy band of each predicted derivative that has one (non-dimensional and dimensional)."""
     out = dict(EXPECTED_ACCURACY)
@@ -349,7 +380,7 @@ def predict(geometry: Geometry | str, speed_mps: float, altitude_m: float, *, we
                "Clbeta_dihedral": Clb_dihedral,
                "Clbeta_dihedral_lifting_line": Clb_dihedral_ll, "Clbeta_wing_position": Clb_zw,
                "Clbeta_vtail": vtt["Clbeta"],
-               "Cnbeta_vtail": vtt["Cnbeta"], "CYbeta_vtail": CYb_v, "Clp_wing": Clp_w, "Cnp_wing": Cnp_w,
+               "Cnbeta_vtail": vtt["Cnbeta"], "CYbeta_vtail": CYb_v, "Clp_wing": Clp_w, "Clp_htail": Clp_h, "Clp_vtail": vtt["Clp"], "Cnp_wing": Cnp_w,
                "Clp_wing_lifting_line": Clp_w_ll, "Clda_strip": Clda_strip, "Clda_lifting_line": Clda_ll, **body,
                **{k: v for k, v in drag.items() if k.startswith("CD0_")}}
     return Prediction(aircraft=g.name, condition=condition, nondimensional=nd_body, nondimensional_stability=nd,
