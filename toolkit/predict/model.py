@@ -380,7 +380,8 @@ def predict(geometry: Geometry | str, speed_mps: float, altitude_m: float, *, we
                "Clbeta_dihedral": Clb_dihedral,
                "Clbeta_dihedral_lifting_line": Clb_dihedral_ll, "Clbeta_wing_position": Clb_zw,
                "Clbeta_vtail": vtt["Clbeta"],
-               "Cnbeta_vtail": vtt["Cnbeta"], "CYbeta_vtail": CYb_v, "Clp_wing": Clp_w, "Clp_htail": Clp_h, "Clp_vtail": vtt["Clp"], "Cnp_wing": Cnp_w,
+               "Cnbeta_vtail": vtt["Cnbeta"], "CYbeta_vtail": CYb_v, "Clp_wing": Clp_w,
+               "Clp_htail": Clp_h, "Clp_vtail": vtt["Clp"], "Cnp_wing": Cnp_w,
                "Clp_wing_lifting_line": Clp_w_ll, "Clda_strip": Clda_strip, "Clda_lifting_line": Clda_ll, **body,
                **{k: v for k, v in drag.items() if k.startswith("CD0_")}}
     return Prediction(aircraft=g.name, condition=condition, nondimensional=nd_body, nondimensional_stability=nd,

@@ -25,6 +25,7 @@ only, when a function is called, so ``toolkit.predict`` stays pure numpy.
 from __future__ import annotations
 
 import importlib.util
+import itertools
 import math
 from typing import Any
 
@@ -33,8 +34,8 @@ import numpy as np
 from toolkit.predict.atmosphere import isa
 from toolkit.predict.geometry import Geometry, Surface
 
-# Lattice density: panels per half wing (spanwise) and per chord. With 24 x 8 the seven derivatives change by
-# less than 0.5 % against 48 x 16 on the trainer and the c172p (tests/reference/test_predict_vlm.py checks it).
+# Lattice density: panels per half wing (spanwise) and per chord, chosen for a run of about 20 s per aircraft on
+# the 2-core machine (ten solutions). The convergence against a denser lattice is measured in docs/prediction.md.
 SPANWISE_PANELS = 24
 CHORDWISE_PANELS = 8
 # Central-difference steps: the lattice is linear in the angles, so the step only has to be small against the
@@ -73,7 +74,7 @@ def _half_stations(s: Surface, edges: list[float], n_total: int) -> np.ndarray:
     semi = s.span / 2.0
     cuts = sorted({0.0, semi, *[e for e in edges if 0.0 < e < semi]})
     out: list[float] = []
-    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+    for a, b in itertools.pairwise(cuts):
         n = max(2, round(n_total * (b - a) / semi))
         st = _cos_stations(a, b, n)
         out.extend(st[:-1])
