@@ -10,6 +10,9 @@ from toolkit import units
 from toolkit.errors import InputError
 
 VERB = "predict"
+# where the printed bands come from (each row of the JSON carries its own band_source)
+BAND_NOTE = ("no DATCOM/Roskam accuracy statement at hand; the documented band of ../shared/notes/prediction.md §4 "
+             "(JSON: comparison rows 'band', 'band_source', 'inside')")
 HELP = "predict stability and control derivatives and modes from aircraft geometry (DATCOM-style)"
 DESCRIPTION = (
     "Component build-up (USAF DATCOM / Roskam Part VI / Nelson) of the stability and control derivatives of "
@@ -39,8 +42,17 @@ def comparison_rows(pred: dict[str, float], truth: dict[str, float]) -> list[dic
         p, t = pred.get(name), truth.get(name)
         ratio = p / t if p is not None and t not in (None, 0.0) else None
         same_sign = None if p is None or t is None or p == 0.0 or t == 0.0 else (p > 0) == (t > 0)
-        rows.append({"name": name, "prediction": p, "truth": t, "ratio": ratio, "same_sign": same_sign})
+        rows.append({"name": name, "prediction": p, "truth": t, "ratio": ratio, "same_sign": same_sign,
+                     **_band(name, p, t)})
     return rows
+
+
+def _band(name: str, p: float | None, t: float | None) -> dict[str, Any]:
+    """The derivative's accuracy band against the truth, where it comes from, and whether it holds."""
+    from toolkit.predict.reference import judge_against
+
+    j = judge_against(name, p, t)
+    return {"band": j["band"], "band_source": j["band_source"], "inside": j["inside"]}
 
 
 def _truth_dicts(aircraft: str, speed_mps: float, altitude_m: float) -> dict[str, Any]:
@@ -89,11 +101,14 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         print(f"{p.aircraft}: {args.speed_kts:g} KTAS, {args.altitude_ft:g} ft ISA; CL {c['CL_trim']:.3f}, "
               f"alpha {math.degrees(c['alpha_trim_rad']):.2f} deg, static margin {p.details['static_margin']:.3f}")
         if args.compare_truth:
-            print(f"{'name':10s} {'predicted':>11s} {'truth':>11s} {'ratio':>7s}  "
+            print(f"{'name':10s} {'predicted':>11s} {'truth':>11s} {'ratio':>7s}  {'band':>9s}  "
                   "(CL, CD stability axes; CY, Cl, Cm, Cn body axes at the c.g.; per rad)")
             for row in result["comparison"]["nondimensional"]:
+                band = "" if row["band"] is None else ("sign" if row["band"] >= 1.0 else f"±{100 * row['band']:.0f} %")
+                held = {True: "holds", False: "OUTSIDE", None: ""}[row["inside"]] if band else ""
                 print(f"{row['name']:10s} {_fmt(row['prediction']):>11s} {_fmt(row['truth']):>11s} "
-                      f"{_fmt(row['ratio']):>7s}")
+                      f"{_fmt(row['ratio']):>7s}  {band:>9s} {held}")
+            print(f"bands: the reference is the simulator truth; band source: {BAND_NOTE}")
         else:
             for k, v in p.nondimensional.items():
                 print(f"  {k:8s} {v:+.4f}")

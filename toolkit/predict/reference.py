@@ -3,7 +3,7 @@
 Two judgements of the DATCOM-style prediction (issue 21, acceptance 5; docs/prediction.md "Validation"):
 
 * against the JSBSim truth of the same aircraft at the same condition — :func:`judge_against` with the band of
-  :data:`toolkit.predict.model.EXPECTED_ACCURACY` and its source (:func:`toolkit.predict.model.band_source`);
+  :func:`toolkit.predict.model.expected_accuracy` and its source (:func:`toolkit.predict.model.band_source`);
 * against an independent method on the same geometry file — :func:`lifting_surface_prediction` (the part of the
   build-up that a lattice of wing and horizontal tail also models) beside :func:`toolkit.predict.vlm.vlm_derivatives`,
   within :data:`VLM_TOLERANCE`.
@@ -17,7 +17,7 @@ import math
 from typing import Any
 
 from toolkit.predict.geometry import Geometry, load_geometry
-from toolkit.predict.model import EXPECTED_ACCURACY, Prediction, band_source, predict
+from toolkit.predict.model import Prediction, band_source, expected_accuracy, predict
 
 # Lifting-surface derivatives compared with the vortex lattice (the issue's list).
 VLM_NAMES = ("CLalpha", "Cmalpha", "Cmq", "CLde", "Cmde", "Clp", "Clda")
@@ -30,7 +30,7 @@ THIN_AIRFOIL_SLOPE = 2.0 * math.pi  # the lattice's section lift slope (thin-air
 
 def judge_against(name: str, prediction: float | None, reference: float | None) -> dict[str, Any]:
     """One row: prediction, reference, ratio, the band (relative; 1.0 = sign only), its source, inside or not."""
-    band = EXPECTED_ACCURACY.get(name)
+    band = expected_accuracy().get(name)
     ratio = prediction / reference if prediction is not None and reference not in (None, 0.0) else None
     inside: bool | None = None
     if band is not None and ratio is not None:

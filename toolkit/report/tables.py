@@ -65,9 +65,21 @@ def score_cells(r: ScoreRow) -> dict[str, str]:
         "name": r.name, "unit": derivative_unit(r.name), "estimate": fmt(r.estimate), "std": fmt(r.std, 3),
         "rel": fmt(r.rel_std_pct, 3),
         "truth": fmt(r.truth), "prediction": fmt(r.prediction), "err_sigma": fmt(r.error_sigma, 3),
-        "err_pct": fmt(r.error_pct, 3), "pred_pct": fmt(r.prediction_error_pct, 3), "verdict": r.verdict,
+        "err_pct": fmt(r.error_pct, 3), "pred_pct": fmt(r.prediction_error_pct, 3),
+        "pred_band": prediction_band_text(r.name), "verdict": r.verdict,
         "reason": r.reason, "css": ("primary " if r.primary else "") + r.verdict,
     }
+
+
+def prediction_band_text(name: str) -> str:
+    """The prediction's accuracy band for ``name`` and its reference: '±30 % vs truth (prediction note §4)'."""
+    from toolkit.predict.model import band_source, expected_accuracy
+
+    band, source = expected_accuracy().get(name), band_source(name)
+    if band is None or source is None:
+        return ""
+    text = "sign" if band >= 1.0 else f"±{100 * band:.0f} %"
+    return f"{text} vs truth ({'prediction note §4' if 'prediction.md §4' in source else source})"
 
 
 def fit_settings(fit: Fit) -> list[tuple[str, str]]:
