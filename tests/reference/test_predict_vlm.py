@@ -20,36 +20,42 @@ from toolkit import units
 from toolkit.predict import vlm
 from toolkit.predict.reference import VLM_NAMES, VLM_TOLERANCE, compare_with_vlm
 
+# The Mach scaling of the lattice's lift slope and Helmbold's agree within this: both are Prandtl-Glauert forms of a
+# linear lifting surface (Helmbold's through beta*A, the lattice's through Göthert's stretch); a wrong stretch is 7 % off
+GOETHERT_TOL = 0.005
 CASES = {"trainer": (35.0, 400.0), "c172p": (110.0, 5000.0), "DHC6": (140.0, 5000.0)}
 
 if not vlm.available():
     if os.environ.get("SYSID_REQUIRE_SHARED") == "1":
-        raise ImportError("SYSID_REQUIRE_SHARED=1: the vortex-lattice tests need AeroSandbox (pip install -e '.[vlm]')")
+        raise ImportError("SYSID_REQUIRE_SHARED=1: the vortex-lattice tests need AeroSandbox "
+                          "(pip install -e '.[vlm]')")
     pytest.skip("AeroSandbox not installed (optional extra 'vlm': pip install -e '.[vlm]')", allow_module_level=True)
 
 _CHART = ("the DATCOM 6.2.1.1 aileron chart lies 6-16 % below a vortex lattice (docs/prediction.md, Charts: AVL "
           "A 4 0.444 / chart 0.392, A 8 0.619 / 0.579); the chart is the handbook method and the spread its method "
           "uncertainty (about 10 %)")
-_DOWNWASH = ("the build-up's tail share uses the DATCOM 4.4.1 downwash gradient (an empirical formula) where the "
-             "lattice has its own flat wake; a lower dε/dα raises CLα and Cmα together, as seen; not isolated")
-_ELEVATOR = ("CLde agrees within 4 % while Cmde is 11-17 % above the lattice: the build-up puts the elevator's lift "
-             "at the tail a.c. only, the lattice also carries the tail's induced upwash on the wing ahead of it; "
-             "not isolated")
-_NELSON = "Nelson's +10 % for the wing-body on the tail Cmq; the lattice's own wing term is smaller"
+_TAIL_SHARE = ("the lattice's downwash gradient at the tail a.c. is 0.426 / 0.348 / 0.271 (trainer / c172p / DHC6) "
+               "against DATCOM 4.4.1's 0.377 / 0.331 / 0.243, and Helmbold's tail slope is 2.5-4 % above the "
+               "lattice's: the build-up's tail share of Cmalpha is 8-13 % larger, and Cmalpha, a difference of tail "
+               "and wing terms, magnifies it")
+_ELEVATOR = ("the build-up takes the elevator's lift as its span fraction of the tail's (0.85 / 0.865 / 0.90), the "
+             "lattice's outboard strip carries 0.805 / 0.811 / 0.868 of it (the tip unloads), and Helmbold's tail "
+             "slope is 2.5-4 % above the lattice's: 1.098 / 1.093 / 1.074 expected; CLde still agrees because the "
+             "lattice's wing takes up the tail's upwash (+6 % CL at no moment, c172p)")
 OUTSIDE = {
-    ("trainer", "CLalpha"): "1.061: " + _DOWNWASH,
-    ("trainer", "Cmalpha"): "1.228: " + _DOWNWASH,
-    ("trainer", "Cmde"): "1.114: " + _ELEVATOR,
-    ("trainer", "Clda"): "0.919: " + _CHART,
-    ("c172p", "Cmalpha"): "1.117: " + _DOWNWASH,
-    ("c172p", "Cmq"): "1.053: " + _NELSON,
-    ("c172p", "Cmde"): "1.140: " + _ELEVATOR,
-    ("c172p", "Clda"): "0.923: " + _CHART,
-    ("DHC6", "CLalpha"): "1.084: " + _DOWNWASH,
-    ("DHC6", "Cmalpha"): "1.164: " + _DOWNWASH,
-    ("DHC6", "Cmq"): "1.136: " + _NELSON,
-    ("DHC6", "Cmde"): "1.166: " + _ELEVATOR,
-    ("DHC6", "Clda"): "0.860: " + _CHART,
+    ("trainer", "CLalpha"): "1.059: Helmbold's wing slope (DATCOM 4.1.3.2, 2pi sections) is 6.2 % above the "
+                            "lattice's for this rectangular A 5.5 wing (4.407 against 4.151), partly offset by the "
+                            "lattice's higher downwash at the tail",
+    ("trainer", "Cmalpha"): "1.225: " + _TAIL_SHARE,
+    ("trainer", "Cmde"): "1.109: " + _ELEVATOR,
+    ("trainer", "Clda"): "0.918: " + _CHART,
+    ("c172p", "Cmalpha"): "1.080: " + _TAIL_SHARE,
+    ("c172p", "Cmde"): "1.092: " + _ELEVATOR,
+    ("c172p", "Clda"): "0.910: " + _CHART,
+    ("DHC6", "Cmalpha"): "1.091: " + _TAIL_SHARE,
+    ("DHC6", "Cmde"): "1.082: " + _ELEVATOR,
+    ("DHC6", "Clda"): "0.838: " + _CHART + "; beyond it at A 10.0, where the chart is held at its last curve "
+                      "(betaA/kappa 8; Known limitations)",
 }
 
 _CACHE: dict[str, dict[str, dict]] = {}
@@ -74,6 +80,26 @@ def test_lifting_surface_derivative_within_5_percent_of_vlm(aircraft: str, name:
     assert r["vlm"] * r["lifting_surface"] > 0, f"{aircraft} {name}: sign differs ({r})"
     assert abs(r["ratio"] - 1.0) <= VLM_TOLERANCE, (f"{aircraft} {name}: build-up {r['lifting_surface']:.4g}, "
                                                     f"lattice {r['vlm']:.4g}, ratio {r['ratio']:.3f}")
+
+
+@pytest.mark.reference
+def test_lattice_follows_goethert_compressibility() -> None:
+    # the lift slope of the same wing at two Mach numbers rises as Helmbold's compressible slope does (Göthert's
+    # rule in vlm.py). The wrong stretch this branch first had (x * beta instead of x / beta) gave 0.967 here
+    # against Helmbold's 1.037, and lowered CLalpha 1.4 % and Cmq 8.5 % on the DHC6 at 140 kt.
+    from toolkit.predict import load_geometry
+    from toolkit.predict import longitudinal as lon
+    from toolkit.predict.atmosphere import isa
+    from toolkit.predict.reference import lifting_surface_geometry
+
+    g = lifting_surface_geometry(load_geometry("DHC6"))
+    h = units.ft_to_m(5000.0)
+    slow, fast = units.kt_to_mps(60.0), units.kt_to_mps(200.0)
+    lo, hi = (vlm.vlm_derivatives(g, v, h, tau_elevator=0.7, tau_aileron=0.5)["CLalpha"] for v in (slow, fast))
+    w = g.wing
+    helm = [lon.lift_slope_helmbold(w.aspect_ratio, w.sweep_at(0.5), v / isa(h).a, w.cl_alpha_section)
+            for v in (slow, fast)]
+    assert hi / lo == pytest.approx(helm[1] / helm[0], abs=GOETHERT_TOL), (lo, hi, helm)
 
 
 @pytest.mark.reference

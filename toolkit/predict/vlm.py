@@ -82,9 +82,9 @@ def _half_stations(s: Surface, edges: list[float], n_total: int) -> np.ndarray:
     return np.array(out)
 
 
-def _surface_xsecs(asb: Any, s: Surface, x_root_le: float, z: float, stretch: float, twist_of: Any,
+def _surface_xsecs(asb: Any, s: Surface, x_root_le: float, z: float, beta: float, twist_of: Any,
                    edges: list[float], full: bool) -> list[Any]:
-    """Cross-sections of a flat (uncambered) surface; twist_of(y) in degrees, y signed (right positive)."""
+    """Cross-sections of a flat (uncambered) surface, x stretched by 1/beta (Göthert); twist_of(y) in degrees, y signed."""
     half = _half_stations(s, edges, SPANWISE_PANELS)
     # a short panel beside each control edge carries the step in twist
     gap = EDGE_GAP_FRAC * s.span / 2.0
@@ -96,12 +96,12 @@ def _surface_xsecs(asb: Any, s: Surface, x_root_le: float, z: float, stretch: fl
     for y in ys:
         ya = abs(float(y))
         xle = (ya - s.break_y) * math.tan(s.sweep_le) if ya > s.break_y else 0.0
-        xsecs.append(asb.WingXSec(xyz_le=[(x_root_le + xle) / stretch, float(y), z],
-                                  chord=float(s.chord(ya)) / stretch, twist=float(twist_of(float(y))), airfoil=foil))
+        xsecs.append(asb.WingXSec(xyz_le=[(x_root_le + xle) / beta, float(y), z],
+                                  chord=float(s.chord(ya)) / beta, twist=float(twist_of(float(y))), airfoil=foil))
     return xsecs
 
 
-def _airplane(asb: Any, g: Geometry, stretch: float, de_deg: float, da_deg: float) -> Any:
+def _airplane(asb: Any, g: Geometry, beta: float, de_deg: float, da_deg: float) -> Any:
     w, ht = g.wing, g.htail
     _cmac, _ymac, xmac_le = w.mac()
     x_root_le = -xmac_le  # the geometry frame's origin is the wing MAC leading edge
@@ -120,11 +120,11 @@ def _airplane(asb: Any, g: Geometry, stretch: float, de_deg: float, da_deg: floa
     hcmac, _hy, hxmac_le = ht.mac()
     x_h_root_le = g.htail_ac_x - 0.25 * hcmac - hxmac_le
     wing = asb.Wing(name="wing", symmetric=False,
-                    xsecs=_surface_xsecs(asb, w, x_root_le, g.wing_z, stretch, wing_twist,
+                    xsecs=_surface_xsecs(asb, w, x_root_le, g.wing_z, beta, wing_twist,
                                          [w.break_y, y_in, y_out], True))
     tail = asb.Wing(name="horizontal tail", symmetric=False,
-                    xsecs=_surface_xsecs(asb, ht, x_h_root_le, g.htail_z, stretch, tail_twist, [y_e], True))
-    return asb.Airplane(name=g.name, xyz_ref=[g.x_cg / stretch, 0.0, g.z_cg], wings=[wing, tail],
+                    xsecs=_surface_xsecs(asb, ht, x_h_root_le, g.htail_z, beta, tail_twist, [y_e], True))
+    return asb.Airplane(name=g.name, xyz_ref=[g.x_cg / beta, 0.0, g.z_cg], wings=[wing, tail],
                         s_ref=g.S, c_ref=g.cbar, b_ref=g.b)
 
 
@@ -147,7 +147,7 @@ def vlm_derivatives(g: Geometry, speed_mps: float, altitude_m: float, *, tau_ele
             da: float = 0.0) -> dict[str, float]:
         key = (de, da)
         if key not in planes:
-            planes[key] = _airplane(asb, g, 1.0 / beta, de, da)
+            planes[key] = _airplane(asb, g, beta, de, da)
         op = asb.OperatingPoint(velocity=V, alpha=alpha_deg, p=p_hat * 2.0 * V / g.b,
                                 q=beta * q_hat * 2.0 * V / g.cbar)
         res = asb.VortexLatticeMethod(airplane=planes[key], op_point=op, spanwise_resolution=1,
