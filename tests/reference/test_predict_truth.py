@@ -31,21 +31,21 @@ OUTSIDE = {
     ("trainer", "CLde"): "predicted 0.392, truth 0.512 (0.77): the trainer's geometry file keeps its chosen control "
                          "effectiveness 0.85 x thin-airfoil tau instead of the DATCOM 6.1.1.1 charts (trainer.xml is "
                          "generated from that file, docs/prediction.md), while its truth comes from a vortex lattice "
-                         "without viscous loss; the lattice check on the same geometry is within 2.4 %",
+                         "without viscous loss; the vortex lattice on the same geometry gives 0.401 (prediction 0.98 of it)",
     ("c172p", "Cmq"): "predicted -18.3, truth -12.5 (1.47): the c172p's aerodynamics are the Roskam C182 set, whose "
                       "tail is 0.77x the geometry file's (eta V_H CLalpha_h 1.95 against 2.55; docs/prediction.md); "
-                      "the vortex lattice on the same geometry gives -17.7 (prediction 1.03 of it)",
+                      "the vortex lattice on the same geometry gives -19.0 (prediction 0.96 of it)",
     ("DHC6", "CLalpha"): "predicted 5.76, truth 3.44 (1.68): DHC6.xml's CL(alpha) table is piecewise with local "
                          "slopes 4.0, 4.9, 1.7 /rad between 0, 0.035, 0.070 and 0.105 rad, the truth reads the "
                          "local slope at the trim alpha; the vortex lattice on the XML's 65 ft x 6.5 ft wing and "
-                         "98 ft^2 tail gives 5.51 (prediction 1.05 of it)",
+                         "98 ft^2 tail gives 5.70 (prediction 1.01 of it)",
     ("DHC6", "Cmalpha"): "predicted -2.46, truth -0.93 (2.64): the XML's Cm(alpha) is not consistent with its own "
                          "tail (htailarea 98.18 ft^2, htailarm 24.75 ft: V_H 0.88); the vortex lattice on that wing "
-                         "and tail gives -2.51 (prediction 0.98 of it)",
+                         "and tail gives -2.68 (prediction 0.92 of it)",
     ("DHC6", "Cmde"): "predicted -2.11, truth -1.59 (1.33): the XML gives no elevator geometry; the file's elevator "
-                      "(35 % chord, 90 % span) is chosen [C]; the lattice on it gives -1.91 (prediction 1.11)",
+                      "(35 % chord, 90 % span) is chosen [C]; the lattice on it gives -2.06 (prediction 1.03)",
     ("DHC6", "Clda"): "predicted 0.268, truth 0.139 (1.92): the XML gives no aileron geometry; the file's aileron "
-                      "(19-32 ft, 30 % chord) is chosen [C]; the lattice on it gives 0.337 (prediction 0.80)",
+                      "(19-32 ft, 30 % chord) is chosen [C]; the lattice on it gives 0.346 (prediction 0.78)",
     ("DHC6", "Cnp"): "predicted +0.0009, truth -0.059 (sign): in body axes at the trim alpha Cnp is "
                      "Cnp_s + sin(alpha) cos(alpha) (Clp - Cnr), a small difference of large terms (as on the trainer)",
     ("DHC6", "Cmadot"): "the truth on this branch reports Cmadot 0 for the stock DHC6 (its alpha-dot term, -8.0 in "

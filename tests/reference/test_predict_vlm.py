@@ -21,7 +21,7 @@ from toolkit.predict import vlm
 from toolkit.predict.reference import VLM_NAMES, VLM_TOLERANCE, compare_with_vlm
 
 # The Mach scaling of the lattice's lift slope and Helmbold's agree within this: both are Prandtl-Glauert forms of a
-# linear lifting surface (Helmbold's through beta*A, the lattice's through Göthert's stretch); a wrong stretch is 7 % off
+# linear lifting surface (Helmbold's through beta*A, the lattice's through Göthert's stretch); a wrong one is 7 % off
 GOETHERT_TOL = 0.005
 CASES = {"trainer": (35.0, 400.0), "c172p": (110.0, 5000.0), "DHC6": (140.0, 5000.0)}
 

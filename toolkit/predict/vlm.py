@@ -84,7 +84,7 @@ def _half_stations(s: Surface, edges: list[float], n_total: int) -> np.ndarray:
 
 def _surface_xsecs(asb: Any, s: Surface, x_root_le: float, z: float, beta: float, twist_of: Any,
                    edges: list[float], full: bool) -> list[Any]:
-    """Cross-sections of a flat (uncambered) surface, x stretched by 1/beta (Göthert); twist_of(y) in degrees, y signed."""
+    """Cross-sections of a flat surface, x stretched by 1/beta (Göthert); twist_of(y) in degrees, y signed."""
     half = _half_stations(s, edges, SPANWISE_PANELS)
     # a short panel beside each control edge carries the step in twist
     gap = EDGE_GAP_FRAC * s.span / 2.0
