@@ -31,7 +31,7 @@ OUTSIDE = {
     ("trainer", "CLde"): "predicted 0.392, truth 0.512 (0.77): the trainer's geometry file keeps its chosen control "
                          "effectiveness 0.85 x thin-airfoil tau instead of the DATCOM 6.1.1.1 charts (trainer.xml is "
                          "generated from that file, docs/prediction.md), while its truth comes from a vortex lattice "
-                         "without viscous loss; the vortex lattice on the same geometry gives 0.401 (prediction 0.98 of it)",
+                         "without viscous loss; our lattice at the file's tau gives 0.401 (prediction 0.98 of it)",
     ("c172p", "Cmq"): "predicted -18.3, truth -12.5 (1.47): the c172p's aerodynamics are the Roskam C182 set, whose "
                       "tail is 0.77x the geometry file's (eta V_H CLalpha_h 1.95 against 2.55; docs/prediction.md); "
                       "the vortex lattice on the same geometry gives -19.0 (prediction 0.96 of it)",
