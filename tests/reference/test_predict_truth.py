@@ -48,8 +48,6 @@ OUTSIDE = {
                       "(19-32 ft, 30 % chord) is chosen [C]; the lattice on it gives 0.346 (prediction 0.78)",
     ("DHC6", "Cnp"): "predicted +0.0009, truth -0.059 (sign): in body axes at the trim alpha Cnp is "
                      "Cnp_s + sin(alpha) cos(alpha) (Clp - Cnr), a small difference of large terms (as on the trainer)",
-    ("DHC6", "Cmadot"): "the truth on this branch reports Cmadot 0 for the stock DHC6 (its alpha-dot term, -8.0 in "
-                        "the XML, is folded into Cmq; issue 21 acceptance 1, other branch): nothing to compare yet",
 }
 
 _CACHE: dict[str, tuple[dict[str, float], dict[str, float]]] = {}
@@ -83,6 +81,9 @@ def test_prediction_within_band_of_truth(aircraft: str, name: str) -> None:
     p = pred[name]
     if name in ("Cmq", "CLq") and tr.get("Cmadot", 0.0) == 0.0 and pred["Cmadot"] != 0.0:
         p = pred[name] + pred[name.replace("q", "adot")]  # the truth's q-derivative carries the α̇ term
+    if name in ("Cmadot", "CLadot") and tr.get(name, 0.0) == 0.0 and pred[name] != 0.0:
+        pytest.skip(f"{aircraft}: the truth reports {name} 0 (the stock model's alpha-dot term is folded into the "
+                    "q-derivative, which is compared as the sum; issue 21 acceptance 1 reports it separately)")
     row = judge_against(name, p, tr.get(name))
     assert row["band_source"], f"{name}: no source for its band"
     assert row["inside"] is True, (f"{aircraft} {name}: predicted {p:.4g}, truth {tr.get(name)}, ratio "
