@@ -28,7 +28,7 @@ CORE = ("estimation", "inputs", "predict", "sensors")
 # gathers; "study" sits above the simulator and the numeric core, "pipeline" above "report", the CLI on top.
 LAYERS = (
     Layer("errors", ("errors", "")),
-    Layer("foundation: units, names, files", ("units", "channels", "paths", "atomic", "jsonutil", "tomlfile",
+    Layer("foundation: units, names, files", ("units", "channels", "paths", "atomic", "jsonutil", "tomlfile", "limits",
                                               "milspec", "gravity")),
     Layer("records: time histories, manifests, aircraft folders", ("timehistory", "manifest", "aircraft")),
     Layer("numeric core", CORE, independent=True),

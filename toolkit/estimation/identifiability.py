@@ -68,5 +68,9 @@ def check(outputs: Outputs, problem: Problem, values: np.ndarray, method: str,
     M = information(outputs, np.asarray(values, float), idx, w)
     if not np.all(np.isfinite(M)):
         return  # the predictions overflow at a perturbed point: the method's own iteration reports that
+    prior = stats.prior_of(problem)
+    if prior is not None:  # a priori information adds diag(1/σp²) (Jategaonkar 2015, Sect. 4.17): a parameter the
+        pos = {int(j): k for k, j in enumerate(problem.free_index)}  # data cannot see is fixed by its prior
+        M = M + np.diag([prior.weight[pos[int(i)]] for i in idx])
     names = [problem.parameters[i].name for i in idx]
     stats.check_identifiable(M, names, context=f"{method}, model outputs at the estimates", warn=False)
