@@ -53,7 +53,7 @@ INSTANCED = {"IMU", "ARSP", "BARO", "GPS", "NKF1", "NKF2", "XKF1", "XKF2", "MAG"
 INGEST_TYPES: tuple[str, ...] = (
     "IMU", "IMU2", "IMU3", "ATT", "AHR2", "ARSP", "ASP2", "BARO", "BAR2", "GPS", "GPS2", "NKF1", "NKF2",
     "NKF6", "NKF7", "XKF1", "XKF2", "XKF6", "XKF7", "RCOU", "RCIN", "AETR", "CTUN", "AOA", "ORGN", "SIDS", "SIDD",
-    "PARM", "MSG", "MODE",
+    "SIDX", "PARM", "MSG", "MODE",  # SIDX: the toolkit's card scripts (toolkit/report/lua_script.py)
 )
 
 MIN_ISLAND_RECORDS = 3  # a run of fewer contiguous records between two chain breaks is taken as garbage

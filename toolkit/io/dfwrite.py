@@ -85,6 +85,8 @@ def _defs() -> dict[str, MsgDef]:
         ("AOA", "Qff", "TimeUS,AOA,SSA", "sdd", "F00"),
         ("SIDS", "QBfffffff", "TimeUS,Ax,Mag,FSt,FSp,TFin,TC,TR,TFout", "s--zzssss", "F--------"),
         ("SIDD", "Qfffffffff", "TimeUS,Time,Targ,F,Gx,Gy,Gz,Ax,Ay,Az", "ss-zkkkooo", "F---------"),
+        # the toolkit's card script (toolkit/report/lua_script.py: logger:write("SIDX", ..., "BBBBfH", ...))
+        ("SIDX", "QBBBBfH", "TimeUS,Id,Pass,Step,St,Defl,PWM", "s----dY", "F------"),
     ]
     return {name: MsgDef(k + 1, name, fmt, tuple(cols.split(",")), u, m)
             for k, (name, fmt, cols, u, m) in enumerate(rows)}
@@ -196,6 +198,13 @@ def _blocks(fl: Flight, rates: Mapping[str, float]) -> list[tuple[np.ndarray, np
         stream("AETR", {"Ail": 4500.0 * norm.get("da", zero), "Elev": 4500.0 * norm.get("de", zero),
                         "Rudd": 4500.0 * norm.get("dr", zero), "Thr": 100.0 * norm.get("throttle", zero),
                         "SS": 1.0})
+    if fl.sidx is not None:  # the card script logs every loop of a pass (state > 0), at the main loop rate
+        idx = decimate(fl.time_us, rates.get("SIDX", imu_rate))
+        idx = idx[fl.sidx["state"][idx] > 0]
+        if idx.size:
+            cols = {"Id": "id", "Pass": "pass", "Step": "step", "St": "state", "Defl": "defl", "PWM": "pwm"}
+            blocks.append((fl.time_us[idx], _pack(DEFS["SIDX"], idx.size, {
+                "TimeUS": fl.time_us[idx], **{k: fl.sidx[v][idx] for k, v in cols.items() if v in fl.sidx}})))
     if fl.sysid is not None:  # AP_SystemID: every loop with ATTITUDE_FAST + MED, every 4th with MED only
         fast = "ATTITUDE_FAST" in setup_bits(rates)
         blocks += _sysid(fl, fl.sysid, imu_rate if fast else imu_rate / 4.0)

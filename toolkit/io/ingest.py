@@ -14,7 +14,7 @@ import numpy as np
 from toolkit.errors import InputError, LogError
 from toolkit.io.build import to_timehistory
 from toolkit.io.logdata import LogData
-from toolkit.io.segments import Segment, find_segments
+from toolkit.io.segments import Segment, find_segments, segment_of_maneuver
 from toolkit.io.servos import ServoSet, servos_for
 from toolkit.timehistory import TimeHistory
 
@@ -62,8 +62,12 @@ def read_log(path: str | Path) -> LogData:
     raise InputError(f"{p}: unknown log type '{suffix}' (use a DataFlash .bin or a telemetry .tlog)")
 
 
-def parse_segment(text: str) -> tuple[float, float] | int:
-    """``T0:T1`` (seconds since boot) or ``N`` (a number from the segment listing)."""
+def parse_segment(text: str) -> tuple[float, float] | int | tuple[str, int, int | None]:
+    """``T0:T1`` (seconds since boot), ``N`` (a number from the segment listing) or ``id:ID[/PASS]`` (the segment
+    a card script logged for maneuver ID, its first pass or pass PASS)."""
+    m = re.fullmatch(r"\s*id\s*:\s*(\d+)\s*(?:/\s*(\d+)\s*)?", text, flags=re.IGNORECASE)
+    if m:
+        return "id", int(m.group(1)), int(m.group(2)) if m.group(2) else None
     m = re.fullmatch(r"\s*([-+0-9.eE]+)\s*:\s*([-+0-9.eE]+)\s*", text)
     if m:
         try:
@@ -72,7 +76,8 @@ def parse_segment(text: str) -> tuple[float, float] | int:
             pass
     if re.fullmatch(r"\s*\d+\s*", text):
         return int(text)
-    raise InputError(f"--segment '{text}': expected T0:T1 in seconds (e.g. 120.5:141) or a segment number")
+    raise InputError(f"--segment '{text}': expected T0:T1 in seconds (e.g. 120.5:141), a segment number or "
+                     "id:ID[/PASS] (a card script's maneuver id)")
 
 
 def parse_switch(text: str) -> tuple[int, float]:
@@ -88,7 +93,8 @@ def list_segments(path: str | Path, switch: tuple[int, float] | None = None) -> 
     return log, find_segments(log, switch)
 
 
-def ingest(path: str | Path, aircraft: str | None = None, segment: tuple[float, float] | int | None = None,
+def ingest(path: str | Path, aircraft: str | None = None,
+           segment: tuple[float, float] | int | tuple[str, int, int | None] | None = None,
            rate_hz: float | None = None, require_airspeed: bool = True,
            servos: ServoSet | None = None, input_source: str = "rcou",
            switch: tuple[int, float] | None = None) -> TimeHistory:
@@ -107,8 +113,11 @@ def ingest(path: str | Path, aircraft: str | None = None, segment: tuple[float, 
             raise LogError(f"{log.path}: segment {segment} does not exist (the log has {len(segs)} segment(s); "
                            "see --list-segments)")
         window = (segs[segment - 1].t0, segs[segment - 1].t1)
+    elif segment is not None and segment[0] == "id":
+        seg = segment_of_maneuver(find_segments(log, switch), int(segment[1]), segment[2])
+        window = (seg.t0, seg.t1)
     elif segment is not None:
-        window = segment
+        window = (float(segment[0]), float(segment[1]))
     th = to_timehistory(log, cal, rate_hz=rate_hz, window=window, require_airspeed=require_airspeed,
                         input_source=input_source)
     return th.with_meta(aircraft=aircraft) if aircraft else th

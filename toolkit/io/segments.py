@@ -40,8 +40,10 @@ class Segment:
     inputs: tuple[str, ...]
     peak: dict[str, float]
     mode: str
-    source: str  # "inputs" or "SystemID"
+    source: str  # "inputs", "switch RCn", "SystemID" or "card script (SIDX)"
     advice: tuple[str, ...] = field(default_factory=tuple)
+    maneuver_id: int = 0  # the card script's SIDX id (0: the segment was not found by a card script)
+    pass_number: int = 0
 
     @property
     def duration(self) -> float:
@@ -51,7 +53,8 @@ class Segment:
         return {"index": self.index, "t0_s": round(self.t0, 3), "t1_s": round(self.t1, 3),
                 "duration_s": round(self.duration, 3), "inputs": list(self.inputs),
                 "peak_normalised": {k: round(v, 3) for k, v in self.peak.items()}, "mode": self.mode,
-                "source": self.source, "advice": list(self.advice)}
+                "source": self.source, "advice": list(self.advice), "maneuver_id": self.maneuver_id,
+                "pass": self.pass_number}
 
 
 def normalised_inputs(log: LogData) -> tuple[np.ndarray, dict[str, np.ndarray], str]:
@@ -124,25 +127,60 @@ def find_segments(log: LogData, switch: tuple[int, float] | None = None) -> list
     runs, as on the test card) marks the segments instead of the input detector. SystemID sweeps always count."""
     t, dev = _deviations(log)
     t_lo, t_hi = log.time_span
-    runs = _switch_runs(log, switch) if switch is not None else _active_runs(t, dev)
+    scripted = _script_runs(log) if switch is None else []
+    runs = (_switch_runs(log, switch) if switch is not None else
+            [] if scripted else _active_runs(t, dev))
     source = f"switch RC{switch[0]}" if switch is not None else "inputs"
-    found: list[tuple[float, float, set[str], dict[str, float], str]] = []
+    found: list[tuple[float, float, set[str], dict[str, float], str, int, int]] = []
     for a, b in runs:
         m = (t >= a) & (t <= b)
         peak = {n: float(d[m].max()) for n, d in dev.items() if m.any() and d[m].max() > ACTIVE_THRESHOLD}
         found.append((max(t_lo, a - PAD_BEFORE_S), min(t_hi, b + PAD_AFTER_S), set(peak) or {"switch"}, peak,
-                      source))
+                      source, 0, 0))
+    for a, b, ident, npass in scripted:  # the script logs through the free response: lead-in padding only
+        m = (t >= a) & (t <= b)
+        peak = {n: float(d[m].max()) for n, d in dev.items() if m.any() and d[m].max() > ACTIVE_THRESHOLD}
+        found.append((max(t_lo, a - PAD_BEFORE_S), b, set(peak) or {"script"}, peak, "card script (SIDX)", ident,
+                      npass))
     sidd = log.stream("SIDD")
     if sidd is not None and sidd.n > 1:
         gaps = np.flatnonzero(np.diff(sidd.time) > 1.0)  # same rule as toolkit.io.build.SWEEP_GAP_S
         starts = np.concatenate(([0], gaps + 1))
         ends = np.concatenate((gaps, [sidd.n - 1]))
         for a, b in zip(starts, ends, strict=True):
-            found.append((float(sidd.time[a]), float(sidd.time[b]), {"SystemID"}, {}, "SystemID"))
+            found.append((float(sidd.time[a]), float(sidd.time[b]), {"SystemID"}, {}, "SystemID", 0, 0))
     found.sort(key=lambda s: s[0])
     advice = _advice(log)
-    return [Segment(k, a, b, tuple(sorted(ins)), peak, _mode_at(log, a), src, advice)
-            for k, (a, b, ins, peak, src) in enumerate(found, start=1)]
+    return [Segment(k, a, b, tuple(sorted(ins)), peak, _mode_at(log, a), src, advice, ident, npass)
+            for k, (a, b, ins, peak, src, ident, npass) in enumerate(found, start=1)]
+
+
+def _script_runs(log: LogData) -> list[tuple[float, float, int, int]]:
+    """(t0, t1, maneuver id, pass) of every pass the toolkit's card script logged (SIDX: one record per loop
+    from the press to the end of the free response or the abort; a new pass or id, or a gap of more than
+    ``MERGE_GAP_S``, starts the next run)."""
+    sx = log.stream("SIDX")
+    if sx is None or not (sx.has("Id") and sx.has("Pass")):
+        return []
+    ident = np.asarray(sx.fields["Id"], dtype=int)
+    npass = np.asarray(sx.fields["Pass"], dtype=int)
+    cut = np.flatnonzero((np.diff(ident) != 0) | (np.diff(npass) != 0) | (np.diff(sx.time) > MERGE_GAP_S)) + 1
+    starts = np.concatenate(([0], cut))
+    ends = np.concatenate((cut - 1, [sx.n - 1]))
+    return [(float(sx.time[a]), float(sx.time[b]), int(ident[a]), int(npass[a]))
+            for a, b in zip(starts, ends, strict=True) if ident[a] > 0]
+
+
+def segment_of_maneuver(segments: list[Segment], maneuver_id: int, pass_number: int | None = None) -> Segment:
+    """The segment the card script logged for ``maneuver_id`` (its first pass, or ``pass_number``)."""
+    hits = [g for g in segments if g.maneuver_id == maneuver_id
+            and (pass_number is None or g.pass_number == pass_number)]
+    if not hits:
+        known = sorted({(g.maneuver_id, g.pass_number) for g in segments if g.maneuver_id})
+        raise LogError(f"no card-script segment of maneuver id {maneuver_id}"
+                       + (f" pass {pass_number}" if pass_number is not None else "")
+                       + f" (the log has {', '.join(f'{i}/{p}' for i, p in known) or 'none'})")
+    return hits[0]
 
 
 def _mode_at(log: LogData, t: float) -> str:
@@ -188,11 +226,13 @@ def format_listing(log: LogData, segments: list[Segment]) -> str:
         lines.append("  no excitation segments found (no input more than "
                      f"{ACTIVE_THRESHOLD:.0%} of throw away from trim, no SystemID sweep)")
         return "\n".join(lines)
-    lines.append(f"  {'#':>3} {'t0 [s]':>10} {'t1 [s]':>10} {'dur [s]':>8}  {'mode':<10} inputs (peak |u - trim|)")
+    lines.append(f"  {'#':>3} {'t0 [s]':>10} {'t1 [s]':>10} {'dur [s]':>8}  {'mode':<10} {'id/pass':<8} "
+                 "inputs (peak |u - trim|)")
     for g in segments:
         ins = ", ".join(f"{n} {g.peak[n]:.2f}" if n in g.peak else n for n in g.inputs)
-        lines.append(f"  {g.index:>3} {g.t0:>10.3f} {g.t1:>10.3f} {g.duration:>8.3f}  {g.mode:<10} {ins}")
-    lines.append("  pick one with --segment T0:T1 (or --segment N)")
+        sid = f"{g.maneuver_id}/{g.pass_number}" if g.maneuver_id else "-"
+        lines.append(f"  {g.index:>3} {g.t0:>10.3f} {g.t1:>10.3f} {g.duration:>8.3f}  {g.mode:<10} {sid:<8} {ins}")
+    lines.append("  pick one with --segment T0:T1, --segment N or --segment id:ID[/PASS] (card scripts)")
     return "\n".join(lines)
 
 

@@ -26,6 +26,7 @@ from toolkit.timehistory import TimeHistory
 from toolkit.units import DEG
 
 REQUIRED = ("p", "q", "r", "ax", "ay", "az", "phi", "theta", "psi", "V", "h")
+SIDX_CHANNELS = ("sidx_id", "sidx_pass", "sidx_step", "sidx_state")  # the card script's log message, per sample
 DEFAULT_ORIGIN_DEG = (52.2646, 10.5217)  # lat, lon of the exported EKF origin when the record has none
 EARTH_RADIUS_M = 6378137.0  # WGS-84 equatorial radius (small-area flat-earth position → lat/lon)
 
@@ -43,6 +44,19 @@ class Flight:
     wind_ned: tuple[float, float, float]
     sysid: tuple[np.ndarray, np.ndarray, int] | None = None  # SystemID waveform, frequency [Hz], axis number
     rcin: dict[int, np.ndarray] = field(default_factory=dict)  # extra pilot channels (record "rcin_<n>" [µs])
+    # the card script's SIDX fields per sample (record channels "sidx_id", "sidx_pass", "sidx_step", "sidx_state",
+    # optional "sidx_defl" [deg] and "sidx_pwm" [µs]; toolkit/report/lua_script.py): logged where state > 0
+    sidx: dict[str, np.ndarray] | None = None
+
+
+def _sidx(th: TimeHistory) -> dict[str, np.ndarray] | None:
+    """The card script's SIDX fields from the record's sidx_* channels (None when the record has none)."""
+    if "sidx_id" not in th:
+        return None
+    missing = [c for c in SIDX_CHANNELS if c not in th]
+    if missing:
+        raise InputError(f"record has sidx_id but lacks {', '.join(missing)} for the SIDX message")
+    return {c[5:]: np.asarray(th[c], dtype=float) for c in (*SIDX_CHANNELS, "sidx_defl", "sidx_pwm") if c in th}
 
 
 def flight_from_record(th: TimeHistory, servos: ServoSet | None) -> Flight:
@@ -125,7 +139,7 @@ def flight_from_record(th: TimeHistory, servos: ServoSet | None) -> Flight:
     rcin = {int(n[5:]): th[n] for n in th.names if n.startswith("rcin_") and n[5:].isdigit()
             and 1 <= int(n[5:]) <= 14}  # e.g. the test card's trigger switch
     return Flight(np.round(t * 1e6).astype(np.int64), vals, pwm, norm, params, (lat0, lon0, alt0), wind, sysid,
-                  rcin)
+                  rcin, _sidx(th))
 
 
 def air_density(th: TimeHistory, rho_isa: np.ndarray) -> np.ndarray:
