@@ -28,8 +28,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--aircraft", metavar="NAME", default=None,
                    help="servo calibration aircraft_models/NAME/servos.toml")
     g = p.add_mutually_exclusive_group()
-    g.add_argument("--segment", metavar="T0:T1|N", default=None,
-                   help="time window in seconds since boot, or a segment number from --list-segments")
+    g.add_argument("--segment", metavar="T0:T1|N|id:ID[/PASS]", default=None,
+                   help="time window in seconds since boot, a segment number from --list-segments, or the pass a "
+                        "card script logged for maneuver ID (SIDX)")
     g.add_argument("--list-segments", action="store_true", help="print message rates and excitation segments")
     p.add_argument("--switch", metavar="N:US", default=None,
                    help="segments from the pilot's trigger: RCIN channel N above US µs (e.g. 6:1700)")
