@@ -63,8 +63,8 @@ def test_amplitudes_keep_alpha_in_the_linear_range(j3cub_spec: Path) -> None:
     Δα within the linear lift range of the model at the cruise."""
     import numpy as np
 
-    from toolkit import study_stages
     from toolkit.simulate import simulate
+    from toolkit.study import stages as study_stages
     from toolkit.study.template import linear_alpha_range
 
     spec = load_study_spec(j3cub_spec)

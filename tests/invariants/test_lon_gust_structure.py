@@ -38,7 +38,7 @@ TOL_QDOT_RMS = 0.08
 # 0.014-0.015 on three Monte Carlo records against 0.055-0.10); the white gust noise alone, were ζq to carry it,
 # would make this of order 1
 TOL_ZETA_RATE = 0.03
-# The hold flights run with the servo model on, as the study flies the trainer (study_stages.trim).
+# The hold flights run with the servo model on, as the study flies the trainer (study.stages.trim).
 # roll hold: bank rms in moderate turbulence over 8 s at most this fraction of the free flight's (measured 0.021 with
 # the present gains of aircraft_models/trainer/README.md; 0.06 over 18 s with Kφ = 1, Kp = 0.1, which this bound
 # rejects; 0.39 with the first gains Kφ = 0.1, Kp = 0, Kψ = 1)
@@ -85,7 +85,7 @@ def test_equations_reproduce_jsbsim_turbulence(flights: dict, monkeypatch: pytes
     b = tp.geometry["b_m"]
     full = {"u": t["u"] + t["ug"], "w": t["w"] + t["wg"], "theta": t["theta"], "q": t["q"], "ug": uN, "vg": vE,
             "wg": wD, "pg": xp, "zq": xq - math.pi / (4 * b) * wD, "zr": xr - math.pi / (3 * b) * vE}
-    # the noise-driven gust states are the gusts at the trim's speed (module docstring of study_lon_gust)
+    # the noise-driven gust states are the gusts at the trim's speed (module docstring of toolkit/study/lon_gust.py)
     to_trim_speed = np.sqrt(tp.state["V"] / np.hypot(full["u"], full["w"]))
     full.update({n: to_trim_speed * full[n] for n in lg.SCALED_GUSTS})
     assert model.states == ("u", "w", "theta", "q", *lg.GUST_STATES)

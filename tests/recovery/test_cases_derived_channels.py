@@ -34,11 +34,11 @@ SPEED_MPS, ALTITUDE_M = 17.9, 121.9
 NOISE = {"u": 0.05, "v": V_NOISE, "w": 0.05, "p": 0.3 * DEG, "q": 0.3 * DEG, "r": 0.3 * DEG}  # hobby IMU / probe
 SERVO_OFFSET = 0.02  # rad, trim offset of both servo columns (cancels in the half-difference)
 SEED = 2212
-SERVO = "fcs/servo/enabled"  # the trainer's servo model (toolkit.study_stages.SERVO_PROPERTY): surfaces move
+SERVO = "fcs/servo/enabled"  # the trainer's servo model (toolkit.study.stages.SERVO_PROPERTY): surfaces move
 # continuously, as the recorded samples and the estimator's input interpolation assume
 INTEGRATORS = {"rate/rotational": "ab2"}  # as the study's acceptance Monte Carlo (docs/study.md item 18)
 RATE_HZ = 4800.0  # JSBSim integrates the rates by Euler: eigenvalue error |λ|Δt/2, 0.11 % for the roll mode here
-# (toolkit.study_stages.STUDY_MIN_RATE_HZ); at 400 Hz 1.4 %, tens of σ of these records
+# (toolkit.study.stages.STUDY_MIN_RATE_HZ); at 400 Hz 1.4 %, tens of σ of these records
 
 DATA = """
 [data]

@@ -3,7 +3,7 @@ those from the direct record within 0.2σ, for every free parameter, longitudina
 
 The trainer study (maneuvers/trainer.toml: fti sensor suite at 100 Hz, light turbulence) is flown once
 (seed 1). Every measured record is exported as a DataFlash log with every message at the record's 100 Hz,
-ingested with the trainer's servo calibration, time-aligned like the direct record (study_stages.align with
+ingested with the trainer's servo calibration, time-aligned like the direct record (study.stages.align with
 the suite's known delays, as toolkit.study.experiment.fly does) and estimated again on the same code path
 (toolkit.study.experiment.identify): the longitudinal model (lon_gust, elevator 3-2-1-1 and doublet flown with the
 wings held) and the lateral-directional model (lat_gust, aileron and rudder doublets; derivatives, output biases

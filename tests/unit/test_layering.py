@@ -24,8 +24,8 @@ TOOLKIT = Path(__file__).resolve().parents[2] / "toolkit"
 HOME = {"jsbsim": "simulate", "pymavlink": "io", "matplotlib": "report"}
 CORE = ("estimation", "inputs", "predict", "sensors")
 
-# Bottom first. The study layer holds the study package (issue 18) and, until it is merged, the root modules it
-# gathers; "study" sits above the simulator and the numeric core, "pipeline" above "report", the CLI on top.
+# Bottom first. "study" (the study package, issue 18) sits above the simulator and the numeric core, "pipeline"
+# above "report", the CLI on top.
 LAYERS = (
     Layer("errors", ("errors", "")),
     Layer("foundation: units, names, files", ("units", "channels", "paths", "atomic", "jsonutil", "tomlfile", "limits",
@@ -34,8 +34,7 @@ LAYERS = (
     Layer("numeric core", CORE, independent=True),
     Layer("case files", ("cases",)),
     Layer("simulator and logs", ("simulate", "io"), independent=True),
-    Layer("study", ("study", "spec", "spec_lines", "study_structures", "study_lon_gust", "study_stages",
-                    "experiment", "scoring")),
+    Layer("study", ("study",)),
     Layer("report", ("report",)),
     Layer("study runs and input-design comparison", ("pipeline", "design"), independent=True),
     Layer("CLI verbs", ("commands",)),

@@ -160,7 +160,7 @@ def test_absent_priors_mean_the_defaults_and_typed_values_resolve() -> None:
     start = text.index("[models.priors]")
     stop = text.index("[[models]]", start)
     spec = validate_text(text[:start] + text[stop:], TRAINER)
-    assert spec.models[0].priors is None  # the structure's defaults apply (study_structures.LON_PRIORS)
+    assert spec.models[0].priors is None  # the structure's defaults apply (study.structures)
     typed = text[:start] + "[models.priors]\nCmde = { value = -1.1, std = 0.2 }\nCmq = { rel_std = 0.5 }\n" \
         + text[stop:]
     cmde, cmq = validate_text(typed, TRAINER).models[0].priors

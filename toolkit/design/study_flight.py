@@ -26,7 +26,7 @@ from toolkit.study.estimate import estimate
 @dataclass(frozen=True)
 class FlightSettings:
     """How JSBSim flies a Monte Carlo run. ``integration_hz`` None: the study's rate
-    (``study_stages.integration_rate``, 4800 Hz for the trainer); else a multiple of the sensor rate.
+    (``study.stages.integration_rate``, 4800 Hz for the trainer); else a multiple of the sensor rate.
     ``integrators``: JSBSim integration methods ``((kind, method), ...)`` (``toolkit.simulate.run``)."""
 
     integration_hz: float | None = None

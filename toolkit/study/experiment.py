@@ -103,7 +103,7 @@ def fly_maneuver(spec: StudySpec, ctx: StudyContext, m: Any, ss: np.random.SeedS
                  delays: Mapping[str, float], rate_hz: float | None = None,
                  integrators: Mapping[str, str] | None = None) -> FlightRecord:
     """One maneuver for its child seed ``ss``: the JSBSim turbulence seed and the sensor Generator spawned from it,
-    simulate, measure, align. ``rate_hz``/``integrators``: as ``study_stages.simulate`` (the Monte Carlo plant)."""
+    simulate, measure, align. ``rate_hz``/``integrators``: as ``study.stages.simulate`` (the Monte Carlo plant)."""
     turb_seed, sensor_ss = ss.spawn(2)
     jsb_seed = int(turb_seed.generate_state(1, np.uint32)[0] & 0x7FFFFFFF)
     rng = np.random.default_rng(sensor_ss)
