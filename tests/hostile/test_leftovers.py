@@ -16,7 +16,7 @@ from tests.conftest import ROOT
 from toolkit.atomic import STAGING_SUFFIX, clean_stale_staging, reserve_staging, safe_name, staging_name
 from toolkit.errors import InputError, OutputError
 
-SIGTERM_AFTER_S = 3.0  # the simulation (600 s of flight, ~20 s of work) is still flying when the signal comes
+SIGTERM_AFTER_S = 4.0  # the trainer study (a minute of work or more) is trimming or flying when the signal comes
 SIGTERM_WAIT_S = 60.0  # the child exits within this after the signal (it was 0.1 s when measured)
 
 
@@ -73,11 +73,12 @@ def test_runs_folder_through_a_file_is_one_output_error(tmp_path) -> None:
 
 
 def test_sigterm_is_handled_like_ctrl_c(tmp_path) -> None:
-    """kill during a simulation: exit 130, 'interrupted', no traceback, no temporary file left."""
+    """kill during a study: exit 130, 'interrupted', no traceback, no run or staging folder left (defect 5: a
+    SIGTERM used to leave a hidden .partial folder that no later run removed)."""
     out = tmp_path / "out"
     out.mkdir()
-    proc = subprocess.Popen([sys.executable, "-m", "toolkit", "simulate", "--duration", "600",
-                             "--out", str(out / "sim.npz")], cwd=ROOT, stdout=subprocess.PIPE,
+    proc = subprocess.Popen([sys.executable, "-m", "toolkit", "study", str(ROOT / "maneuvers" / "trainer.toml"),
+                             "--out", str(out), "--quiet"], cwd=ROOT, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, env={**os.environ, "PYTHONPATH": str(ROOT)})
     time.sleep(SIGTERM_AFTER_S)
     assert proc.poll() is None, proc.communicate()
@@ -85,4 +86,5 @@ def test_sigterm_is_handled_like_ctrl_c(tmp_path) -> None:
     _, err = proc.communicate(timeout=SIGTERM_WAIT_S)
     assert proc.returncode == 130, err
     assert "interrupted" in err and "Traceback" not in err
-    assert list(out.iterdir()) == []
+    left = sorted(p for p in out.rglob("*") if p.name != ".lock")  # the runs folder's reservation lock
+    assert left in ([], [out / "trainer"]), left  # no run folder, no .partial staging folder, no file
