@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from toolkit.estimation.accel import kernel, parallel
+from toolkit.estimation.accel import jit, kernel, parallel
 from toolkit.estimation.accel.trace import Graph, P, T, U, UntraceableError, X, trace
 from toolkit.estimation.model import Model, pack, unpack
 from toolkit.estimation.models.hfb320 import model as hfb320
@@ -92,10 +92,11 @@ def test_perturbation_rows_split_over_two_processes_are_bit_identical(monkeypatc
     theta = HFB_START * (1.0 + 0.01 * rng.standard_normal((9, HFB_START.size)))
     gain = 1e-3 * rng.standard_normal((9, m.nx, m.ny))
     monkeypatch.setenv("SYSID_WORKERS", "1")
-    serial = filter_pass(m, t, u, z, x0, theta, gain)
-    monkeypatch.setenv("SYSID_WORKERS", "2")
-    monkeypatch.setattr(parallel, "workers", lambda: 2)  # also on a 1-core runner
-    split = filter_pass(m, t, u, z, x0, theta, gain)
+    with jit.use_jit(False):  # the generated-Python kernels split rows; the numba ones run in one process
+        serial = filter_pass(m, t, u, z, x0, theta, gain)
+        monkeypatch.setenv("SYSID_WORKERS", "2")
+        monkeypatch.setattr(parallel, "workers", lambda: 2)  # also on a 1-core runner
+        split = filter_pass(m, t, u, z, x0, theta, gain)
     assert np.array_equal(serial, split)
     assert parallel._worker is not None and parallel._worker.owner == os.getpid()
 

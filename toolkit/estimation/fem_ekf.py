@@ -37,6 +37,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from toolkit.estimation.accel import jit as _jit
+from toolkit.estimation.accel import kernel as _kernel
 from toolkit.estimation.fem_exact import ExactFilterError, steady_covariance
 from toolkit.estimation.model import Model, freeze
 from toolkit.estimation.problem import Maneuver
@@ -88,6 +90,11 @@ def ekf_pass(model: Model, time: np.ndarray, u: np.ndarray, z: np.ndarray, x0: n
     P[bad] = np.eye(nx)
     R = sigma**2  # (B, ny)
     FF = F * F
+    jk = _jit.jit_for(model) if _kernel.enabled() and _jit.wanted(n) else None
+    if jk is not None:  # the same loop compiled (toolkit.estimation.accel.jit_loops.ekf)
+        Y, E, Bs, Ksum = jk.ekf(time, u, z, x, theta, FF, R, P, bad, dx, dt)
+        E[bad] = np.nan
+        return Y, E, Bs, Ksum / max(n - 1, 1)
     th = freeze(theta)
     th3 = theta[:, None, :]
     Y = np.empty((nb, n, ny))

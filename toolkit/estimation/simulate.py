@@ -5,13 +5,15 @@ rule of the textbook code (Jategaonkar, Flight Vehicle System Identification, 2n
 u(k) at the first stage, ½(u(k) + u(k+1)) at the two middle stages, u(k+1) at the last. Every call works
 on a leading batch axis B of parameter vectors, so all perturbed-parameter runs of one Gauss-Newton step
 share a single time loop. Where the model can be traced, both run as generated scalar code instead
-(``toolkit.estimation.accel.kernel``; same arithmetic, checked against the numpy loop at first use).
+(numba, ``toolkit.estimation.accel.jit``, or generated Python, ``toolkit.estimation.accel.kernel``; same
+arithmetic, checked against the numpy loop at first use).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from toolkit.estimation.accel import jit as _jit
 from toolkit.estimation.accel import kernel as _kernel
 from toolkit.estimation.model import Model, freeze
 
@@ -24,7 +26,9 @@ def _compiled(model: Model, time: np.ndarray, u: np.ndarray, z: np.ndarray | Non
     in agreement with the numpy loop at first use, or a float exception in this pass."""
     if not _kernel.enabled():
         return None
-    k = _kernel.kernel_for(model)
+    k: _jit.JitKernel | _kernel.Kernel | None = _jit.jit_for(model) if _jit.wanted(time.size) else None
+    if k is None:
+        k = _kernel.kernel_for(model)
     if k is None:
         return None
     if k.verified is None:
@@ -36,7 +40,7 @@ def _compiled(model: Model, time: np.ndarray, u: np.ndarray, z: np.ndarray | Non
     return k.filter_outputs(time, u, z, x0, theta, gain)
 
 
-def _verify(k: _kernel.Kernel, model: Model, time: np.ndarray, u: np.ndarray, z: np.ndarray | None,
+def _verify(k: _jit.JitKernel | _kernel.Kernel, model: Model, time: np.ndarray, u: np.ndarray, z: np.ndarray | None,
             x0: np.ndarray, theta: np.ndarray, gain: np.ndarray | None) -> bool | None:
     """The kernel reproduces the numpy filter loop on the first samples (with a gain when there is data);
     None when a float operation fails there (no verdict)."""
@@ -101,7 +105,8 @@ def simulate_states(model: Model, time: np.ndarray, u: np.ndarray, x0: np.ndarra
 def simulate_outputs(model: Model, time: np.ndarray, u: np.ndarray, x0: np.ndarray,
                      theta: np.ndarray) -> np.ndarray:
     """Open-loop model outputs (B, N, ny): states by RK4, then g over the whole record in one call."""
-    if model.linear is None:  # linear models: the matrix recursion of simulate_states is faster still
+    # linear models without numba: the matrix recursion of simulate_states is faster than generated Python
+    if model.linear is None or (_kernel.enabled() and _jit.wanted(time.size) and _jit.jit_for(model) is not None):
         out = _compiled(model, time, u, None, x0, np.atleast_2d(theta), None)
         if out is not None:
             return out

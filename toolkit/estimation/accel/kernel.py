@@ -22,7 +22,7 @@ import contextlib
 import itertools
 import math
 import os
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 import numpy as np
@@ -36,7 +36,7 @@ _FLOAT_ERRORS = (ArithmeticError, ValueError)  # Python floats raise where numpy
 _TOKENS = itertools.count(1)  # names of kernels and data sets for the worker process (never reused)
 _COMPILED: dict[str, tuple[int, dict[str, Any]]] = {}  # source -> (token, namespace)
 _enabled = os.environ.get("SYSID_KERNELS", "1") != "0"
-_FUNCS = {"sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh", "tanh", "exp", "expm1", "log", "log10",
+FUNCS = {"sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh", "tanh", "exp", "expm1", "log", "log10",
           "log1p", "sqrt", "atan2", "hypot"}
 
 
@@ -55,7 +55,7 @@ def use_kernels(flag: bool) -> Iterator[None]:
         _enabled = before
 
 
-def _literal(v: float) -> str:
+def literal(v: float) -> str:
     if math.isnan(v):
         return "_nan"
     if math.isinf(v):
@@ -64,19 +64,34 @@ def _literal(v: float) -> str:
     return f"({r})" if v < 0 else r
 
 
+def expression(n: Sym, a: list[str]) -> str:
+    """The Python expression of node ``n`` on the names (or literals) ``a`` of its arguments (also numba's source,
+    ``toolkit.estimation.accel.jit``)."""
+    op = n.op
+    if op in INFIX:
+        return f"({a[0]} {op} {a[1]})"
+    if op == "**":
+        b = n.args[1]
+        if b.op == "const" and b.value == 2.0:
+            return f"({a[0]} * {a[0]})"
+        return f"_pow({a[0]}, {a[1]})"
+    if op == "neg":
+        return f"(-{a[0]})"
+    if op == "abs":
+        return f"abs({a[0]})"
+    if op == "square":
+        return f"({a[0]} * {a[0]})"
+    if op in FUNCS:
+        return f"{op}({', '.join(a)})"
+    raise UntraceableError(f"operation {op}")  # pragma: no cover - every traced op is listed above
+
+
 class _Emitter:
     """Emits the code of one traced function (f or g) for one evaluation point (a stage)."""
 
     def __init__(self, tag: str, graph: Graph, outputs: list[Sym]) -> None:
         self.tag, self.graph, self.outputs = tag, graph, outputs
-        need: set[int] = set()
-        stack = [o.index for o in outputs]
-        while stack:
-            i = stack.pop()
-            if i not in need:
-                need.add(i)
-                stack.extend(a.index for a in graph.nodes[i].args)
-        self.need = sorted(need)
+        self.need = graph.needed(outputs)
         nodes = graph.nodes
         self.kind: dict[int, str] = {}
         for i in self.need:
@@ -108,24 +123,7 @@ class _Emitter:
         self.uses = uses
 
     def _expr(self, n: Sym, names: dict[int, str]) -> str:
-        a = [names[x.index] for x in n.args]
-        op = n.op
-        if op in INFIX:
-            return f"({a[0]} {op} {a[1]})"
-        if op == "**":
-            b = n.args[1]
-            if b.op == "const" and b.value == 2.0:
-                return f"({a[0]} * {a[0]})"
-            return f"_pow({a[0]}, {a[1]})"
-        if op == "neg":
-            return f"(-{a[0]})"
-        if op == "abs":
-            return f"abs({a[0]})"
-        if op == "square":
-            return f"({a[0]} * {a[0]})"
-        if op in _FUNCS:
-            return f"{op}({', '.join(a)})"
-        raise UntraceableError(f"operation {op}")  # pragma: no cover - every traced op is listed above
+        return expression(n, [names[x.index] for x in n.args])
 
     def base_names(self, xnames: Sequence[str] | None, ctx: str) -> dict[int, str]:
         """Names of constants, states, parameters, pre-computed and context nodes for one stage."""
@@ -134,7 +132,7 @@ class _Emitter:
         for i in self.need:
             k, n = self.kind[i], nodes[i]
             if k == "const":
-                names[i] = _literal(n.value)
+                names[i] = literal(n.value)
             elif k == "x" and xnames is not None:
                 names[i] = xnames[int(n.value[1:])]
             elif k == "p":
@@ -197,7 +195,7 @@ class _Emitter:
             else:
                 for a in n.args:
                     if a.op == "const":
-                        names[a.index] = _literal(a.value)
+                        names[a.index] = literal(a.value)
                 names[i] = f"w{i}"
                 lines.append(f"        w{i} = {self._expr(n, names)}")
         vals = ", ".join(names[i] for i in self.frontier)
@@ -288,7 +286,7 @@ class Kernel:
         lines = []
         for fn in (_source(model, ef, eg, True, "run_gain"), _source(model, ef, eg, False, "run_open"),
                    ef.context_function("ctx_f", model.nu), eg.context_function("ctx_g", model.nu)):
-            used = sorted(f for f in _FUNCS if any(f"{f}(" in ln for ln in fn))
+            used = sorted(f for f in FUNCS if any(f"{f}(" in ln for ln in fn))
             lines += fn[:1] + [f"    {f} = _math.{f}" for f in used] + fn[1:]  # local names: faster than globals
         self.source = "\n".join(lines) + "\n"
         hit = _COMPILED.get(self.source)  # the same model loaded again (a case file read twice): same code
@@ -364,22 +362,27 @@ class Kernel:
         return token, ctx
 
 
-_CACHE: dict[int, tuple[Model, Kernel | None]] = {}
+_CACHE: dict[int, tuple[Model, Any]] = {}
 
 
-def kernel_for(model: Model) -> Kernel | None:
-    """The compiled kernel of ``model`` (built once per model object), or None when it cannot be traced."""
-    hit = _CACHE.get(id(model))
+def per_model(cache: dict[int, tuple[Model, Any]], model: Model, build: Callable[[Model], Any]) -> Any:
+    """``build(model)`` once per model object (None when the model cannot be traced or generated)."""
+    hit = cache.get(id(model))
     if hit is not None and hit[0] is model:
         return hit[1]
-    k: Kernel | None
     try:
-        k = Kernel(model)
+        k = build(model)
     except UntraceableError:
         k = None
     except (SyntaxError, RecursionError, MemoryError):  # pragma: no cover - a model too big to generate
         k = None
-    if len(_CACHE) > 32:
-        _CACHE.clear()
-    _CACHE[id(model)] = (model, k)
+    if len(cache) > 32:
+        cache.clear()
+    cache[id(model)] = (model, k)
+    return k
+
+
+def kernel_for(model: Model) -> Kernel | None:
+    """The compiled kernel of ``model`` (built once per model object), or None when it cannot be traced."""
+    k: Kernel | None = per_model(_CACHE, model, Kernel)
     return k

@@ -182,6 +182,17 @@ class Graph:
             self._memo[key] = hit
         return hit
 
+    def needed(self, outputs: Sequence[Sym]) -> list[int]:
+        """Indices of the nodes the outputs depend on (themselves included), in creation (topological) order."""
+        need: set[int] = set()
+        stack = [o.index for o in outputs]
+        while stack:
+            i = stack.pop()
+            if i not in need:
+                need.add(i)
+                stack.extend(a.index for a in self.nodes[i].args)
+        return sorted(need)
+
     def const(self, v: float) -> Sym:
         v = float(v)
         return self._add(("c", v.hex()), "const", (), v, 0)

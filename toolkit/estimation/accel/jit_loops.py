@@ -1,0 +1,308 @@
+"""The time loops of the numba kernels, as source text appended to each model's generated ``f_model``/``g_model``.
+
+``toolkit.estimation.accel.jit`` writes one module per model: the two traced model functions followed by this text,
+so numba compiles (and caches on disk) the loops with the model inlined. The loops are the numpy reference code of
+``toolkit.estimation.simulate`` (RK4 with the textbook input rule, Jategaonkar, *Flight Vehicle System
+Identification*, 2nd ed., AIAA 2015, Sec. 3.3; the constant-gain filter, Eqs. 5.45-5.47) and of
+``toolkit.estimation.fem_ekf.ekf_pass`` (the extended Kalman filter, Jazwinski 1970, Sec. 8.3), operation for
+operation in the same order; matrix products sum over the inner index in increasing order. Kept as text (not
+compiled here) because numba's on-disk cache needs the functions in a real source file.
+"""
+
+_JACOBIAN = '''
+
+@_njit
+def _jac_{m}(t, x, u, p, dx, xp, vp, vm, J):
+    """J = d{m}/dx by central differences with the step dx (fem_ekf: its _stack, then the differences)."""
+    nx = x.shape[0]
+    for i in range(nx):
+        for q in range(nx):
+            xp[q] = x[q]
+        xp[i] = x[i] + dx
+        {m}_model(t, xp, u, p, vp)
+        xp[i] = x[i] - dx
+        {m}_model(t, xp, u, p, vm)
+        for a in range(J.shape[0]):
+            J[a, i] = (vp[a] - vm[a]) / (2 * dx)
+'''
+
+LOOPS = _JACOBIAN.format(m="f") + _JACOBIAN.format(m="g") + '''
+
+@_njit
+def _rk4(t, x, u1, u12, u2, p, dt, k1, k2, k3, k4, xs, out):
+    nx = x.shape[0]
+    h2 = 0.5 * dt
+    f_model(t, x, u1, p, k1)
+    for i in range(nx):
+        xs[i] = x[i] + h2 * k1[i]
+    f_model(t + h2, xs, u12, p, k2)
+    for i in range(nx):
+        xs[i] = x[i] + h2 * k2[i]
+    f_model(t + h2, xs, u12, p, k3)
+    for i in range(nx):
+        xs[i] = x[i] + dt * k3[i]
+    f_model(t + dt, xs, u2, p, k4)
+    h6 = dt / 6.0
+    for i in range(nx):
+        out[i] = x[i] + h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])
+
+
+@_njit
+def _rk4_work(nx, nu):
+    """The stage vectors k1..k4, the stage state and the mid-interval input of ``_rk4``."""
+    return np.empty(nx), np.empty(nx), np.empty(nx), np.empty(nx), np.empty(nx), np.empty(nu)
+
+
+@_njit
+def filter_pass(time, u, z, x0, theta, gain, use_gain, dt, Y):
+    nb, n, ny = Y.shape
+    nx = x0.shape[1]
+    nu = u.shape[1]
+    x = np.empty(nx)
+    xh = np.empty(nx)
+    e = np.empty(ny)
+    y = np.empty(ny)
+    k1, k2, k3, k4, xs, um = _rk4_work(nx, nu)
+    for b in range(nb):
+        p = theta[b]
+        for i in range(nx):
+            x[i] = x0[b, i]
+        for k in range(n):
+            g_model(time[k], x, u[k], p, y)
+            for j in range(ny):
+                Y[b, k, j] = y[j]
+            if k == n - 1:
+                break
+            if use_gain:
+                for j in range(ny):
+                    e[j] = z[k, j] - y[j]
+                for i in range(nx):
+                    s = 0.0
+                    for j in range(ny):
+                        s += gain[b, i, j] * e[j]
+                    xh[i] = x[i] + s
+            else:
+                for i in range(nx):
+                    xh[i] = x[i]
+            for j in range(nu):
+                um[j] = 0.5 * (u[k, j] + u[k + 1, j])
+            _rk4(time[k], xh, u[k], um, u[k + 1], p, dt, k1, k2, k3, k4, xs, x)
+
+
+@_njit
+def _matmul(a, b, out):
+    n, m = a.shape
+    q = b.shape[1]
+    for i in range(n):
+        for j in range(q):
+            s = 0.0
+            for k in range(m):
+                s += a[i, k] * b[k, j]
+            out[i, j] = s
+
+
+@_njit
+def _solve_t(Bk, PCt, K, lu, rhs):
+    """K = PCt Bk^-1 (K (nx, ny)) by LU with partial pivoting of Bk (ny, ny); False when Bk is singular."""
+    ny = Bk.shape[0]
+    nx = PCt.shape[0]
+    for i in range(ny):
+        for j in range(ny):
+            lu[i, j] = Bk[i, j]
+    for i in range(ny):  # K Bk = PCt  <=>  Bk^T K^T = PCt^T; Bk is symmetric: solve Bk K^T = PCt^T
+        for r in range(nx):
+            rhs[i, r] = PCt[r, i]
+    for c in range(ny):
+        piv = c
+        big = abs(lu[c, c])
+        for r in range(c + 1, ny):
+            if abs(lu[r, c]) > big:
+                big = abs(lu[r, c])
+                piv = r
+        if big == 0.0 or not np.isfinite(big):
+            return False
+        if piv != c:
+            for j in range(ny):
+                tmp = lu[c, j]
+                lu[c, j] = lu[piv, j]
+                lu[piv, j] = tmp
+            for r in range(nx):
+                tmp = rhs[c, r]
+                rhs[c, r] = rhs[piv, r]
+                rhs[piv, r] = tmp
+        for r in range(c + 1, ny):
+            f = lu[r, c] / lu[c, c]
+            for j in range(c + 1, ny):
+                lu[r, j] -= f * lu[c, j]
+            for q in range(nx):
+                rhs[r, q] -= f * rhs[c, q]
+    for c in range(ny - 1, -1, -1):
+        for q in range(nx):
+            s = rhs[c, q]
+            for j in range(c + 1, ny):
+                s -= lu[c, j] * K[q, j]
+            K[q, c] = s / lu[c, c]
+    return True
+
+
+@_njit
+def _taylor4(M, out, t1, t2):
+    """I + M + M^2/2 + M^3/6 + M^4/24, nested as fem_ekf._taylor4: I + M (I + M (I + M (I + M/4)/3)/2)."""
+    n = M.shape[0]
+    for i in range(n):
+        for j in range(n):
+            t2[i, j] = M[i, j]
+    for d in (4.0, 3.0, 2.0, 1.0):
+        for i in range(n):
+            for j in range(n):
+                t1[i, j] = (1.0 if i == j else 0.0) + t2[i, j] / d
+        if d > 1.0:
+            _matmul(M, t1, t2)
+    for i in range(n):
+        for j in range(n):
+            out[i, j] = t1[i, j]
+
+
+@_njit
+def _symmetrise(M):
+    """M = (M + M^T)/2 in place (the diagonal stays: (a + a)/2 = a exactly)."""
+    n = M.shape[0]
+    for i in range(n):
+        for j in range(i + 1, n):
+            s = 0.5 * (M[i, j] + M[j, i])
+            M[i, j] = s
+            M[j, i] = s
+
+
+@_njit
+def ekf(time, u, z, x0, theta, FF, R, P0, bad, dx, dt, Y, E, Bs, Ksum):
+    nb, n, ny = Y.shape
+    nx = x0.shape[1]
+    nu = u.shape[1]
+    k1, k2, k3, k4, xs, um = _rk4_work(nx, nu)
+    x = np.empty(nx)
+    xh = np.empty(nx)
+    xp = np.empty(nx)
+    gp = np.empty(ny)
+    gm = np.empty(ny)
+    fp = np.empty(nx)
+    fm = np.empty(nx)
+    y = np.empty(ny)
+    e = np.empty(ny)
+    C = np.empty((ny, nx))
+    A = np.empty((nx, nx))
+    P = np.empty((nx, nx))
+    PCt = np.empty((nx, ny))
+    Bk = np.empty((ny, ny))
+    K = np.empty((nx, ny))
+    KC = np.empty((nx, nx))
+    IKC = np.empty((nx, nx))
+    T1 = np.empty((nx, nx))
+    T2 = np.empty((nx, nx))
+    Ph = np.empty((nx, nx))
+    KR = np.empty((nx, ny))
+    KRK = np.empty((nx, nx))
+    half = np.empty((nx, nx))
+    phi = np.empty((nx, nx))
+    Ad = np.empty((nx, nx))
+    mid = np.empty((nx, nx))
+    endm = np.empty((nx, nx))
+    qd = np.empty((nx, nx))
+    lu = np.empty((ny, ny))
+    rhs = np.empty((ny, nx))
+    for b in range(nb):
+        p = theta[b]
+        isbad = bad[b]
+        for i in range(nx):
+            x[i] = x0[b, i]
+            for j in range(nx):
+                P[i, j] = P0[b, i, j]
+        for k in range(n):
+            t = time[k]
+            uk = u[k]
+            _jac_g(t, x, uk, p, dx, xp, gp, gm, C)  # central differences at x +- dx e_i (fem_ekf._stack)
+            g_model(t, x, uk, p, y)
+            _matmul(P, C.T, PCt)
+            _matmul(C, PCt, Bk)
+            for a in range(ny):
+                Bk[a, a] += R[b, a]
+            _symmetrise(Bk)
+            for a in range(ny):
+                e[a] = z[k, a] - y[a]
+                Y[b, k, a] = y[a]
+                E[b, k, a] = e[a]
+                for c in range(ny):
+                    Bs[b, k, a, c] = Bk[a, c]
+            if k == n - 1:
+                break
+            fin = True
+            for a in range(ny):
+                for c in range(ny):
+                    if not np.isfinite(Bk[a, c]):
+                        fin = False
+                for i in range(nx):
+                    if not np.isfinite(PCt[i, a]):
+                        fin = False
+            if not fin:
+                isbad = True
+            if isbad:
+                for i in range(nx):
+                    for a in range(ny):
+                        K[i, a] = 0.0
+            elif not _solve_t(Bk, PCt, K, lu, rhs):
+                isbad = True
+                for i in range(nx):
+                    for a in range(ny):
+                        K[i, a] = 0.0
+            for i in range(nx):
+                s = 0.0
+                for a in range(ny):
+                    Ksum[b, i, a] += K[i, a]
+                    s += K[i, a] * e[a]
+                xh[i] = x[i] + s
+            _matmul(K, C, KC)
+            for i in range(nx):
+                for j in range(nx):
+                    IKC[i, j] = (1.0 if i == j else 0.0) - KC[i, j]
+            _matmul(IKC, P, T1)
+            _matmul(T1, IKC.T, T2)
+            for i in range(nx):
+                for a in range(ny):
+                    KR[i, a] = K[i, a] * R[b, a]
+            _matmul(KR, K.T, KRK)
+            for i in range(nx):
+                for j in range(nx):
+                    Ph[i, j] = T2[i, j] + KRK[i, j]
+            _jac_f(t, xh, uk, p, dx, xp, fp, fm, A)
+            for i in range(nx):
+                for j in range(nx):
+                    Ad[i, j] = A[i, j] * (0.5 * dt)
+            _taylor4(Ad, half, T1, T2)
+            _matmul(half, half, phi)
+            for i in range(nx):  # mid = half Q half^T, end = phi Q phi^T with Q = diag(FF)
+                for j in range(nx):
+                    s = 0.0
+                    s2 = 0.0
+                    for q in range(nx):
+                        s += half[i, q] * FF[b, q] * half[j, q]
+                        s2 += phi[i, q] * FF[b, q] * phi[j, q]
+                    mid[i, j] = s
+                    endm[i, j] = s2
+            for i in range(nx):
+                for j in range(nx):
+                    qd[i, j] = (dt / 6.0) * (((FF[b, i] if i == j else 0.0) + 4.0 * mid[i, j]) + endm[i, j])
+            _matmul(phi, Ph, T1)
+            _matmul(T1, phi.T, T2)
+            for i in range(nx):
+                for j in range(nx):
+                    P[i, j] = T2[i, j] + 0.5 * (qd[i, j] + qd[j, i])
+            _symmetrise(P)
+            if isbad:
+                for i in range(nx):
+                    for j in range(nx):
+                        P[i, j] = 1.0 if i == j else 0.0
+            for j in range(nu):
+                um[j] = 0.5 * (u[k, j] + u[k + 1, j])
+            _rk4(t, xh, uk, um, u[k + 1], p, dt, k1, k2, k3, k4, xs, x)
+        bad[b] = isbad
+'''
