@@ -1,0 +1,178 @@
+"""numba kernels (toolkit.estimation.accel.jit): the numpy path's numbers on the published cases and the study's
+structures, for the constant-gain filter pass, the open-loop simulation of output error and the EKF of fem_ekf; the
+on-disk cache: a fresh process loads, never recompiles, and two processes writing one kernel leave one file."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from toolkit.estimation.accel import jit, kernel
+from toolkit.estimation.fem_ekf import ekf_pass
+from toolkit.estimation.model import Model
+from toolkit.estimation.problem import Maneuver
+from toolkit.estimation.simulate import filter_pass, simulate_outputs
+
+ROOT = Path(__file__).resolve().parents[2]
+# numba vs numpy, relative to each output's largest magnitude over the record: both are IEEE double in the same
+# order of operations; libm's sin/cos/exp and the summation order of numpy's small matrix products differ in the
+# last bit, amplified by the filter dynamics over ~2000 samples to 1e-12 at most (measured: 2e-15 constant gain,
+# 6e-11 of the innovations' scale for the EKF on HFB-320). The issue's bound.
+AGREE_RTOL = 1e-10
+ROWS = 4  # parameter rows per pass (a Gauss-Newton batch in miniature)
+CASES = {"hfb320_lon": "flight_test/hfb320_lon/hfb320_1_10.asc",
+         "dhc2_lat": "flight_test/dhc2_lat_turbulence/y13aus_da1.asc",
+         "unstable_ac": "flight_test/unstable_ac_sim/unStabAC_sim.asc"}
+STRUCTURES = (("lon_gust", "longitudinal"), ("lat_gust", "lateral"), ("lon_nonlinear", "longitudinal"),
+              ("lat_linear", "lateral"))
+
+
+
+def _rel(a: np.ndarray, b: np.ndarray) -> float:
+    scale = np.nanmax(np.abs(b), axis=tuple(range(b.ndim - 1))) + 1e-300
+    return float(np.nanmax(np.abs(a - b) / scale))
+
+
+def _rel_cov(a: np.ndarray, b: np.ndarray) -> float:
+    """Covariances (..., ny, ny): the error of entry ij relative to sqrt(B_ii B_jj), its scale (an off-diagonal
+    entry near zero carries the rounding of the diagonal ones it is formed from)."""
+    d = np.sqrt(np.nanmax(np.abs(np.diagonal(b, axis1=-2, axis2=-1)), axis=tuple(range(b.ndim - 2))))
+    return float(np.nanmax(np.abs(a - b) / (d[:, None] * d[None, :] + 1e-300)))
+
+
+def _rows(theta: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    return theta * (1.0 + 0.01 * rng.standard_normal((ROWS, theta.size)))
+
+
+def _compare(model: Model, m: Maneuver, theta: np.ndarray, seed: int) -> None:
+    """Filter pass (with a gain), open-loop outputs and EKF: numba against numpy on the same rows."""
+    rng = np.random.default_rng(seed)
+    th = _rows(theta, rng)
+    zs = np.std(m.z, axis=0) + 1e-6
+    xs = np.std(np.atleast_2d(m.x0), axis=0) + 1e-3
+    gain = 1e-3 * rng.standard_normal((ROWS, model.nx, model.ny)) * xs[None, :, None] / zs[None, None, :]
+    F = np.full((ROWS, model.nx), 1e-3)
+    sigma = np.broadcast_to(0.05 * zs, (ROWS, model.ny))
+    x0 = np.atleast_2d(m.x0)
+    jk = jit.jit_for(model)
+    assert jk is not None, f"{model.name} is not traced"
+    with jit.use_jit(True):
+        fast = (filter_pass(model, m.time, m.u, m.z, x0, th, gain), simulate_outputs(model, m.time, m.u, x0, th),
+                ekf_pass(model, m.time, m.u, m.z, x0, th, F, sigma, 1e-5))
+    with kernel.use_kernels(False):
+        ref = (filter_pass(model, m.time, m.u, m.z, x0, th, gain), simulate_outputs(model, m.time, m.u, x0, th),
+               ekf_pass(model, m.time, m.u, m.z, x0, th, F, sigma, 1e-5))
+    assert np.all(np.isfinite(ref[0])) and np.all(np.isfinite(ref[1]))
+    assert _rel(fast[0], ref[0]) < AGREE_RTOL, "constant-gain filter pass"
+    assert _rel(fast[1], ref[1]) < AGREE_RTOL, "open-loop outputs"
+    y_ekf, e_ekf, b_ekf, k_ekf = fast[2]
+    assert np.array_equal(np.isnan(e_ekf), np.isnan(ref[2][1])), "the same EKF rows fail"
+    assert _rel(y_ekf, ref[2][0]) < AGREE_RTOL, "EKF outputs"
+    assert _rel_cov(b_ekf, ref[2][2]) < AGREE_RTOL, "EKF innovation covariances"
+    assert _rel(k_ekf.reshape(ROWS, 1, -1), ref[2][3].reshape(ROWS, 1, -1)) < AGREE_RTOL, "EKF mean gain"
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_published_cases_agree_with_the_numpy_path(name: str, shared_file: Any) -> None:
+    from toolkit.estimation.case import load_case
+
+    shared_file(CASES[name])
+    case = load_case(ROOT / "maneuvers" / "reference" / f"{name}.toml")
+    p = case.problem
+    theta, _, _ = p.split(p.values, 0)
+    _compare(case.model, p.maneuvers[0], theta[0], seed=len(name))
+
+
+@pytest.fixture(scope="module")
+def study_maneuvers() -> dict[str, tuple[Model, Maneuver, np.ndarray]]:
+    """One turbulent JSBSim flight per structure (a doublet), measured and cut as the study does."""
+    pytest.importorskip("jsbsim")
+    from toolkit import experiment as ex
+    from toolkit.design.plants import plant_from_mapping
+
+    out = {}
+    for structure, model in STRUCTURES:
+        plant = plant_from_mapping({"type": "study", "spec": str(ROOT / "maneuvers" / "trainer.toml"),
+                                    "model": model, "structure": structure, "other_axes": "wings_level",
+                                    "turbulence": "moderate", "sensors": "fti_white", "integration_hz": 1000.0},
+                                   0.01)
+        n = 1801
+        u = np.zeros((n, 1))
+        u[100:150, 0], u[150:200, 0] = 0.03, -0.03
+        rec = plant._fly(u, np.random.SeedSequence(3))
+        st = plant._structure(rec.measured.names)
+        man = ex._segment(st, rec, plant._trim())
+        values = {**dict(st.defaults), **plant.truth()}
+        theta = np.array([values.get(p, 0.0) for p in st.model.parameters])
+        out[structure] = (st.model, man, theta)
+    return out
+
+
+@pytest.mark.parametrize("structure", [s for s, _ in STRUCTURES])
+def test_study_structures_agree_with_the_numpy_path(structure: str, study_maneuvers: dict) -> None:
+    model, man, theta = study_maneuvers[structure]
+    assert man.time.size >= jit.JIT_MIN_SAMPLES  # the study's records take the numba path by default
+    _compare(model, man, theta, seed=len(structure))
+
+
+_CHILD = """
+import sys, time
+import numpy as np
+from toolkit.estimation.accel import jit
+from tests.unit.test_est_kernel import _hfb_inputs, HFB_START
+from toolkit.estimation.models.hfb320 import model
+m = model()
+k = jit.jit_for(m)
+t, u, z, x0 = _hfb_inputs(101)
+k.filter_outputs(t, u, z, x0, HFB_START[None], np.full((1, 4, m.ny), 1e-4))
+sig = {name: len(v) for name, v in jit.compiled_signatures(k).items()}
+stats = k.mod.filter_pass.stats
+print(len(stats.cache_hits), len(stats.cache_misses), sig["filter_pass"])
+"""
+
+
+def _child(cache: Path) -> list[int]:
+    env = {**os.environ, "SYSID_CACHE": str(cache), "SYSID_JIT": "1", "PYTHONPATH": str(ROOT)}
+    proc = subprocess.run([sys.executable, "-c", _CHILD], cwd=ROOT, env=env, capture_output=True, text=True,
+                          timeout=600)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return [int(v) for v in proc.stdout.split()]
+
+
+def test_a_fresh_process_loads_the_compiled_kernel_from_disk(tmp_path: Path) -> None:
+    cache = tmp_path / "cache"
+    hits, misses, compiled = _child(cache)
+    assert (hits, misses, compiled) == (0, 1, 1)  # the first process compiles ...
+    files = sorted(p.name for p in (cache / "kernels").glob("k_*.py"))
+    assert len(files) == 1
+    hits, misses, compiled = _child(cache)
+    assert (hits, misses, compiled) == (1, 0, 1)  # ... the next one loads
+    assert sorted(p.name for p in (cache / "kernels").glob("k_*.py")) == files
+
+
+def test_two_writers_of_one_kernel_leave_one_complete_file(tmp_path: Path) -> None:
+    path = tmp_path / "kernels" / "k_test.py"
+    jit._write_once(path, "x = 1\n")
+    stamp = path.stat().st_mtime
+    jit._write_once(path, "x = 2\n")  # a second writer finds the file there and leaves it alone
+    assert path.read_text() == "x = 1\n" and path.stat().st_mtime == stamp == jit.FILE_STAMP
+    assert [p.name for p in path.parent.iterdir()] == ["k_test.py"]  # no temporary file left behind
+
+
+def test_the_automatic_choice_is_by_record_length() -> None:
+    with jit.use_jit(True):
+        assert jit.wanted(10)
+    with jit.use_jit(False):
+        assert not jit.wanted(10**6)
+    before = jit._mode
+    try:
+        jit._mode = "auto"
+        assert not jit.wanted(jit.JIT_MIN_SAMPLES - 1) and jit.wanted(jit.JIT_MIN_SAMPLES)
+    finally:
+        jit._mode = before
