@@ -29,8 +29,8 @@ ROWS = 4  # parameter rows per pass (a Gauss-Newton batch in miniature)
 CASES = {"hfb320_lon": "flight_test/hfb320_lon/hfb320_1_10.asc",
          "dhc2_lat": "flight_test/dhc2_lat_turbulence/y13aus_da1.asc",
          "unstable_ac": "flight_test/unstable_ac_sim/unStabAC_sim.asc"}
-STRUCTURES = (("lon_gust", "longitudinal"), ("lat_gust", "lateral"), ("lon_nonlinear", "longitudinal"),
-              ("lat_linear", "lateral"))
+STRUCTURES = (("lon_gust", "longitudinal", "wings_level"), ("lat_gust", "lateral", ""),
+              ("lon_nonlinear", "longitudinal", "wings_level"), ("lat_linear", "lateral", ""))
 
 
 
@@ -75,7 +75,10 @@ def _compare(model: Model, m: Maneuver, theta: np.ndarray, seed: int) -> None:
     assert np.array_equal(np.isnan(e_ekf), np.isnan(ref[2][1])), "the same EKF rows fail"
     assert _rel(y_ekf, ref[2][0]) < AGREE_RTOL, "EKF outputs"
     assert _rel_cov(b_ekf, ref[2][2]) < AGREE_RTOL, "EKF innovation covariances"
-    assert _rel(k_ekf.reshape(ROWS, 1, -1), ref[2][3].reshape(ROWS, 1, -1)) < AGREE_RTOL, "EKF mean gain"
+    # the gain (B, nx, ny) per state row: an entry's error relative to the largest entry of its row, the scale of that
+    # state's correction (an entry 1e-4 of its row is a near-cancellation of the P Cᵀ B⁻¹ sum)
+    row = np.max(np.abs(ref[2][3]), axis=(0, 2))[None, :, None] + 1e-300
+    assert float(np.max(np.abs(k_ekf - ref[2][3]) / row)) < AGREE_RTOL, "EKF mean gain"
 
 
 @pytest.mark.parametrize("name", CASES)
@@ -97,11 +100,10 @@ def study_maneuvers() -> dict[str, tuple[Model, Maneuver, np.ndarray]]:
     from toolkit.design.plants import plant_from_mapping
 
     out = {}
-    for structure, model in STRUCTURES:
-        plant = plant_from_mapping({"type": "study", "spec": str(ROOT / "maneuvers" / "trainer.toml"),
-                                    "model": model, "structure": structure, "other_axes": "wings_level",
-                                    "turbulence": "moderate", "sensors": "fti_white", "integration_hz": 1000.0},
-                                   0.01)
+    for structure, model, other_axes in STRUCTURES:
+        given = {"type": "study", "spec": str(ROOT / "maneuvers" / "trainer.toml"), "model": model,
+                 "structure": structure, "turbulence": "moderate", "sensors": "fti_white", "integration_hz": 1000.0}
+        plant = plant_from_mapping({**given, "other_axes": other_axes} if other_axes else given, 0.01)
         n = 1801
         u = np.zeros((n, 1))
         u[100:150, 0], u[150:200, 0] = 0.03, -0.03
@@ -114,7 +116,7 @@ def study_maneuvers() -> dict[str, tuple[Model, Maneuver, np.ndarray]]:
     return out
 
 
-@pytest.mark.parametrize("structure", [s for s, _ in STRUCTURES])
+@pytest.mark.parametrize("structure", [s for s, _, _ in STRUCTURES])
 def test_study_structures_agree_with_the_numpy_path(structure: str, study_maneuvers: dict) -> None:
     model, man, theta = study_maneuvers[structure]
     assert man.time.size >= jit.JIT_MIN_SAMPLES  # the study's records take the numba path by default

@@ -173,5 +173,8 @@ class EKFFilterError(ExactFilterError):
         BidB = np.einsum("kab,ikbc->ikac", Bi, dB)  # (p, N, ny, ny)
         grad = np.einsum("ikb,kb->i", SB, e)
         grad += 0.5 * (np.einsum("ikaa->i", BidB) - np.einsum("ka,ikab,kb->i", w, dB, w))
-        M += 0.5 * np.einsum("ikab,jkba->ij", BidB, BidB)
+        # Σ_k tr(B⁻¹∂B_i B⁻¹∂B_j) as one matrix product over the flattened (k, a, b): the einsum "ikab,jkba->ij"
+        # cost 0.13-0.17 s per call (24 rows, 1801 samples, 7 outputs), this 0.03 s; the same sums to 1.6e-15
+        flat = BidB.reshape(BidB.shape[0], -1)
+        M += 0.5 * (flat @ np.swapaxes(BidB, 2, 3).reshape(BidB.shape[0], -1).T)
         return grad, M
