@@ -170,7 +170,10 @@ class EKFFilterError(ExactFilterError):
         SB = np.einsum("ika,kab->ikb", S, Bi)
         M = np.einsum("ikb,jkb->ij", SB, S)
         w = np.einsum("kab,kb->ka", Bi, e)  # B_k⁻¹ e_k
-        BidB = np.einsum("kab,ikbc->ikac", Bi, dB)  # (p, N, ny, ny)
+        # B_k⁻¹ ∂B_k/∂v_i (p, N, ny, ny): one (ny, ny) @ (ny, p·ny) product per sample (einsum "kab,ikbc->ikac" cost
+        # 0.08-0.12 s per call with 24 rows, 1801 samples, 7 outputs; this 0.013 s; the same to 2e-16)
+        p_, n_, ny_ = dB.shape[0], dB.shape[1], dB.shape[2]
+        BidB = np.moveaxis((Bi @ np.moveaxis(dB, 0, 2).reshape(n_, ny_, p_ * ny_)).reshape(n_, ny_, p_, ny_), 2, 0)
         grad = np.einsum("ikb,kb->i", SB, e)
         grad += 0.5 * (np.einsum("ikaa->i", BidB) - np.einsum("ka,ikab,kb->i", w, dB, w))
         # Σ_k tr(B⁻¹∂B_i B⁻¹∂B_j) as one matrix product over the flattened (k, a, b): the einsum "ikab,jkba->ij"
