@@ -54,6 +54,11 @@ _njit = njit(cache=True, error_model="numpy", nogil=True)
 @_njit
 def _pow(a, b):
     return a * a if b == 2.0 else math.pow(a, b)
+
+
+@_njit
+def _clip(a, lo, hi):
+    return lo if a < lo else (hi if a > hi else a)
 '''
 # Automatic choice (SYSID_JIT unset or "auto"): the numba kernels for records of at least this many samples. Below
 # it numba's import and the load of a cached kernel (about 1 s of CPU, docs/estimation.md "Speed") cost more than

@@ -81,6 +81,8 @@ def expression(n: Sym, a: list[str]) -> str:
         return f"abs({a[0]})"
     if op == "square":
         return f"({a[0]} * {a[0]})"
+    if op == "clip":
+        return f"_clip({a[0]}, {a[1]}, {a[2]})"
     if op in FUNCS:
         return f"{op}({', '.join(a)})"
     raise UntraceableError(f"operation {op}")  # pragma: no cover - every traced op is listed above
@@ -261,7 +263,8 @@ def _source(model: Model, ef: _Emitter, eg: _Emitter, gain: bool, name: str) -> 
 
 def namespace(source: str) -> dict[str, Any]:
     """Compile generated kernel source; its functions by name (also run by the worker process)."""
-    ns: dict[str, Any] = {"_math": math, "_pow": SCALAR["**"], "_nan": math.nan, "_inf": math.inf}
+    ns: dict[str, Any] = {"_math": math, "_pow": SCALAR["**"], "_clip": SCALAR["clip"], "_nan": math.nan,
+                          "_inf": math.inf}
     exec(compile(source, "<kernel>", "exec"), ns)
     return ns
 

@@ -2,7 +2,7 @@
 
 The model functions f(t, x, u, θ) and g(t, x, u, θ) are plain Python written for numpy arrays. Called once
 with symbolic arguments (``SymVec`` of ``Sym`` nodes), they build a graph of scalar operations: the
-arithmetic operators and the numpy ufuncs listed in ``UNARY`` and ``BINARY``. Equal sub-expressions are
+arithmetic operators, the numpy ufuncs listed in ``UNARY`` and ``BINARY``, and ``np.clip``. Equal sub-expressions are
 shared (hash-consing) and operations on constants are folded. Anything else raises ``UntraceableError``: a
 branch on a traced value (``if x > 0``), a numpy function that is not a ufunc (``np.where``, ``np.clip``,
 matrix products), conversion to a float (``math.sin(x)``), an array constant. The caller then keeps the
@@ -43,6 +43,11 @@ def _pow(a: float, b: float) -> float:
     return a * a if b == 2.0 else math.pow(a, b)
 
 
+def _clip(a: float, lo: float, hi: float) -> float:
+    """numpy.clip of one value: NaN stays NaN (both comparisons are false)."""
+    return lo if a < lo else (hi if a > hi else a)
+
+
 # scalar semantics of every operation (constant folding; the generated code calls the same functions)
 SCALAR: dict[str, Callable[..., float]] = {
     "+": lambda a, b: a + b, "-": lambda a, b: a - b, "*": lambda a, b: a * b, "/": lambda a, b: a / b,
@@ -50,7 +55,7 @@ SCALAR: dict[str, Callable[..., float]] = {
     "abs": abs, "square": lambda a: a * a, "sin": math.sin, "cos": math.cos, "tan": math.tan,
     "asin": math.asin, "acos": math.acos, "atan": math.atan, "sinh": math.sinh, "cosh": math.cosh,
     "tanh": math.tanh, "exp": math.exp, "expm1": math.expm1, "log": math.log, "log10": math.log10,
-    "log1p": math.log1p, "sqrt": math.sqrt,
+    "log1p": math.log1p, "sqrt": math.sqrt, "clip": _clip,
 }
 
 
@@ -119,6 +124,8 @@ class Sym:
         raise UntraceableError(f"numpy.{name} is not supported in traced model code")
 
     def __array_function__(self, func: Any, types: Any, args: Any, kwargs: Any) -> Any:
+        if func is np.clip and len(args) == 3 and not kwargs:  # np.clip(a, lo, hi): numpy's NaN-preserving clip
+            return self.graph.apply("clip", *args)
         raise UntraceableError(f"numpy.{getattr(func, '__name__', func)} is not supported in traced model code")
 
 
