@@ -136,12 +136,14 @@ def main() -> None:
     runs = int(os.environ.get("SYSID_BENCH_SPEED_RUNS", "10"))
     if runs <= 0:
         return
+    t0 = _runs_per_min(0, 1)  # the comparison without Monte Carlo: start-up, trim, normalisation flights, CRBs
     t1 = _runs_per_min(runs, 1)
     t2 = _runs_per_min(runs, 2)
+    print(f"   the comparison without runs (start-up, trim, designs' normalisation flights, CRBs): {t0:.1f} s wall")
     for w, t in ((1, t1), (2, t2)):
-        print(f"   {runs} runs (x3 designs) on {w} worker(s): {t:.1f} s wall = {60 * 3 * runs / t:.1f} runs/min "
-              f"(process start, trim and CRBs included)")
-    per100 = 100 * t2 / (3 * runs)
-    print(f"   100 runs on 2 workers ≈ {per100:.0f} s (target {TARGET_S_PER_100:.0f} s: "
-          f"{'met' if per100 <= TARGET_S_PER_100 else 'NOT met'}); speed-up 1 -> 2 workers {t1 / t2:.2f}x (target "
-          f"{TARGET_SPEEDUP}x; load {os.getloadavg()[0]:.1f} at the end)")
+        print(f"   {runs} runs (x3 designs) on {w} worker(s): {t:.1f} s wall = {60 * 3 * runs / t:.1f} runs/min; "
+              f"without the fixed part {60 * 3 * runs / max(t - t0, 1e-9):.1f} runs/min")
+    per100 = 100 * (t2 - t0) / (3 * runs)
+    print(f"   100 runs on 2 workers ≈ {per100:.0f} s + {t0:.0f} s fixed (target {TARGET_S_PER_100:.0f} s: "
+          f"{'met' if per100 + t0 <= TARGET_S_PER_100 else 'NOT met'}); speed-up 1 -> 2 workers of the runs "
+          f"{(t1 - t0) / max(t2 - t0, 1e-9):.2f}x (target {TARGET_SPEEDUP}x; load {os.getloadavg()[0]:.1f} at the end)")
