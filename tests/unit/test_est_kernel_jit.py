@@ -89,7 +89,7 @@ def _compare(model: Model, m: Maneuver, theta: np.ndarray, seed: int) -> None:
 
 @pytest.mark.parametrize("name", CASES)
 def test_published_cases_agree_with_the_numpy_path(name: str, shared_file: Any) -> None:
-    from toolkit.estimation.case import load_case
+    from toolkit.cases import load_case
 
     shared_file(CASES[name])
     case = load_case(ROOT / "maneuvers" / "reference" / f"{name}.toml")
@@ -102,7 +102,6 @@ def test_published_cases_agree_with_the_numpy_path(name: str, shared_file: Any) 
 def study_maneuvers() -> dict[str, tuple[Model, Maneuver, np.ndarray]]:
     """One turbulent JSBSim flight per structure (a doublet), measured and cut as the study does."""
     pytest.importorskip("jsbsim")
-    from toolkit import experiment as ex
     from toolkit.design.plants import plant_from_mapping
 
     out = {}
@@ -115,7 +114,7 @@ def study_maneuvers() -> dict[str, tuple[Model, Maneuver, np.ndarray]]:
         u[100:150, 0], u[150:200, 0] = 0.03, -0.03
         rec = plant._fly(u, np.random.SeedSequence(3))
         st = plant._structure(rec.measured.names)
-        man = ex._segment(st, rec, plant._trim())
+        man = st.segment(rec, plant._trim())
         values = {**dict(st.defaults), **plant.truth()}
         theta = np.array([values.get(p, 0.0) for p in st.model.parameters])
         out[structure] = (st.model, man, theta)
