@@ -41,8 +41,8 @@ def _spec_text() -> str:
 
 
 def main() -> None:
-    from toolkit.experiment import fly, identify, prepare
-    from toolkit.spec import load_study_spec
+    from toolkit.study.experiment import fly, identify, prepare
+    from toolkit.study.spec import load_study_spec
 
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "trainer_large_pitch.toml"
