@@ -64,9 +64,9 @@ def _compile_times(cache: Path) -> tuple[float, float]:
 
 def _one_run(plant: object, u: np.ndarray, seed: int) -> dict[str, float]:
     """CPU seconds per stage of one run (the plant's own flight and estimation code, stage by stage)."""
-    from toolkit import study_stages as stages
     from toolkit.design.runner import run_seed
     from toolkit.design.study_flight import fly, identify
+    from toolkit.study import stages
 
     run_spec, ctx = plant._run_spec(u, ("fem", "oem"))  # type: ignore[attr-defined]
     c0 = time.process_time()
