@@ -158,5 +158,10 @@ def test_scale_lengths_and_gust_noise_follow_mil_f_8785c() -> None:
     assert f["wg"] == pytest.approx(sw * math.sqrt(4.0 * V / lw))
     assert f["ug"] == pytest.approx(su * math.sqrt(2.0 * V / lu))
     assert f["vg"] == pytest.approx(su * math.sqrt(4.0 * V / lu))
-    with pytest.raises(InputError, match="1000 ft"):
-        lg.gust_noise(spec.scenario(), 2000.0, V, b)
+    # above 2000 ft (issue 19): Lu = Lw = 1750 ft and σu = σw from curve 4 (moderate) of MIL-F-8785C Fig. 7, at
+    # 2000 m = 6561.7 ft between the 3750 ft (10.6 ft/s) and 7500 ft (10.1 ft/s) columns (by hand)
+    f = lg.gust_noise(spec.scenario(), 2000.0, V, b)
+    s_hi = (10.6 + (2000.0 / 0.3048 - 3750.0) / 3750.0 * (10.1 - 10.6)) * 0.3048
+    l_hi = 1750.0 * 0.3048
+    assert f["wg"] == pytest.approx(s_hi * math.sqrt(4.0 * V / l_hi))
+    assert f["ug"] == pytest.approx(s_hi * math.sqrt(2.0 * V / l_hi))

@@ -15,7 +15,8 @@ The structure (body axes at the c.g., x forward, z down; Etkin & Reid 1996, Eqs.
   exactly JSBSim's difference equation (Yeager Eq. 34) — so the one white noise of the vertical gust sits on wg
   alone (F_wg), the device of ``lat_gust``'s η.
 - gusts first-order Markov as JSBSim's Milspec: u̇g = −(V/Lu)·ug + w_u, ẇg = −(2V/Lw)·wg + w_w with the
-  MIL-F-8785C low-altitude scale lengths (``milspec.low_altitude_scale_lengths``). V in these time constants and in
+  MIL-F-8785C scale lengths of the height (``milspec.scale_lengths``: low, medium and high altitude as FGWinds takes
+  them; the F start values from the intensities of the height, ``gust_noise``). V in these time constants and in
   τq is the inertial speed, as FGWinds takes it (docs/notes/2026-12-study.md, item 9). The gust height is the
   scenario's (``Scenario.gust_height_m``: the condition's altitude ASL, as JSBSim takes it).
 - the noise-driven gust states (``SCALED_GUSTS``) are the gusts *at the trim's speed* V0: the physical gust is
@@ -45,8 +46,9 @@ The structure (body axes at the c.g., x forward, z down; Etkin & Reid 1996, Eqs.
   exact likelihood with the measurement noise estimated (``formulation = "exact"``, ``fem_exact``: one gust step
   moves α, az and q together, innovation correlations 0.9, which the textbook's diagonal R misweights; on the
   structure's own data it halved F_wg and biased Cmα by 1.7σ, the exact pass recovers both).
-Outputs (V, α, θ, q, ax, az) as in ``lon_nonlinear``; the same coefficients and parameter names. Low altitude only
-(h ≤ 1000 ft, where the gust intensities follow from the wind at 20 ft).
+Outputs (V, α, θ, q, ax, az) as in ``lon_nonlinear``; the same coefficients and parameter names. Any altitude: the
+filters are those of ``atmosphere/turb-type`` 3 (Milspec, what the study flies); type 4 (Tustin) has second-order
+v, w filters the structure does not carry (``toolkit.milspec``).
 """
 
 from __future__ import annotations
@@ -57,7 +59,6 @@ from typing import Any
 import numpy as np
 
 from toolkit import milspec
-from toolkit.errors import InputError
 from toolkit.estimation import Model, pack, unpack
 from toolkit.study.blocks import (
     F_START,
@@ -73,7 +74,6 @@ from toolkit.study.blocks import (
 from toolkit.study.registry import ModelStructure, Structure
 from toolkit.study.scenario import Scenario
 from toolkit.study.structures import GENERIC_START, LON_FIXED, LON_PRIORS, LonNonlinear
-from toolkit.units import FT
 
 # JSBSim's gusts in model order: north, east, down [m/s], roll [rad/s], ζq, ζr [rad/s] (module docstring); the
 # model equations take all six, the structure carries LON_GUST_STATES (the others are 0).
@@ -87,16 +87,13 @@ X0_SAMPLES = 5
 
 
 def gust_noise(scenario: Scenario, height_m: float, V: float, b_m: float) -> dict[str, float]:
-    """White-noise intensities F [unit/√s] of JSBSim's Milspec gust states below 1000 ft for the scenario's
-    turbulence: σu = σv, σw of MIL-F-8785C (``toolkit.milspec``), σp = 1.9 σw/√(Lw b) (Yeager 1998, Eq. 8); F = σ·√(2/τ)
+    """White-noise intensities F [unit/√s] of JSBSim's Milspec gust states at any height for the scenario's
+    turbulence: σu = σv, σw of MIL-F-8785C at the height (``Turbulence.intensities``: the wind at 20 ft below
+    1000 ft, the level's exceedance curve above 2000 ft), σp = 1.9 σw/√(Lw b) (Yeager 1998, Eq. 8); F = σ·√(2/τ)
     of a first-order process with time constant τ (τu = Lu/V, τv = Lu/(2V), τw = Lw/(2V), τp = Lp/V: FGWinds.cpp,
     Yeager 1998 Eqs. 30-33)."""
-    h_ft = height_m / FT
-    if h_ft > milspec.LOW_ALTITUDE_FT:
-        raise InputError(f"structure 'lon_gust' knows the low-altitude turbulence only (h ≤ 1000 ft), the trim is at "
-                         f"{h_ft:.0f} ft: use 'lon_nonlinear'")
-    su, sw = milspec.low_altitude_sigmas(height_m, scenario.turbulence.w20_mps)
-    lu, lw = milspec.low_altitude_scale_lengths(height_m)
+    su, sw = scenario.turbulence.intensities(height_m)
+    lu, lw = milspec.scale_lengths(height_m)
     lp = milspec.roll_gust_scale_length(b_m, height_m)
     sp = 1.9 * sw / math.sqrt(lw * b_m)
     return {"ug": su * math.sqrt(2.0 * V / lu), "vg": su * math.sqrt(4.0 * V / lu), "wg": sw * math.sqrt(4.0 * V / lw),
@@ -128,7 +125,7 @@ class LonGust(ModelStructure):
         sm, scy = S / m, S * cbar / iyy
         gusts = not scenario.turbulence.calm
         height = scenario.gust_height_m  # the one gust height of the scenario (toolkit.study.scenario)
-        lu, lw = milspec.low_altitude_scale_lengths(height)
+        lu, lw = milspec.scale_lengths(height)  # any altitude, as FGWinds (toolkit.milspec)
         k_q, k_r = milspec.pitch_gust_wavenumber(b_span), milspec.yaw_gust_wavenumber(b_span)  # 1/(V τq), 1/(V τr)
         lp = milspec.roll_gust_scale_length(b_span, height)  # Lp [m]: τp·V
         gust_states = tuple(n for n in GUST_STATES if n in LON_GUST_STATES) if gusts else ()

@@ -6,7 +6,9 @@ wind speed at 20 ft, the sensor suite and its noise σ per channel. The structur
 Gust height: the condition's altitude above sea level, the height JSBSim's Milspec turbulence takes
 (../shared/notes/jsbsim.md: FGWinds uses the height ASL, not AGL). Turbulence: calm air exactly when the wind
 speed at 20 ft is 0 (level "none", or an explicit ``windspeed_20ft_mps = 0``); a level "none" with a non-zero wind
-speed is a spec error (``toolkit.study.spec``), so the simulator and the structures cannot read it two ways.
+speed is a spec error (``toolkit.study.spec``), so the simulator and the structures cannot read it two ways. Above
+1000 ft JSBSim also reads the level's probability-of-exceedance curve (``severity_index``, ``milspec.SEVERITY_INDEX``),
+which the simulation stage hands it with the wind speed (``stages.turbulence_of``).
 """
 
 from __future__ import annotations
@@ -28,6 +30,17 @@ class Turbulence:
     @property
     def calm(self) -> bool:
         return self.w20_mps == 0.0
+
+    @property
+    def severity_index(self) -> int:
+        """The level's probability-of-exceedance curve (MIL-F-8785C Fig. 7) JSBSim reads above 1000 ft; 0: calm."""
+        return 0 if self.calm else milspec.severity_index(self.level)
+
+    def intensities(self, h_m: float) -> tuple[float, float]:
+        """(σu = σv, σw) [m/s] of this turbulence at the height h [m] ASL (``milspec.gust_intensities``)."""
+        if self.calm:
+            return 0.0, 0.0
+        return milspec.gust_intensities(h_m, self.w20_mps, self.severity_index)
 
     @classmethod
     def resolve(cls, level: str, windspeed_20ft_mps: float | None) -> Turbulence:

@@ -185,13 +185,14 @@ def record_rate(integration_hz: float, wanted_hz: float) -> float:
 
 def turbulence_of(scenario: Scenario) -> Any:
     """The simulator's turbulence for the scenario's resolved turbulence: none in calm air (the structures' reading
-    too), else JSBSim's Milspec at the level's or the spec's wind speed at 20 ft."""
+    too), else JSBSim's Milspec at the level's or the spec's wind speed at 20 ft and the level's severity index."""
     from toolkit.simulate.run import Turbulence
 
     tu = scenario.turbulence
     if tu.calm:
         return None
-    return Turbulence(w20_mps=tu.w20_mps) if tu.override else Turbulence(severity=tu.level)
+    # the level names the exceedance curve JSBSim reads above 1000 ft, with the spec's W20 when it gave one
+    return Turbulence(severity=tu.level, w20_mps=tu.w20_mps) if tu.override else Turbulence(severity=tu.level)
 
 
 def measure(spec: StudySpec, true: TimeHistory, rng: np.random.Generator) -> TimeHistory:
