@@ -1,0 +1,150 @@
+"""Acceptance 5 of issue 19: the gust-state structures fly and identify at any altitude, on an aircraft this project
+did not write. Two short c172p rehearsals in light turbulence, one at 5000 ft (MIL-F-8785C medium/high altitude:
+Lu = Lw = 1750 ft, σ from the exceedance curve of severity 3) and one at 300 ft AGL (low altitude: Lw = h,
+σw = 0.1·W20), each with ``lon_gust`` and ``lat_gust``: the structures carry the gust states, the filter error
+converges, and the gust intensities it identifies in JSBSim's turbulence are those ``toolkit.milspec`` gives for the
+height. The primary derivatives are scored but not asserted: on the c172p the longitudinal structure misses in
+this turbulence at any elevator amplitude tried (docs/study.md, "Gust states at any altitude").
+
+Kept short for the 2-core machine: one elevator 3-2-1-1, one aileron and one rudder doublet, filter error only,
+no validation maneuvers (about 40 s per altitude).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+
+from toolkit import milspec
+from toolkit.study import catalog, experiment
+from toolkit.study.lon_gust import gust_noise
+from toolkit.study.scoring import score
+from toolkit.study.spec import load_study_spec
+from toolkit.units import FT
+
+pytestmark = pytest.mark.jsbsim
+# The white-noise intensity F of a gust state identified from one short record: a variance estimate from a 3-2-1-1
+# of ~20 s, whose gusts decorrelate in τ = Lw/(2V) = 1-5 s, carries N ≈ 20/τ ≈ 4-20 independent samples: relative
+# σ of F (half that of the variance) ≈ 1/√(2N) = 16-35 %; 50 % is about two of those σ at the long scale lengths.
+F_REL_TOL = 0.5
+MEASURED = ("V", "alpha", "beta", "theta", "phi", "psi", "p", "q", "r", "ax", "ay", "az", "de", "da", "dr")
+LON_STATES = ("u", "w", "theta", "q", "ug", "wg", "zq")
+LAT_STATES = ("eta", "p", "r", "pg", "rg")
+
+SPEC = """
+[study]
+aircraft = "c172p"
+
+[[conditions]]
+name = "cruise"
+airspeed_mps = 51.44
+altitude_m = {altitude_m}
+
+[sensors]
+suite = "fti"
+rate_hz = 50.0
+
+[turbulence]
+level = "light"
+
+[[maneuvers]]
+name = "elevator_3211"
+surface = "elevator"
+design = "3211"
+amplitude_deg = {elevator_deg}
+target_mode = "short_period"
+
+[[maneuvers]]
+name = "aileron_doublet"
+surface = "aileron"
+design = "doublet"
+amplitude_deg = 4.0
+target_mode = "roll"
+
+[[maneuvers]]
+name = "rudder_doublet"
+surface = "rudder"
+design = "doublet"
+amplitude_deg = 5.0
+target_mode = "dutch_roll"
+free_response_s = 6.0
+
+[[models]]
+name = "longitudinal"
+structure = "lon_gust"
+maneuvers = ["elevator_3211"]
+methods = ["fem"]
+primary = ["CLalpha", "Cmalpha", "Cmq", "Cmde"]
+
+[models.priors]
+CLq = {{ source = "prediction", rel_std = 0.3 }}
+CLadot = {{ source = "prediction", rel_std = 0.3 }}
+Cmadot = {{ source = "prediction", rel_std = 0.3 }}
+
+[[models]]
+name = "lateral"
+structure = "lat_gust"
+maneuvers = ["aileron_doublet", "rudder_doublet"]
+methods = ["fem"]
+primary = ["Lp", "Lda", "Nv", "Ndr"]
+priors = {{}}
+
+[seeds]
+master = {seed}
+
+[briefing]
+airspeed_min_mps = 33.0
+airspeed_max_mps = 60.0
+altitude_floor_m = 20.0
+altitude_ceiling_m = 3000.0
+accept_limit_violations = true
+"""
+
+
+def _spec(tmp_path: Path, altitude_ft: float, seed: int, elevator_deg: float = 0.5) -> object:
+    path = tmp_path / f"c172p_{altitude_ft:.0f}ft.toml"
+    path.write_text(SPEC.format(altitude_m=altitude_ft * FT, elevator_deg=elevator_deg, seed=seed))
+    return load_study_spec(path)
+
+
+def _identify(spec: object) -> dict[str, object]:
+    ctx = experiment.prepare(spec)
+    result = experiment.run_experiment(spec, spec.seed, context=ctx)
+    assert not [n for n in result.notes if "not estimated:" in n or "estimation failed" in n], result.notes
+    cards, noise = {}, {}
+    for fit in result.fits:
+        model = next(m for m in spec.models if m.name == fit.model)
+        cards[fit.model] = score(fit, ctx.truth, ctx.prediction, model.primary)
+        noise.update({n: (float(v), float(s)) for n, v, s in zip(fit.names, fit.values, fit.std, strict=True)
+                      if n.startswith("F_")})
+    return {"ctx": ctx, "cards": cards, "noise": noise}
+
+
+@pytest.mark.parametrize(("altitude_ft", "seed", "band"), [(5000.0, 19005, "medium/high"), (300.0, 19300, "low")])
+def test_gust_structures_fly_and_identify(tmp_path: Path, altitude_ft: float, seed: int, band: str) -> None:
+    spec = _spec(tmp_path, altitude_ft, seed)
+    scenario = spec.scenario()
+    h = scenario.gust_height_m
+    lu, lw = milspec.scale_lengths(h)
+    su, sw = scenario.turbulence.intensities(h)
+    if band == "low":  # Lw = h, σw = 0.1·W20 (MIL-F-8785C Figs. 10-11)
+        assert lw == pytest.approx(h) and sw == pytest.approx(0.1 * scenario.turbulence.w20_mps)
+    else:  # Lu = Lw = 1750 ft, σu = σw from curve 3 of Fig. 7 at 5000 ft (7.4 − 1250/3750·0.7 ft/s: by hand)
+        assert lu == lw == pytest.approx(1750.0 * FT)
+        assert su == sw == pytest.approx((7.4 - 1250.0 / 3750.0 * 0.7) * FT)
+    out = _identify(spec)
+    trim = out["ctx"].trims["cruise"]
+    structures = {m.name: catalog.build(m.structure, trim, scenario, MEASURED) for m in spec.models}
+    assert structures["longitudinal"].model.states == LON_STATES
+    assert structures["lateral"].model.states == LAT_STATES
+    for name, card in out["cards"].items():
+        assert card.converged, f"{name}: {card.reason}"
+        assert all(math.isfinite(r.estimate) and r.std > 0 for r in card.primary), name
+    # the gust intensities the filter error finds in JSBSim's turbulence are MIL-F-8785C's at this height, as
+    # toolkit.milspec computes them (at 5000 ft the low-altitude σw = 0.1·W20 would be 2.8 times too small)
+    expected = gust_noise(scenario, h, trim.state["V"], trim.geometry["b_m"])
+    for n in ("ug", "wg"):
+        value, std = out["noise"][f"F_{n}"]
+        assert abs(value - expected[n]) <= F_REL_TOL * expected[n], (n, value, std, expected[n])
