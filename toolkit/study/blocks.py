@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from toolkit import milspec
 from toolkit.errors import InputError
 from toolkit.estimation import unpack
 from toolkit.timehistory import TimeHistory
@@ -111,6 +112,20 @@ def inertia_coupling(inertia: Mapping[str, float]) -> tuple[float, float, float,
     pq = jinv @ np.array([ixz, ixx - iyy])
     qr = jinv @ np.array([iyy - izz, -ixz])
     return float(pq[0]), float(qr[0]), float(pq[1]), float(qr[1])
+
+
+def gust_noise(scenario: Any, height_m: float, V: float, b_m: float) -> dict[str, float]:
+    """White-noise intensities F [unit/√s] of JSBSim's Milspec gust states at any height for the scenario's
+    turbulence: σu = σv, σw of MIL-F-8785C at the height (``Turbulence.intensities``: the wind at 20 ft below
+    1000 ft, the level's exceedance curve above 2000 ft), σp = 1.9 σw/√(Lw b) (Yeager 1998, Eq. 8); F = σ·√(2/τ)
+    of a first-order process with time constant τ (τu = Lu/V, τv = Lu/(2V), τw = Lw/(2V), τp = Lp/V: FGWinds.cpp,
+    Yeager 1998 Eqs. 30-33)."""
+    su, sw = scenario.turbulence.intensities(height_m)
+    lu, lw = milspec.scale_lengths(height_m)
+    lp = milspec.roll_gust_scale_length(b_m, height_m)
+    sp = 1.9 * sw / math.sqrt(lw * b_m)
+    return {"ug": su * math.sqrt(2.0 * V / lu), "vg": su * math.sqrt(4.0 * V / lu), "wg": sw * math.sqrt(4.0 * V / lw),
+            "pg": sp * math.sqrt(2.0 * V / lp)}
 
 
 # ---------------------------------------------------------------------------------------------- longitudinal block

@@ -66,13 +66,13 @@ from toolkit.study.blocks import (
     alpha_dot,
     body_specific_force,
     body_translation,
+    gust_noise,
     local_gravity,
     lon_force_coefficients,
     pick,
     pitch_coefficient,
 )
 from toolkit.study.registry import ModelStructure, Structure
-from toolkit.study.scenario import Scenario
 from toolkit.study.structures import GENERIC_START, LON_FIXED, LON_PRIORS, LonNonlinear
 
 # JSBSim's gusts in model order: north, east, down [m/s], roll [rad/s], ζq, ζr [rad/s] (module docstring); the
@@ -84,20 +84,6 @@ LON_GUST_INPUTS = ("de", "thrust", "phi", "psi", "p", "r", "beta")
 # Samples averaged for the initial state: the record starts from calm air (the gust states are 0 there) but the
 # vertical gust grows at once — over 0.5 s the record's α mean already carried 0.5σw/V of gust.
 X0_SAMPLES = 5
-
-
-def gust_noise(scenario: Scenario, height_m: float, V: float, b_m: float) -> dict[str, float]:
-    """White-noise intensities F [unit/√s] of JSBSim's Milspec gust states at any height for the scenario's
-    turbulence: σu = σv, σw of MIL-F-8785C at the height (``Turbulence.intensities``: the wind at 20 ft below
-    1000 ft, the level's exceedance curve above 2000 ft), σp = 1.9 σw/√(Lw b) (Yeager 1998, Eq. 8); F = σ·√(2/τ)
-    of a first-order process with time constant τ (τu = Lu/V, τv = Lu/(2V), τw = Lw/(2V), τp = Lp/V: FGWinds.cpp,
-    Yeager 1998 Eqs. 30-33)."""
-    su, sw = scenario.turbulence.intensities(height_m)
-    lu, lw = milspec.scale_lengths(height_m)
-    lp = milspec.roll_gust_scale_length(b_m, height_m)
-    sp = 1.9 * sw / math.sqrt(lw * b_m)
-    return {"ug": su * math.sqrt(2.0 * V / lu), "vg": su * math.sqrt(4.0 * V / lu), "wg": sw * math.sqrt(4.0 * V / lw),
-            "pg": sp * math.sqrt(2.0 * V / lp)}
 
 
 class LonGust(ModelStructure):
