@@ -31,7 +31,6 @@ from toolkit.study.blocks import (
     binomial_smooth,
     body_side_acceleration,
     body_specific_force,
-    gust_noise,
     inertia_coupling,
     lateral_defaults,
     lateral_moments,
@@ -42,7 +41,6 @@ from toolkit.study.blocks import (
     quiet_mean,
 )
 from toolkit.study.registry import ModelStructure, Structure
-from toolkit.study.scenario import Scenario
 
 # With multistep elevator inputs the α̇ terms can hardly be told from the q terms (α̇ ≈ q in the short period) and
 # CLq is swamped by CLα: they are estimated with the DATCOM-style prediction as a priori information
@@ -209,15 +207,6 @@ class LatLinear(ModelStructure):
         return Structure(model, channel, x0, noise, lateral_defaults(V0), fixed=fixed)
 
 
-def lat_gust_noise(scenario: Scenario, V0: float, b_m: float) -> dict[str, float]:
-    """Start values of F_pg, F_rg [rad/s/√s] from the scenario's turbulence at its gust height, any altitude: F_pg of
-    the roll gust (``blocks.gust_noise``), F_rg = (π/3b)·F_vg, the lateral gust's white noise carried into
-    ṙg = −rg/τr + (π/3b)·v̇g (``LatGust``). Never below GUST_F_START: from smaller starts the filter error stalled."""
-    known = gust_noise(scenario, scenario.gust_height_m, V0, b_m)
-    return {"pg": max(GUST_F_START, known["pg"]),
-            "rg": max(GUST_F_START, milspec.yaw_gust_wavenumber(b_m) * known["vg"])}
-
-
 class LatGust(ModelStructure):
     """Lateral-directional model with the sideslip as a state and, in turbulence, the rotary gusts as states.
 
@@ -301,7 +290,7 @@ class LatGust(ModelStructure):
         noise: dict[str, Any] = {n: {"start": F_START, "lower": 0.0} for n in ("eta", "p", "r")}
         if gusts:  # the rolling disturbance enters through pg; a free F_p let the filter error stall (2 of 5 seeds)
             noise["p"] = {"start": 0.0, "free": False}
-            noise.update({n: {"start": f, "lower": 0.0} for n, f in lat_gust_noise(scenario, V0, b_span).items()})
+            noise.update({"pg": {"start": GUST_F_START, "lower": 0.0}, "rg": {"start": GUST_F_START, "lower": 0.0}})
         # equation error needs every state measured: the start values come from lat_linear's (same derivatives)
         start = LatLinear(trim, scenario, self.measured).build() if self.measured else None
         return Structure(model, channel, x0, noise, lateral_defaults(V0), start_with=start)
