@@ -207,7 +207,7 @@ def run_study(spec: StudySpec, *, out_root: Path | None = None, run_id: str | No
     from toolkit.report.figures import report_figures
     from toolkit.report.html import render_html
     from toolkit.report.lua_script import card_scripts, write_lua
-    from toolkit.report.pdf import write_pdf
+    from toolkit.report.pdf import PdfEngineMissingError, write_pdf
 
     st = _Stages(progress, len(STAGES) + (1 if spec.monte_carlo.runs else 0))
     root = (out_root or reports_root()) / safe_name(spec.aircraft, "aircraft")  # issue 23: checked before mkdir
@@ -255,7 +255,10 @@ def run_study(spec: StudySpec, *, out_root: Path | None = None, run_id: str | No
             figs = report_figures(rep)
             html = render_html(rep, figs)
             write_text(staging / "report.html", html)
-            write_pdf(rep, staging / "report.pdf", html=html)
+            try:
+                write_pdf(rep, staging / "report.pdf", html=html)
+            except PdfEngineMissingError as exc:  # a machine without Pango: every other artefact is still written
+                st.say(f"warning: no report.pdf: {exc}")
         with st.stage(STAGES[5]):
             scripts = card_scripts(rep, servos_for(spec.aircraft).by_channel()) if _has_servos(spec.aircraft) else {}
             for name, cs in scripts.items():

@@ -350,3 +350,23 @@ def test_estimate_vs_truth_plots_the_ratio_to_the_signed_truth(report) -> None:
     expected = [r.estimate / r.truth for r in rows if RATIO_WINDOW[0] <= r.estimate / r.truth <= RATIO_WINDOW[1]]
     assert np.allclose(np.sort(points), np.sort(expected))
     assert all(abs(x - 1) < 0.2 for x in points)  # the fixture's estimates are within a few % of the truth
+
+
+def test_missing_pdf_engine_is_one_clear_error(report, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Without WeasyPrint's system libraries (Pango) report.pdf is one PdfEngineMissingError naming them, and no
+    file is left (the study then writes every other artefact and says so)."""
+    import builtins
+
+    from toolkit.report.pdf import PdfEngineMissingError
+
+    real = builtins.__import__
+
+    def no_pango(name, *args, **kw):
+        if name == "weasyprint":
+            raise OSError("cannot load library 'libpango-1.0-0'")
+        return real(name, *args, **kw)
+
+    monkeypatch.setattr(builtins, "__import__", no_pango)
+    with pytest.raises(PdfEngineMissingError, match="Pango"):
+        write_pdf(report, tmp_path / "report.pdf")
+    assert list(tmp_path.iterdir()) == []

@@ -17,13 +17,17 @@ from toolkit.report.content import StudyReport
 from toolkit.report.html import render_html
 
 
+class PdfEngineMissingError(ToolkitError):
+    """WeasyPrint's system libraries (Pango) are not installed: report.pdf cannot be laid out here."""
+
+
 def write_pdf(rep: StudyReport, path: Path, figs: dict[str, Any] | None = None, html: str | None = None) -> Path:
     """Render the report's HTML (``html``, or rendered here from ``rep`` and ``figs``) to ``path``."""
     try:
         import weasyprint  # loads the system's Pango through cffi: an OSError where it is missing
-    except OSError as exc:
-        raise ToolkitError(f"{path}: report.pdf needs the system libraries of WeasyPrint (Pango >= 1.44; Debian: "
-                           f"apt-get install libpango-1.0-0 libpangoft2-1.0-0): {exc}") from None
+    except (OSError, ImportError) as exc:
+        raise PdfEngineMissingError(f"{path}: report.pdf needs the system libraries of WeasyPrint (Pango >= 1.44; "
+                                    f"Debian: apt-get install libpango-1.0-0 libpangoft2-1.0-0): {exc}") from None
     source = render_html(rep, figs) if html is None else html
     logging.getLogger("weasyprint").setLevel(logging.ERROR)  # its CSS warnings are about screen-only rules
     logging.getLogger("fontTools").setLevel(logging.ERROR)
