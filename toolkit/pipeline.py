@@ -32,7 +32,7 @@ from toolkit.atomic import reserve_staging, safe_name, write_text
 from toolkit.errors import InputError
 from toolkit.estimation.validation.compatibility import REQUIRED as COMPAT_CHANNELS
 from toolkit.estimation.validation.compatibility import attitude_compatibility
-from toolkit.io.servos import servos_for
+from toolkit.io.servos import ServoSet, servos_for
 from toolkit.jsonutil import json_default
 from toolkit.manifest import build_manifest, write_manifest
 from toolkit.paths import project_root
@@ -179,12 +179,12 @@ def compatibility_checks(records: dict[str, experiment.FlightRecord]) -> dict[st
     return out
 
 
-def _has_servos(aircraft: str) -> bool:
+def _servos(aircraft: str) -> ServoSet | None:
+    """The aircraft's servo calibration, or None (the cards then say they have no script)."""
     try:
-        servos_for(aircraft)
+        return servos_for(aircraft)
     except InputError:
-        return False
-    return True
+        return None
 
 
 def _json(obj: Any) -> str:
@@ -260,7 +260,8 @@ def run_study(spec: StudySpec, *, out_root: Path | None = None, run_id: str | No
             except PdfEngineMissingError as exc:  # a machine without Pango: every other artefact is still written
                 st.say(f"warning: no report.pdf: {exc}")
         with st.stage(STAGES[5]):
-            scripts = card_scripts(rep, servos_for(spec.aircraft).by_channel()) if _has_servos(spec.aircraft) else {}
+            servos = _servos(spec.aircraft)
+            scripts = card_scripts(rep, servos.by_channel()) if servos is not None else {}
             for name, cs in scripts.items():
                 write_lua(cs, staging / "scripts" / name)
             write_briefing(rep, staging / "briefing.pdf", tuple(scripts))

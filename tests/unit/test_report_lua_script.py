@@ -168,3 +168,20 @@ def test_every_card_of_a_study_gets_its_script(tmp_path: Path) -> None:
         assert cs.control_mode == ("FBWA" if m.spec.other_axes == "wings_level" else rep.spec.briefing.control_mode)
         path = write_lua(cs, tmp_path / name)
         subprocess.run([LUAC, "-p", str(path)], check=True, capture_output=True, timeout=30)
+
+
+def test_a_card_without_servo_calibration_has_no_script_and_says_so() -> None:
+    """An aircraft whose calibration lacks a surface (or has none) gets no script for that card, and its card tells
+    the pilot to fly the counts by hand instead of naming a script that does not exist."""
+    from test_report_fixture import build_report
+
+    from toolkit.report.cards import maneuver_cards
+    from toolkit.report.lua_script import card_scripts
+
+    rep = build_report()
+    cal = servos_for("trainer").by_channel()
+    assert card_scripts(rep, {k: v for k, v in cal.items() if k != "de"}) == {}  # the fixture's cards: elevator
+    for card in maneuver_cards(rep, ()):
+        assert card.script == "" and any("NO SCRIPT" in line for line in card.input_lines)
+    named = maneuver_cards(rep, tuple(card_scripts(rep, cal)))
+    assert all(c.script == f"{c.card_id}.lua" and "HOLD the switch" in c.input_lines[1] for c in named)

@@ -70,7 +70,7 @@ class ManeuverCard:
     passes: tuple[Pass, ...]
     limits: tuple[LimitRow, ...]
     geometry: RunGeometry
-    script: str  # the Lua script that flies the input
+    script: str  # the Lua script that flies the input ("" when there is none)
     maneuver: ManeuverRecord
 
 
@@ -80,13 +80,13 @@ def stick_words(surface: str, value: float) -> str:
     return plus if value > 0 else minus
 
 
-def input_runs(m: ManeuverRecord) -> list[tuple[float, float]]:
-    """The input as (duration [s], deflection [rad]) runs of constant value, from the first non-zero sample."""
-    s = np.asarray(m.signal)
+def signal_runs(time: np.ndarray, signal: np.ndarray) -> list[tuple[float, float]]:
+    """(duration [s], value) runs of constant value from the first to the last non-zero sample of a signal."""
+    s = np.asarray(signal, dtype=float)
     nz = np.flatnonzero(np.abs(s) > 1e-12)
     if nz.size == 0:
         return []
-    dt = float(np.median(np.diff(m.time)))
+    dt = float(np.median(np.diff(np.asarray(time, dtype=float))))
     runs: list[tuple[float, float]] = []
     start = nz[0]
     for k in range(nz[0] + 1, nz[-1] + 2):
@@ -94,6 +94,11 @@ def input_runs(m: ManeuverRecord) -> list[tuple[float, float]]:
             runs.append(((k - start) * dt, float(s[start])))
             start = k
     return runs
+
+
+def input_runs(m: ManeuverRecord) -> list[tuple[float, float]]:
+    """The maneuver's input as (duration [s], deflection [rad]) runs, from the first non-zero sample."""
+    return signal_runs(m.time, m.signal)
 
 
 def _pct(rad: float, throw: float | None) -> str:
@@ -217,7 +222,8 @@ def _objective(rep: StudyReport, m: ManeuverRecord) -> str:
 
 
 def maneuver_cards(rep: StudyReport, script_names: Sequence[str] = ()) -> tuple[ManeuverCard, ...]:
-    """The cards of every maneuver, in the study's order (card numbers after the set-up and line-up cards)."""
+    """The cards of every maneuver, in the study's order (card numbers after the set-up and line-up cards);
+    ``script_names``: the card scripts written (``<card id>.lua``); a card without one says so."""
     spec, br = rep.spec, rep.spec.briefing
     out = []
     n = len(rep.maneuvers)
@@ -227,13 +233,15 @@ def maneuver_cards(rep: StudyReport, script_names: Sequence[str] = ()) -> tuple[
         throw = br.surface_throw_rad.get(m.spec.surface)
         key, timing = _counts(m)
         amp = m.spec.amplitude_rad
-        script = script_names[i - 1] if len(script_names) >= i else f"{card_id}.lua"
+        script = f"{card_id}.lua" if f"{card_id}.lua" in script_names else ""
         mode = card_mode(m, br.control_mode)
         hold = (f"{mode} holds the wings level" if mode != br.control_mode else "other axes as flown")
         setup = (f"Trim, steady ≥ {STEADY_S:.0f} s, then press; {hold}; hands off the {m.spec.surface}.",)
-        lines = (f"{timing}; full = {_pct(amp, throw)} throw ({deg(amp):.1f}°).",
-                 f"Script {script}: HOLD the switch through input + {m.spec.free_response_s:.0f} s free "
-                 f"response. RELEASE = abort → {br.recovery_mode}.")
+        how = (f"Script {script}: HOLD the switch through input + {m.spec.free_response_s:.0f} s free response. "
+               f"RELEASE = abort → {br.recovery_mode}." if script else
+               "NO SCRIPT (no servo calibration for this surface): fly the counts by hand, then hands off for "
+               f"{m.spec.free_response_s:.0f} s.")
+        lines = (f"{timing}; full = {_pct(amp, throw)} throw ({deg(amp):.1f}°).", how)
         title = f"{m.spec.surface.upper()} {m.spec.design.upper().replace('3211', '3-2-1-1')}"
         out.append(ManeuverCard(
             card_id=card_id, number=i, total=n, title=title, use="EST" if m.spec.use == "estimation" else "VAL",

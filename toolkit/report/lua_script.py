@@ -17,7 +17,6 @@ it (checked with ``luac -p`` of Lua 5.4 in the tests).
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -30,7 +29,7 @@ import numpy as np
 from toolkit.atomic import write_text
 from toolkit.channels import SURFACE_CHANNELS
 from toolkit.errors import InputError
-from toolkit.report.cards import card_mode
+from toolkit.report.cards import card_mode, signal_runs
 from toolkit.report.content import StudyReport
 from toolkit.units import G0
 
@@ -97,25 +96,21 @@ class CardScript:
 
 
 def _steps(time: np.ndarray, signal: np.ndarray, loop_s: float) -> list[tuple[float, float]]:
-    """(duration [s], deflection [rad]) runs from the first to the last non-zero sample; a continuous signal with
-    more runs than the table holds is sampled at the loop period first."""
-    s, t = np.asarray(signal, dtype=float), np.asarray(time, dtype=float)
+    """(duration [s], deflection [rad]) runs from the first to the last non-zero sample (``cards.signal_runs``); a
+    continuous signal with more runs than the table holds is sampled at the loop period first."""
+    runs = signal_runs(time, signal)
+    if len(runs) <= MAX_STEPS:
+        return runs
+    dt = float(np.median(np.diff(np.asarray(time, dtype=float))))
+    s = np.asarray(signal, dtype=float)
     nz = np.flatnonzero(np.abs(s) > 1e-12)
-    if nz.size == 0:
-        return []
-    dt = float(np.median(np.diff(t)))
     s = s[nz[0]:nz[-1] + 1]
-    change = np.flatnonzero(np.abs(np.diff(s)) > 1e-12 * max(1.0, float(np.max(np.abs(s)))))
-    if change.size + 1 > MAX_STEPS:
-        tt = np.arange(s.size) * dt
-        grid = np.arange(0.0, tt[-1] + dt, loop_s)
-        vals = np.interp(grid, tt, s)
-        if vals.size > MAX_STEPS:
-            raise InputError(f"input of {grid[-1] + loop_s:.1f} s needs {vals.size} table entries at the "
-                             f"{1 / loop_s:.0f} Hz loop: more than the {MAX_STEPS} a script holds")
-        return [(loop_s, float(v)) for v in vals]
-    edges = np.concatenate(([0], change + 1, [s.size]))
-    return [((b - a) * dt, float(s[a])) for a, b in itertools.pairwise(edges)]
+    grid = np.arange(0.0, s.size * dt, loop_s)
+    vals = np.interp(grid, np.arange(s.size) * dt, s)
+    if vals.size > MAX_STEPS:
+        raise InputError(f"input of {grid[-1] + loop_s:.1f} s needs {vals.size} table entries at the "
+                         f"{1 / loop_s:.0f} Hz loop: more than the {MAX_STEPS} a script holds")
+    return [(loop_s, float(v)) for v in vals]
 
 
 def pass_factors(repeats: int, alternate_polarity: bool, first_run_pct: float) -> tuple[float, ...]:
@@ -187,7 +182,8 @@ def write_lua(cs: CardScript, path: Path) -> Path:
 
 
 def card_scripts(rep: StudyReport, servos: Mapping[str, PwmMap], switch_rc: int = 6) -> dict[str, CardScript]:
-    """The script of every maneuver card of the study report, by file name (``<card id>.lua``).
+    """The script of every maneuver card of the study report whose surface has a servo calibration, by file name
+    (``<card id>.lua``).
 
     ``servos``: the aircraft's servo calibration by channel ("de", "da", "dr"; ``toolkit.io.servos``); the limits
     are the briefing's knock-it-off limits; the passes those of the card (build-up, repeats, polarity)."""
@@ -198,8 +194,8 @@ def card_scripts(rep: StudyReport, servos: Mapping[str, PwmMap], switch_rc: int 
     for i, m in enumerate(rep.maneuvers, start=1):
         card_id = f"{br.card_prefix}-{i:02d}"
         channel = SURFACE_CHANNELS[m.spec.surface]
-        if channel not in servos:
-            raise InputError(f"card {card_id}: the servo calibration has no {m.spec.surface} channel '{channel}'")
+        if channel not in servos:  # the card says it has no script and is flown by hand
+            continue
         mode = card_mode(m, br.control_mode)
         cs = build_card_script(
             card_id=card_id, maneuver_id=i, name=m.spec.name, surface=m.spec.surface, time=m.time, signal=m.signal,
