@@ -82,3 +82,14 @@ def test_without_a_good_alternative_the_most_accurate_flown_one_is_named() -> No
     (line,) = fixes(rep)
     assert "no flown data system identifies it well" in line
     assert line.endswith("the most accurate flown: 'ardupilot_fastlog' (RMSE 2.8 % of truth)")
+
+
+def test_differences_say_how_the_rehearsal_moved_the_surfaces() -> None:
+    from toolkit.report.decision import differences
+
+    rep = build_report()
+    own = next(d for d in differences(rep) if d.startswith("input:"))
+    assert "aircraft's own flight-control system" in own and "measured positions" in own
+    note = "actuator: the c172p FCS moves da, dr to a step command within one frame"
+    lagged = next(d for d in differences(replace(rep, notes=(*rep.notes, note))) if d.startswith("input:"))
+    assert "rehearsal actuator" in lagged

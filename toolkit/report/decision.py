@@ -141,8 +141,13 @@ def differences(rep: StudyReport) -> tuple[str, ...]:
     if held:
         out.append(f"control: the rehearsal held the other axes with the model's own holds ({', '.join(held)}); the "
                    f"flight flies {'/'.join(sorted(modes))} with ArduPilot's loops")
-    out.append("input: the rehearsal moved the surface exactly; the flight's script commands PWM through the servo "
-               "(lag, deadband, calibration)")
+    actuated = any(n.startswith("actuator:") for n in rep.notes)
+    how = ("behind the rehearsal actuator (see the notes)" if actuated
+           else "as the aircraft's own flight-control system moves them")
+    read = ("the logged servo outputs, as the flight will" if spec.sensor_suite == FLIGHT_SUITE
+            else "the surfaces' measured positions")
+    out.append(f"input: the rehearsal moved the surfaces {how} and the estimator read {read}; the flight's script "
+               "commands PWM through the servo (lag, deadband, calibration) and the log records the servo outputs")
     out.append(f"air: the rehearsal flew '{spec.turbulence_level}' Dryden turbulence; the day's air is what it is "
                f"(briefed limit: {br.turbulence_max})")
     return tuple(out)
