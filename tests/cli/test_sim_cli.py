@@ -30,6 +30,16 @@ def test_trim_outside_envelope_exit_2() -> None:
     assert res.returncode == 2
     assert res.stderr.startswith("error: trim failed for aircraft 'trainer' at 90.0 kt")
     assert "udot" in res.stderr
+    # where the trainer does trim, and a speed inside it (the ladder of level trims, study.template.level_envelope)
+    hint = res.stderr.strip().splitlines()[-1]
+    assert hint.startswith("hint: trainer trims level from ") and "90.0 kt is above it: try --speed-kts" in hint
+
+
+def test_a_failed_trim_inside_the_envelope_says_the_speed_is_not_the_cause() -> None:
+    from toolkit.commands.trim import envelope_hint
+    from toolkit.units import FT, KT
+
+    assert "so the speed is not the cause" in envelope_hint("trainer", 35 * KT, 400 * FT)
 
 
 def test_truth_json_has_the_documented_keys(tmp_path: Path) -> None:

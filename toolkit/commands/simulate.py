@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from toolkit.commands.trim import add_condition, condition
+from toolkit.commands.trim import add_condition, condition, trim_at
 from toolkit.errors import InputError
 
 VERB = "simulate"
@@ -72,7 +72,7 @@ def run(args: argparse.Namespace) -> dict:
     import numpy as np
 
     from toolkit.sensors import measure
-    from toolkit.simulate import simulate, trim
+    from toolkit.simulate import simulate
     from toolkit.simulate.quick import csv_inputs, doublet_inputs, parse_turbulence
 
     if args.inputs and args.doublet:
@@ -85,7 +85,7 @@ def run(args: argparse.Namespace) -> dict:
         doublet_inputs(args.doublet, args.duration) if args.doublet else None)
     turb = parse_turbulence(args.turbulence, args.w20_kts, args.turbulence_model)
     params = {"fcs/servo/enabled": 1.0} if args.servo else None
-    tp = trim(ac, v, h, g, rate_hz=args.rate_hz, parameters=params)
+    tp = trim_at(args, ac, v, h, g, parameters=params)
     rec = simulate(tp, inputs, args.duration, turbulence=turb, seed=args.seed, record_hz=args.record_hz)
     if args.sensors:
         sseed = args.sensor_seed if args.sensor_seed is not None else None

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
-from toolkit.errors import InputError
+from toolkit.errors import InputError, TrimError
 from toolkit.units import DEG, FT, KT
 
 VERB = "trim"
@@ -46,15 +47,45 @@ def condition(args: argparse.Namespace) -> tuple[str, float, float, float]:
     return args.aircraft, v * KT, h * FT, args.gamma_deg * DEG
 
 
+def trim_at(args: argparse.Namespace, ac: str, v: float, h: float, g: float, **kw: Any) -> Any:
+    """``simulate.trim`` for the verbs' condition; a failure adds where the aircraft does trim (``envelope_hint``)."""
+    from toolkit.simulate import trim
+
+    try:
+        return trim(ac, v, h, g, rate_hz=args.rate_hz, **kw)
+    except TrimError as exc:
+        raise TrimError(f"{exc}\n{envelope_hint(ac, v, h)}") from exc
+
+
+def envelope_hint(ac: str, v: float, h: float) -> str:
+    """Where the aircraft trims level at altitude ``h`` (``study.template.level_envelope``: a ladder of trims,
+    seconds) against the speed ``v`` that failed: a speed outside it is the likely cause (the verbs' default,
+    100 kt, is outside the envelope of a Cub or a jet)."""
+    from toolkit.study.template import LADDER_POINTS, level_envelope
+
+    print(f"{ac}: trim failed at {v / KT:.1f} kt; trimming {LADDER_POINTS} speeds at {h / FT:.0f} ft to find where "
+          "it flies level ...", flush=True)
+    try:
+        env = level_envelope(ac, h)
+    except TrimError:
+        return (f"hint: {ac} trims level at no speed of {LADDER_POINTS} tried at {h / FT:.0f} ft: the cause above "
+                "is the aircraft's set-up, not the speed")
+    lo, hi = env.span()
+    where = f"{ac} trims level from {lo / KT:.0f} to {hi / KT:.0f} KTAS at {h / FT:.0f} ft " \
+            f"({len(env.trimmed)} of {LADDER_POINTS} speeds tried)"
+    if lo <= v <= hi:
+        return f"hint: {where}; {v / KT:.1f} kt is inside that, so the speed is not the cause"
+    return (f"hint: {where}; {v / KT:.1f} kt is {'above' if v > hi else 'below'} it: try --speed-kts "
+            f"{round((lo + hi) / 2 / KT):d}")
+
+
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_condition(p)
 
 
 def run(args: argparse.Namespace) -> dict:
-    from toolkit.simulate import trim
-
     ac, v, h, g = condition(args)
-    tp = trim(ac, v, h, g, rate_hz=args.rate_hz)
+    tp = trim_at(args, ac, v, h, g)
     s, c = tp.state, tp.controls
     print(f"{ac}: {v / KT:.1f} kt, {h / FT:.0f} ft, gamma {g / DEG:.2f} deg -> alpha {s['alpha'] / DEG:.3f} deg, "
           f"theta {s['theta'] / DEG:.3f} deg, de {c['de'] / DEG:.3f} deg, da {c['da'] / DEG:.3f} deg, "

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from toolkit.commands.trim import add_condition, condition
+from toolkit.commands.trim import add_condition, condition, trim_at
 from toolkit.errors import InputError
 
 VERB = "truth"
@@ -20,12 +20,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> dict:
-    from toolkit.simulate import linearization_modes, trim, truth, truth_modes
+    from toolkit.simulate import linearization_modes, truth, truth_modes
 
     if args.step is not None and not (math.isfinite(args.step) and 0.0 < args.step <= MAX_STEP):
         raise InputError(f"--step {args.step!r}: must be positive and at most {MAX_STEP:g} [rad, non-dim. rate]")
     ac, v, h, g = condition(args)
-    tp = trim(ac, v, h, g, rate_hz=args.rate_hz)
+    tp = trim_at(args, ac, v, h, g)
     t = truth(tp, step=args.step)
     for k, val in t.nondimensional.items():
         print(f"{k:10s} {val: .6g}")
