@@ -54,25 +54,31 @@ def trim_at(args: argparse.Namespace, ac: str, v: float, h: float, g: float, **k
     try:
         return trim(ac, v, h, g, rate_hz=args.rate_hz, **kw)
     except TrimError as exc:
-        raise TrimError(f"{exc}\n{envelope_hint(ac, v, h)}") from exc
+        raise TrimError(f"{exc}\n{envelope_hint(ac, v, h, str(exc))}") from exc
 
 
-def envelope_hint(ac: str, v: float, h: float) -> str:
-    """Where the aircraft trims level at altitude ``h`` (``study.template.level_envelope``: a ladder of trims,
-    seconds) against the speed ``v`` that failed: a speed outside it is the likely cause (the verbs' default,
-    100 kt, is outside the envelope of a Cub or a jet)."""
-    from toolkit.study.template import LADDER_POINTS, level_envelope
+HINT_POINTS = 12  # speeds of the failure hint's ladder over the spec's 5-150 m/s: a factor 1.36 apart (coarse, cheap)
 
-    print(f"{ac}: trim failed at {v / KT:.1f} kt; trimming {LADDER_POINTS} speeds at {h / FT:.0f} ft to find where "
+
+def envelope_hint(ac: str, v: float, h: float, message: str = "") -> str:
+    """Where the aircraft trims level at altitude ``h`` (``study.template.level_envelope`` on ``HINT_POINTS``
+    speeds: seconds, more for an aircraft whose trims fail slowly) against the speed ``v`` that failed: a speed
+    outside it is the likely cause (the verbs' default, 100 kt, is outside the envelope of a Cub or a jet). Not
+    searched when the failed trim's ``message`` has an engine not running: that is its cause at any speed."""
+    from toolkit.study.template import level_envelope
+
+    if "NOT RUNNING" in message:
+        return "hint: an engine did not run at the failed trim (above): that fails the trim at any speed"
+    print(f"{ac}: trim failed at {v / KT:.1f} kt; trimming {HINT_POINTS} speeds at {h / FT:.0f} ft to find where "
           "it flies level ...", flush=True)
     try:
-        env = level_envelope(ac, h)
+        env = level_envelope(ac, h, HINT_POINTS)
     except TrimError:
-        return (f"hint: {ac} trims level at no speed of {LADDER_POINTS} tried at {h / FT:.0f} ft: the cause above "
-                "is the aircraft's set-up, not the speed")
+        return (f"hint: {ac} trims level at none of {HINT_POINTS} speeds from 5 to 150 m/s at {h / FT:.0f} ft: the "
+                "cause above is the aircraft's set-up, not the speed")
     lo, hi = env.span()
     where = f"{ac} trims level from {lo / KT:.0f} to {hi / KT:.0f} KTAS at {h / FT:.0f} ft " \
-            f"({len(env.trimmed)} of {LADDER_POINTS} speeds tried)"
+            f"({len(env.trimmed)} of {HINT_POINTS} speeds tried)"
     if lo <= v <= hi:
         return f"hint: {where}; {v / KT:.1f} kt is inside that, so the speed is not the cause"
     return (f"hint: {where}; {v / KT:.1f} kt is {'above' if v > hi else 'below'} it: try --speed-kts "

@@ -234,8 +234,11 @@ def _engine_state(props: Props) -> str:
         running = props.get(f"{e}/set-running") >= 0.5
         rpm = props.get(f"{e}/engine-rpm") if props.has(f"{e}/engine-rpm") else math.nan
         thrust = props.get(f"{e}/thrust-lbs") if props.has(f"{e}/thrust-lbs") else math.nan
-        parts.append(f"{e.split('/')[-1]} {'running' if running else 'NOT RUNNING'}, {rpm:.0f} rpm, "
-                     f"thrust {thrust * LBF:.0f} N")
+        # JSBSim's electric engine (power-hp, no engine-rpm or n2) never sets its running flag, even at full thrust
+        electric = props.has(f"{e}/power-hp") and not (props.has(f"{e}/engine-rpm") or props.has(f"{e}/n2"))
+        state = "electric" if electric else ("running" if running else "NOT RUNNING")
+        turning = f", {rpm:.0f} rpm" if math.isfinite(rpm) else ""
+        parts.append(f"{e.split('/')[-1]} {state}{turning}, thrust {thrust * LBF:.0f} N")
     return ". Engines at the failed trim: " + "; ".join(parts)
 
 

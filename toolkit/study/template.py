@@ -119,11 +119,11 @@ class Envelope:
         return min(self.trimmed), max(self.trimmed)
 
 
-def level_envelope(aircraft: str, altitude_m: float) -> Envelope:
-    """Speeds of a geometric ladder over ``SPEC_LIMITS`` that trim level with 0 < throttle < 1 and α below
-    ``ALPHA_TRIM_MAX_DEG``."""
+def level_envelope(aircraft: str, altitude_m: float, points: int = LADDER_POINTS) -> Envelope:
+    """Speeds of a geometric ladder of ``points`` over ``SPEC_LIMITS`` that trim level with 0 < throttle < 1 and α
+    below ``ALPHA_TRIM_MAX_DEG``."""
     env = Envelope(altitude_m)
-    for v in np.geomspace(*SPEC_LIMITS, LADDER_POINTS):
+    for v in np.geomspace(*SPEC_LIMITS, points):
         try:
             tp = trim(aircraft, float(v), altitude_m)
         except TrimError as exc:
