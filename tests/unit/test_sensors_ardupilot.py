@@ -128,3 +128,23 @@ def test_a_suite_with_a_base_states_only_its_changes(tmp_path) -> None:
     bad.write_text('base = "no_such_suite"\n')
     with pytest.raises(SpecError, match="is not another suite"):
         load_suite(bad)
+
+
+def test_a_surface_flown_behind_the_rehearsal_actuator_is_reconstructed_through_it() -> None:
+    from toolkit.simulate.actuator import Actuator
+    from toolkit.study.stages import servo_model
+
+    act = Actuator(20.2, math.radians(60.0))
+    meta = {**act.to_dict(), "surfaces": ["da", "dr"]}
+    lags, limits = servo_model({"de": 0.04, "da": 0.04, "dr": 0.04}, meta)
+    assert lags == {"de": 0.04, "da": 1 / 20.2, "dr": 1 / 20.2} and limits == pytest.approx(
+        {"da": math.radians(60.0), "dr": math.radians(60.0)})
+    assert servo_model({"de": 0.04}, None) == ({"de": 0.04}, {})
+    dt = 0.01
+    t = dt * np.arange(100)
+    cmd = np.where(t >= 0.2, math.radians(5.0), 0.0)
+    rec = TimeHistory(t, {"da": cmd}, {"da": "rad"})
+    surf = surfaces_from_commands(rec, lags, limits)["da"]
+    assert np.array_equal(surf, act.respond(cmd, dt))  # the surface the rehearsal flew, sample for sample
+    assert np.max(np.diff(surf)) <= math.radians(60.0) * dt * (1 + 1e-12)  # the rate limit binds on a 5° step
+    assert surfaces_from_commands(rec, lags, limits).meta["servo_rate_limit_rad_s"] == limits

@@ -115,7 +115,8 @@ def fly_maneuver(spec: StudySpec, ctx: StudyContext, m: Any, ss: np.random.SeedS
     rng = np.random.default_rng(sensor_ss)
     true = stages.simulate(spec, ctx.trims[m.condition], ctx.designs[m.name], m, jsb_seed, rate_hz, integrators)
     measured = stages.measure(spec, true, rng)
-    aligned = stages.surfaces_from_commands(stages.align(measured, delays), _servo_lags(spec.sensor_suite))
+    lags, limits = stages.servo_model(_servo_lags(spec.sensor_suite), true.meta.get("actuator"))
+    aligned = stages.surfaces_from_commands(stages.align(measured, delays), lags, limits)
     return FlightRecord(m.name, true, measured, {"turbulence": jsb_seed}, aligned)
 
 

@@ -292,10 +292,34 @@ def first_order_lag(t: np.ndarray, u: np.ndarray, tau: float) -> np.ndarray:
     return lag_rate_limited(u, float(t[1] - t[0]), 1.0 / tau, math.inf)
 
 
-def surfaces_from_commands(th: TimeHistory, lags: Mapping[str, float]) -> TimeHistory:
-    """Surface positions from logged servo commands through the known servo lag (channels in ``lags``)."""
-    new = {n: first_order_lag(th.time, th[n], tau) for n, tau in lags.items() if n in th}
-    return th.with_channels(new, {n: th.units[n] for n in new}).with_meta(servo_lag_s=dict(lags)) if new else th
+def surfaces_from_commands(th: TimeHistory, lags: Mapping[str, float],
+                           rate_limits: Mapping[str, float] | None = None) -> TimeHistory:
+    """Surface positions from logged servo commands through the known servo lag (channels in ``lags``) and, for the
+    channels in ``rate_limits`` [rad/s], its rate limit."""
+    from toolkit.simulate.actuator import lag_rate_limited
+
+    lim = dict(rate_limits or {})
+    dt = float(th.time[1] - th.time[0]) if th.time.size > 1 else 1.0
+    new = {n: lag_rate_limited(th[n], dt, 1.0 / tau, lim.get(n, math.inf)) for n, tau in lags.items() if n in th}
+    meta: dict[str, Any] = {"servo_lag_s": dict(lags)}
+    if lim:
+        meta["servo_rate_limit_rad_s"] = lim
+    return th.with_channels(new, {n: th.units[n] for n in new}).with_meta(**meta) if new else th
+
+
+def servo_model(lags: Mapping[str, float], actuator: Mapping[str, Any] | None
+                ) -> tuple[dict[str, float], dict[str, float]]:
+    """The servo the pre-processing reconstructs the surfaces through (lag [s] and rate limit [rad/s] per logged
+    command): the suite's ``servo_lag_s``, except where the rehearsal flew a surface behind its own actuator (a
+    true record's ``actuator`` meta, ``simulate.actuator``): that actuator is the rehearsal's servo, and the flight's
+    pre-processing would know its servo as well (a bench step test), so its lag and rate limit are the ones used."""
+    out, lim, act = dict(lags), {}, dict(actuator or {})
+    for s in act.get("surfaces", ()):
+        if s in out:
+            out[s] = 1.0 / float(act["bandwidth_rad_s"])
+            if act.get("rate_limit_rad_s"):
+                lim[s] = float(act["rate_limit_rad_s"])
+    return out, lim
 
 
 def align(th: TimeHistory, delays: Mapping[str, float]) -> TimeHistory:
