@@ -227,3 +227,40 @@ def test_exact_pass_limit_follows_a_larger_max_iterations(model_sde: Callable[..
         three = exact_pass(prob, FEMOptions(max_iterations=3), dataclasses.replace(first, values=far, iterations=0))
     assert one.iterations == 1 and "maximum number of iterations (1)" in one.stop_reason
     assert three.iterations > 1
+
+
+class _Quadratic:
+    """A cost L(v) = ½ c vᵀv with the evaluator's interface (``evaluate``, ``add_gradient``) for ``_halved_step``."""
+
+    def __init__(self, curvature: float) -> None:
+        self.c = curvature
+        self.evaluations = 0
+
+    def evaluate(self, v: np.ndarray, base: np.ndarray, with_gradient: bool) -> object:
+        self.evaluations += 1
+        return dataclasses.make_dataclass("Ev", ["cost"])(0.5 * self.c * float(v @ v))
+
+    def add_gradient(self, v: np.ndarray, base: np.ndarray, ev: object) -> None:
+        pass
+
+
+@pytest.mark.parametrize(("curvature", "want", "evaluations"), [(1.0, 1.0, 1), (1.87, 1 / 1.87, 2), (3.0, 0.5, 2)])
+def test_halved_step_takes_the_parabola_minimum_of_an_overshooting_step(curvature: float, want: float,
+                                                                        evaluations: int) -> None:
+    """Fisher scoring's step Δ = −M⁻¹∇L with M below the cost's curvature overshoots (the trainer's lateral multisine:
+    F_eta, F_rg alternating in sign, 30 iterations to the limit). Cost ½ c vᵀv, model curvature 1: Δ = −c v, the
+    minimum along it at λ = 1/c, which the parabola through L(0), ∂L/∂λ(0) and L(1) finds exactly for a quadratic
+    (c = 1.87: the measured overshoot). A step the model gets right (c = 1) stays the full step with no extra
+    evaluation; one that raises the cost (c = 3) is halved as before."""
+    from toolkit.estimation.fem_exact import _halved_step
+
+    fe = _Quadratic(curvature)
+    v = np.array([2.0, -1.0])
+    grad = curvature * v  # ∇L of the true cost
+    delta = -grad  # the scoring step with the model curvature 1
+    inf = np.full(2, np.inf)
+    lam, trial = _halved_step(fe, v, v, delta, 0.5 * curvature * float(v @ v), -inf, inf, 10,  # type: ignore[arg-type]
+                              float(grad @ delta))
+    assert trial is not None
+    assert lam == pytest.approx(want, rel=1e-12)
+    assert fe.evaluations == evaluations

@@ -63,6 +63,10 @@ START_G_FLOOR = 0.05
 # explains an output's innovations wholly, its G tends to 0 and the likelihood no longer depends on it; there it is
 # held on the bound (the bounded-variable step), and counted as known in the Cramér-Rao bounds.
 G_LOWER = 1e-3
+# The parabolic step of ``_halved_step`` is tried when the parabola's minimum λ* lies in (PARABOLA_MIN, PARABOLA_MAX):
+# below, the parabola is no model of a cost that the full step lowered; above, λ* and 1 differ by less than the
+# step's own convergence test resolves near the minimum (a tenth of the step).
+PARABOLA_MIN, PARABOLA_MAX = 0.1, 0.9
 
 
 @dataclass
@@ -315,14 +319,30 @@ def start_sigma(problem: Problem, first: EstimationResult, linearisation_step: f
 
 
 def _halved_step(fe: ExactFilterError, v: np.ndarray, base: np.ndarray, delta: np.ndarray, cost: float,
-                 lower: np.ndarray, upper: np.ndarray, max_halvings: int) -> tuple[float, tuple | None]:
+                 lower: np.ndarray, upper: np.ndarray, max_halvings: int,
+                 slope: float | None = None) -> tuple[float, tuple | None]:
     """(λ, (v + λΔ, its evaluation with the gradient)) for the first λ = 1, ½, ¼, … that does not raise the cost;
-    (λ, None) when none of ``max_halvings`` + 1 does."""
+    (λ, None) when none of ``max_halvings`` + 1 does.
+
+    ``slope``: ∂L/∂λ at λ = 0 (∇Lᵀ Δ). When the full step is accepted, the parabola through L(0), that slope and
+    L(1) has its minimum at λ* = −slope / (2 (L(1) − L(0) − slope)); when that lies inside (0, 1) the step overshoots
+    (Fisher scoring's expected information is less than the cost's curvature along Δ: measured on the trainer's
+    lateral multisine, successive steps of F_eta and F_rg alternating in sign and shrinking by 0.87 each, 30
+    iterations at 2-0.1 σ), and v + λ*Δ is taken when its cost is lower (one filter pass without the perturbed rows).
+    """
     lam = 1.0
     for _ in range(max_halvings + 1):
         cand = np.clip(v + lam * delta, lower, upper)
         tev = fe.evaluate(cand, base, with_gradient=False)
         if tev.cost <= cost:
+            if lam == 1.0 and slope is not None and slope < 0 and np.isfinite(tev.cost):
+                curv = tev.cost - cost - slope
+                best = -slope / (2.0 * curv) if curv > 0 else 1.0
+                if PARABOLA_MIN < best < PARABOLA_MAX:
+                    c2 = np.clip(v + best * delta, lower, upper)
+                    ev2 = fe.evaluate(c2, base, with_gradient=False)
+                    if ev2.cost < tev.cost:
+                        lam, cand, tev = best, c2, ev2
             fe.add_gradient(cand, base, tev)
             return lam, (cand, tev)
         lam *= 0.5
@@ -371,7 +391,7 @@ def exact_pass(problem: Problem, opt: FEMOptions, first: EstimationResult,
             # batch of p + ny rows, a sixth of the pass on lon_gust)
             converged, reason = True, f"next step {size:.2g} σ < {EXACT_STEP_SIGMA:g} σ"
             break
-        lam, trial = _halved_step(fe, v, base, delta, ev.cost, lower, upper, max_halvings)
+        lam, trial = _halved_step(fe, v, base, delta, ev.cost, lower, upper, max_halvings, float(grad @ delta))
         keep = np.arange(v.size)
         j = int(np.argmax(z))
         while trial is None and j >= idx.size and size >= EXACT_STEP_SIGMA:
@@ -386,7 +406,8 @@ def exact_pass(problem: Problem, opt: FEMOptions, first: EstimationResult,
             sd_k = _sigma(M[np.ix_(keep, keep)], held_k)
             z_k = np.abs(d_k) / np.where(sd_k > 0, sd_k, np.inf)
             size, j = float(np.max(z_k)), int(keep[np.argmax(z_k)])
-            lam, trial = _halved_step(fe, v, base, delta, ev.cost, lower, upper, max_halvings)
+            lam, trial = _halved_step(fe, v, base, delta, ev.cost, lower, upper, max_halvings,
+                                      float(grad @ delta))
         if trial is None:
             if size < EXACT_STEP_SIGMA:
                 converged, reason = True, f"step {size:.2g} σ at the minimum (no decrease left)"
