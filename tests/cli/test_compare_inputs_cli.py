@@ -99,9 +99,15 @@ def test_trainer_default_flies_jsbsim_on_both_axes(tmp_path: Path) -> None:
     data = json.loads(out.read_text())
     assert data["plant"]["kind"] == "jsbsim" and data["plant"]["screening"] is False
     assert data["plant"]["aircraft"] == "trainer" and data["runs"] == 2
-    assert data["plant"]["models"] == {
+    models = data["plant"]["models"]
+    lon_priors = models["longitudinal"].pop("priors")  # start = "truth": the study's σ, drawn about the truth
+    assert lon_priors.startswith("the study's σ (CLq σ 1.63, CLadot σ 0.432, Cmadot σ 1.14), each value drawn per "
+                                 "run about the simulator truth")
+    assert models["lateral"].pop("priors") == "none (the model has no a priori information)"
+    assert models == {
         "longitudinal": {"structure": "lon_gust", "surfaces": ["de"], "other_axes": "wings_level"},
         "lateral": {"structure": "lat_gust", "surfaces": ["da", "dr"], "other_axes": "free"}}
+    assert "a priori information: the study's σ (CLq σ 1.63" in res.stdout
     assert set(data["axes"]) == {"longitudinal", "lateral"}
     for axis, r in data["axes"].items():
         assert r["plant"]["kind"] == "jsbsim" and r["primary"] == PRIMARY[axis]

@@ -239,3 +239,48 @@ def test_the_plants_structure_carries_the_specs_priors(tmp_path: Path) -> None:
     with pytest.raises(InputError, match=r"prior on 'by_pdot': not a parameter of a lat_gust model"):
         StudyPlant.from_mapping({"type": "study", "spec": str(copy), "model": "lateral", "structure": "lat_gust"},
                                 0.01)
+
+
+@pytest.mark.jsbsim
+def test_comparison_priors_prediction_none_and_truth_draws() -> None:
+    """A comparison run's a priori information: the study's (prediction), none, or the study's σ about the truth
+    with one draw per run from a stream of its own (docs/inputs.md, "The trainer's longitudinal biases")."""
+    pytest.importorskip("jsbsim")
+    from toolkit.design.runner import run_seed
+    from toolkit.design.study_flight import comparison_priors
+
+    plant = _plant()
+    structure = plant._structure(plant._measured_names())
+    prediction, truth = plant._ctx()[3].prediction, plant.truth()
+    study = structure.prior_values(prediction)
+    assert set(study) == {"CLq", "CLadot", "Cmadot"}
+    assert comparison_priors(structure, prediction, truth, "prediction", run_seed(1, 0)) is structure
+    assert comparison_priors(structure, prediction, truth, "none", run_seed(1, 0)).prior_values(prediction) == {}
+    with pytest.raises(InputError, match="priors 'datcom' is not one of prediction, truth, none"):
+        comparison_priors(structure, prediction, truth, "datcom", run_seed(1, 0))
+    seed = run_seed(1, 0)
+    first = comparison_priors(structure, prediction, truth, "truth", seed).prior_values(prediction)
+    seed.spawn(3)  # the flight's children do not move the draw
+    assert comparison_priors(structure, prediction, truth, "truth", seed).prior_values(prediction) == first
+    assert comparison_priors(structure, prediction, truth, "truth", run_seed(1, 1)).prior_values(prediction) != first
+    draws = {n: [] for n in study}
+    for k in range(400):
+        got = comparison_priors(structure, prediction, truth, "truth", run_seed(1, k)).prior_values(prediction)
+        for n, (v, sd) in got.items():
+            assert sd == study[n][1]  # the study's σ, resolved at the prediction
+            draws[n].append((v - truth[n]) / sd)
+    for n, z in draws.items():  # N(0, 1) about the truth: mean within 4 standard errors, sd within 15 %
+        assert abs(np.mean(z)) < 4.0 / math.sqrt(len(z)) and abs(np.std(z) - 1.0) < 0.15, n
+
+
+@pytest.mark.jsbsim
+def test_plant_priors_follow_the_start_and_are_stated() -> None:
+    pytest.importorskip("jsbsim")
+    assert _plant().prior_source == "prediction"  # the study's procedure, start values and priors alike
+    truth = _plant(start="truth")
+    assert truth.prior_source == "truth"
+    assert "drawn per run about the simulator truth" in truth.describe()["priors"]
+    assert _plant(start="truth", priors="prediction").describe()["priors"].startswith("the study's: CLq σ 1.63")
+    assert _plant(priors="none").describe()["priors"].startswith("none: the model's priors")
+    with pytest.raises(InputError, match=r"plant\.priors 'datcom' is not one of prediction, truth, none"):
+        _plant(priors="datcom")

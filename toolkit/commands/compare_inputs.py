@@ -86,7 +86,7 @@ def _one_normalization(axes: list, norm: str, base: Path, args: argparse.Namespa
         out.append(res)
     if len(out) == 1:
         return out[0]
-    own = ("model", "structure", "surfaces", "other_axes")  # per axis
+    own = ("model", "structure", "surfaces", "other_axes", "priors")  # per axis
     plant = {k: v for k, v in out[0]["plant"].items() if k not in (*own, "table", "label")}
     plant["models"] = {r["axis"]: {k: r["plant"].get(k) for k in own[1:]} for r in out}
     return {"plant": plant, "runs": min(r["runs"] for r in out), "normalization": norm,
@@ -99,6 +99,8 @@ def _print(res: dict) -> None:
     print(f"{res['axis']} axis on {plant.get('label', plant.get('kind'))}")
     print(f"normalization {res['normalization']}, runs {res['runs']}: ranking {res['ranking_verdict']}")
     print(f"  ({res['ranking_normalization']}; statistic {res['ranking_criterion']})")
+    if plant.get("priors"):
+        print(f"  a priori information: {plant['priors']}")
     names = list(res["primary"])
     print(f"  {'design':<14}{'energy':>10}{'peak°':>7}{'rpf':>6}  " + "".join(f"{n:>10}" for n in names))
     for d in res["designs"]:

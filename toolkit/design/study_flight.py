@@ -21,6 +21,14 @@ from toolkit.errors import InputError, ToolkitError
 from toolkit.study import experiment as ex
 from toolkit.study import stages
 from toolkit.study.estimate import estimate
+from toolkit.study.priors import PriorSpec
+
+# Where a comparison run's a priori values sit (``comparison_priors``): the study's prediction, the simulator truth
+# with a per-run draw of the prior's own σ, or no a priori information at all.
+PRIOR_SOURCES = ("prediction", "truth", "none")
+# Spawn-key word of a run's prior draw ("PR"), apart from the flight's children (its SeedSequence spawns 1 per
+# maneuver), so the draw changes neither the turbulence nor the sensor noise of the run.
+PRIOR_STREAM = 0x5052
 
 
 @dataclass(frozen=True)
@@ -70,6 +78,37 @@ def fly(spec: Any, ctx: Any, seed: int | np.random.SeedSequence, settings: Fligh
     m = spec.maneuvers[0]
     return ex.fly_maneuver(spec, ctx, m, ex.maneuver_seeds(seed, 1)[0], dict(_delays(spec.sensor_suite)),
                            settings.rate(spec, ctx.trims[m.condition]), dict(settings.integrators) or None)
+
+
+def comparison_priors(structure: Any, prediction: Mapping[str, float], truth: Mapping[str, float], source: str,
+                      seed: np.random.SeedSequence) -> Any:
+    """The structure with the a priori information of one comparison run.
+
+    ``source`` "prediction": the study's own (the spec's ``[models.priors]`` at the DATCOM-style prediction);
+    "none": no a priori information; "truth": every prior keeps the σ the study gives it (resolved at the
+    prediction), and its value is the simulator truth plus one draw of that σ from the run's own stream
+    (``PRIOR_STREAM``). A prior is information from outside the flight with a stated σ: drawn about the truth it is
+    the consistent a priori information of that σ (the ensemble of runs is unbiased and scatters as the a posteriori
+    bound, data and prior together, Jategaonkar 2015, Sect. 4.17), so the comparison scores the input, not how far
+    the prediction missed (docs/inputs.md, "The trainer's longitudinal biases"). A parameter without a truth keeps its
+    prediction prior."""
+    if source not in PRIOR_SOURCES:
+        raise InputError(f"priors '{source}' is not one of {', '.join(PRIOR_SOURCES)}")
+    if source == "prediction":
+        return structure
+    if source == "none":
+        return structure.with_priors(())
+    resolved = structure.prior_values(prediction)
+    rng = np.random.default_rng(np.random.SeedSequence(seed.entropy, spawn_key=(*seed.spawn_key, PRIOR_STREAM)))
+    specs = []
+    for p in structure.a_priori():  # the spec's order: one draw per prior, whatever the truth holds
+        xi = float(rng.standard_normal())
+        if p.name in resolved and p.name in truth:
+            sd = resolved[p.name][1]
+            specs.append(PriorSpec(p.name, "value", value=float(truth[p.name]) + sd * xi, std=sd))
+        else:
+            specs.append(p)
+    return structure.with_priors(tuple(specs))
 
 
 @dataclass(frozen=True)

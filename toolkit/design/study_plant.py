@@ -137,6 +137,16 @@ class StudyPlant:
     fem_formulation: str | None = None  # None: the structure's; "relaxation" | "exact" | "ekf" (FEMOptions)
     airspeed_mps: float | None = None  # override of the airspeed of the condition the model's maneuvers fly
     start: str = "eem"  # "truth": FE and OE start from the simulator truth (study_flight.EstimationSettings)
+    priors: str | None = None  # prediction | truth | none (study_flight.comparison_priors); None: follows start
+
+    @property
+    def prior_source(self) -> str:
+        """Where a run's a priori values sit: ``priors`` as given, else "truth" (drawn about it per run) when the
+        estimation starts from the truth (the comparison scores the input: neither the start values nor the
+        prediction's error are the input's) and the study's "prediction" otherwise."""
+        if self.priors is not None:
+            return self.priors
+        return "truth" if self.start == "truth" else "prediction"
 
     @classmethod
     def from_mapping(cls, spec: Mapping[str, Any], dt: float) -> StudyPlant:
@@ -201,17 +211,22 @@ class StudyPlant:
         start = str(s.pop("start", "eem"))
         if start not in STARTS:
             raise InputError(f"plant.start '{start}' is not one of {', '.join(STARTS)}")
+        from toolkit.design.study_flight import PRIOR_SOURCES
+
+        priors = s.pop("priors", None)
+        if priors is not None and priors not in PRIOR_SOURCES:
+            raise InputError(f"plant.priors {priors!r} is not one of {', '.join(PRIOR_SOURCES)}")
         if s:
             raise InputError(f"plant: unknown key(s) {', '.join(sorted(s))} for type 'study' "
                              f"(spec, model, rate_hz, turbulence, structure, other_axes, sensors, integration_hz, "
                              f"integrators, estimator, held, oem_start, oem_start_factor, oem_iterations, kernel, "
-                             f"fem_formulation, airspeed_mps, start)")
+                             f"fem_formulation, airspeed_mps, start, priors)")
         plant = cls(str(p), model, float(dt), None if rate is None else float(rate), turb, structure, other_axes,
                     sensors, integration_hz=None if integ is None else float(integ),
                     integrators=tuple(sorted((str(k), str(v)) for k, v in integrators.items())),
                     estimator=estimator, held=held, oem_start=oem_start, oem_start_factor=float(factor),
                     oem_iterations=its, kernel=kernel, fem_formulation=form,
-                    airspeed_mps=None if airspeed is None else float(airspeed), start=start)
+                    airspeed_mps=None if airspeed is None else float(airspeed), start=start, priors=priors)
         want = 1.0 / plant._ctx()[0].sensor_rate_hz
         if abs(want - dt) > 1e-12:
             raise InputError(f"compare.dt_s = {dt:g} s must equal the study's sensor interval {want:g} s "
@@ -312,8 +327,24 @@ class StudyPlant:
                 "turbulence": spec.turbulence_level, "sensors": spec.sensor_suite,
                 "other_axes": getattr(base, "other_axes", "free"), "integration_hz": rate,
                 "integrators": dict(self.integrators), "start": self.start, "fem_formulation": self.fem_formulation,
+                "priors": self.priors_text(),
                 "label": f"JSBSim {spec.aircraft}, {mspec.structure}, {spec.turbulence_level} turbulence, "
                          f"{spec.sensor_suite} sensors"}
+
+    def priors_text(self) -> str:
+        """What the runs did with the model's a priori information, in words (every output carries it)."""
+        structure = self._structure(self._measured_names())
+        values = structure.prior_values(self._ctx()[3].prediction)
+        if not values:
+            return "none (the model has no a priori information)"
+        each = ", ".join(f"{n} σ {sd:.3g}" for n, (_, sd) in values.items())
+        if self.prior_source == "none":
+            return f"none: the model's priors ({each}) not applied, the data alone"
+        if self.prior_source == "prediction":
+            at = ", ".join(f"{n} {v:.4g}" for n, (v, _) in values.items())
+            return f"the study's: {each} about the prediction ({at})"
+        return (f"the study's σ ({each}), each value drawn per run about the simulator truth (truth + σ·N(0, 1)): "
+                f"the prediction's error is not the input's")
 
     @property
     def output_names(self) -> tuple[str, ...]:
@@ -408,7 +439,7 @@ class StudyPlant:
         return M, dict(zip(names, sigma.tolist(), strict=True))
 
     def run(self, u: np.ndarray, seed: np.random.SeedSequence, methods: Sequence[str]) -> dict[str, Any]:
-        from toolkit.design.study_flight import fly, identify
+        from toolkit.design.study_flight import comparison_priors, fly, identify
         from toolkit.errors import ToolkitError
 
         run_spec, ctx = self._run_spec(u, methods)
@@ -416,7 +447,8 @@ class StudyPlant:
             rec = fly(run_spec, ctx, seed, self.settings)
         except ToolkitError as exc:
             return {m: {"error": f"{type(exc).__name__}: {exc}"} for m in methods}
-        structure = self._structure(rec.measured.names)
+        structure = comparison_priors(self._structure(rec.measured.names), ctx.prediction, self.truth(),
+                                      self.prior_source, seed)
         lin = self._linearised(rec.measured.names) if self.estimator == "linearised" else None
         res = identify(run_spec, ctx, rec, methods, structure, None if lin is None else lin.model, self.estimation,
                        self.truth())
