@@ -1,0 +1,156 @@
+"""Issue 20, acceptance 3 (brief B of session 13): the trainer's longitudinal comparison, its filter-error biases
+bisected by paired variants. Runs ``S0..S1-1`` of the comparison's seeds (``maneuvers/trainer.toml`` [compare], the
+longitudinal axis: 1000 Hz AB2, light turbulence, fti sensors, start from the truth) of one design, each run flown
+once per flight variant and estimated with filter error; per variant FE bias/σ_emp, σ_emp/mean CRB, 2σ coverage
+and, against the ``base`` variant on the same runs, the mean paired shift of each estimate in σ_emp of the base
+(± its standard error).
+
+Variants: ``base`` (the study's priors at the prediction, the shipped comparison before session 13), ``draw`` (the
+priors about the truth with a per-run draw: ``[compare.plant] priors = "truth"``), ``priortruth`` (the priors fixed
+at the truth), ``noprior``, ``ekf`` (FE along the EKF), ``hz4800`` (JSBSim at 4800 Hz: another turbulence
+realisation, so its shift is not paired), ``v22`` (trim at 22 m/s), ``white`` (sensors ``fti_white``), ``nobias`` and
+``nofilt`` (the fti suite without its constant biases, without its filters and latencies: written to a temporary
+suite folder), ``fftalign`` (the time-skew correction by a band-limited FFT shift instead of linear interpolation).
+CPU per run 0.6-1.4 s (FE), ``hz4800`` +0.4 s, ``ekf`` 2.6 s.
+
+``SYSID_BENCH_DESIGN=spec SYSID_BENCH_VARIANTS=base,priortruth,white S0=0 S1=40 .venv/bin/python -m
+benchmarks.bench_compare_lon_bias`` (``SYSID_BENCH_OUT``: a JSON-lines file of every run's estimates, appended)
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import re
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+PRIMARY = ("CLalpha", "Cmalpha", "Cmq", "Cmde", "CLq", "CLadot", "Cmadot")
+PLANT = {"base": {"priors": "prediction"}, "draw": {}, "priortruth": {"priors": "prediction"},
+         "noprior": {"priors": "none"}, "ekf": {"priors": "prediction", "fem_formulation": "ekf"},
+         "hz4800": {"priors": "prediction", "integration_hz": 4800.0},
+         "v22": {"priors": "prediction", "airspeed_mps": 22.0},
+         "white": {"priors": "prediction", "sensors": "fti_white"},
+         "nobias": {"priors": "prediction", "sensors": "fti_nobias"},
+         "nofilt": {"priors": "prediction", "sensors": "fti_nofilt"}, "fftalign": {"priors": "prediction"}}
+OWN_FLIGHT = ("hz4800", "v22", "white", "nobias", "nofilt", "fftalign")  # the others estimate the base's flight
+
+
+def _suites(folder: Path) -> None:
+    """The shipped suites plus fti without its biases and fti without its filters and latencies, in ``folder``."""
+    import toolkit.sensors as ts
+
+    for p in ts.SUITES_DIR.glob("*.toml"):
+        (folder / p.name).write_text(p.read_text(encoding="utf-8"), encoding="utf-8")
+    fti = (ts.SUITES_DIR / "fti.toml").read_text(encoding="utf-8")
+    (folder / "fti_nobias.toml").write_text(re.sub(r"^bias = .*\n", "", fti, flags=re.M)
+                                            .replace('name = "fti"', 'name = "fti_nobias"'), encoding="utf-8")
+    (folder / "fti_nofilt.toml").write_text(re.sub(r"^(latency_s|antialias_hz) = .*\n", "", fti, flags=re.M)
+                                            .replace('name = "fti"', 'name = "fti_nofilt"'), encoding="utf-8")
+    ts.SUITES_DIR = folder
+
+
+def _fft_align(th: Any, delays: dict[str, float]) -> Any:
+    """Advance each channel by its delay with a band-limited shift (FFT of the mirrored record)."""
+    dt = float(th.time[1] - th.time[0])
+    new = {}
+    for n in th.names:
+        if delays.get(n):
+            x = np.asarray(th[n], float)
+            ext = np.concatenate([x, x[::-1]])
+            f = np.fft.rfftfreq(ext.size, dt)
+            new[n] = np.fft.irfft(np.fft.rfft(ext) * np.exp(2j * np.pi * f * delays[n]), ext.size)[: x.size]
+    return th.with_channels(new, {n: th.units[n] for n in new}).with_meta(time_aligned_s=dict(delays))
+
+
+def run(design: str, variants: list[str], seeds: range, out: Path | None) -> list[dict[str, Any]]:
+    from toolkit.design.compare import prepare
+    from toolkit.design.plants import plant_from_mapping
+    from toolkit.design.runner import run_seed
+    from toolkit.design.study_compare import load_configs
+    from toolkit.design.study_flight import comparison_priors, fly, identify
+    from toolkit.paths import project_root
+    from toolkit.study import stages
+
+    cfg = load_configs(project_root() / "maneuvers" / "trainer.toml")[0]
+    u = next(p for p in prepare(cfg)[1] if p.design.name == design).u
+    plants = {v: plant_from_mapping({**cfg.plant, **PLANT[v]}, cfg.dt) for v in variants}
+    linear = stages.align
+    rows = []
+    for k in seeds:
+        flights: dict[str, Any] = {}
+        for v in variants:
+            pl = plants[v]
+            run_spec, ctx = pl._run_spec(u, ("fem",))
+            c0 = time.process_time()
+            fv = v if v in OWN_FLIGHT else "base"
+            if fv not in flights:
+                stages.align = _fft_align if v == "fftalign" else linear  # type: ignore[assignment]
+                flights[fv] = fly(run_spec, ctx, run_seed(cfg.seed, k), pl.settings)
+                stages.align = linear
+            rec, truth = flights[fv], pl.truth()
+            if v == "priortruth":
+                ctx = dataclasses.replace(ctx, prediction={**ctx.prediction, **{n: truth[n] for n in PRIMARY[4:]}})
+            structure = comparison_priors(pl._structure(rec.measured.names), ctx.prediction, truth, pl.prior_source,
+                                          run_seed(cfg.seed, k))
+            r = identify(run_spec, ctx, rec, ("fem",), structure, None, pl.estimation, truth)["fem"]
+            row = {"seed": k, "variant": v, "cpu_s": time.process_time() - c0, "truth": truth}
+            if not isinstance(r, str):
+                row.update(values=dict(zip(r.names, map(float, r.values), strict=True)),
+                           std=dict(zip(r.names, map(float, r.std), strict=True)), converged=bool(r.converged))
+            rows.append(row)
+            if out:
+                with out.open("a", encoding="utf-8") as fh:
+                    fh.write(json.dumps(row) + "\n")
+            print(f"   run {k} {v}: CPU {row['cpu_s']:.2f} s (load {os.getloadavg()[0]:.1f})", flush=True)
+    return rows
+
+
+def summary(rows: list[dict[str, Any]]) -> None:
+    by: dict[str, dict[int, dict]] = {}
+    for r in rows:
+        if "values" in r:
+            by.setdefault(r["variant"], {})[r["seed"]] = r
+    base = by.get("base", {})
+    for v, runs in by.items():
+        tr = next(iter(runs.values()))["truth"]
+        cells = []
+        for p in PRIMARY:
+            x = np.array([r["values"][p] for r in runs.values()])
+            sd = np.array([r["std"][p] for r in runs.values()])
+            s = x.std(ddof=1)
+            cell = (f"{p} {(x.mean() - tr[p]) / s:+.2f} ({100 * (x.mean() - tr[p]) / abs(tr[p]):+.2f} %), "
+                    f"{s / sd.mean():.2f}, {np.mean(np.abs(x - tr[p]) <= 2 * sd):.2f}")
+            common = [k for k in runs if k in base]
+            if v != "base" and len(common) > 1:
+                sb = np.std([base[k]["values"][p] for k in common], ddof=1)
+                d = np.array([runs[k]["values"][p] - base[k]["values"][p] for k in common]) / sb
+                cell += f"; shift {d.mean():+.2f} ± {d.std(ddof=1) / math.sqrt(d.size):.2f}"
+            cells.append(cell)
+        conv = sum(r["converged"] for r in runs.values())
+        print(f"{v} ({len(runs)} runs, {conv} converged): bias/σ_emp (% of truth), σ_emp/CRB, coverage")
+        print("   " + "\n   ".join(cells))
+
+
+def main() -> None:
+    variants = os.environ.get("SYSID_BENCH_VARIANTS", "base,draw").split(",")
+    bad = [v for v in variants if v not in PLANT]
+    if bad:
+        raise SystemExit(f"unknown variant(s) {bad}: {', '.join(PLANT)}")
+    out = os.environ.get("SYSID_BENCH_OUT")
+    seeds = range(int(os.environ.get("S0", "0")), int(os.environ.get("S1", "40")))
+    with tempfile.TemporaryDirectory(prefix="sysid-suites-") as tmp:
+        _suites(Path(tmp))
+        rows = run(os.environ.get("SYSID_BENCH_DESIGN", "spec"), ["base", *[v for v in variants if v != "base"]],
+                   seeds, Path(out) if out else None)
+    summary(rows)
+
+
+if __name__ == "__main__":
+    main()
