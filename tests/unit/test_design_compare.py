@@ -111,3 +111,14 @@ def test_bad_comparison_tables_name_the_key() -> None:
         prepare(config_from_mapping({**BASE, "record_s": 5.0}))
     with pytest.raises(InputError, match="Cmq"):
         compare(config_from_mapping({**BASE, "primary": ["Cmq"]}), progress=False)
+
+
+def test_a_runs_parameters_carry_the_plants_prior_source() -> None:
+    """A finished run is reused only under the same a priori treatment (and the same files)."""
+    from types import SimpleNamespace
+
+    from toolkit.design.compare import _run_extra
+
+    plant = SimpleNamespace(content_digest=lambda: "abc", prior_source="truth")
+    assert _run_extra(plant) == {"content_sha256": "abc", "priors": "truth"}  # type: ignore[arg-type]
+    assert _run_extra(SimpleNamespace()) == {}  # type: ignore[arg-type]

@@ -309,6 +309,16 @@ def plant_label(plant: Plant, cfg: CompareConfig) -> dict[str, Any]:
     return {**label, "table": dict(cfg.plant)}
 
 
+def _run_extra(plant: Plant) -> dict[str, Any]:
+    """What a run depends on besides the config: the plant's files (``content_digest``) and where its a priori values
+    sit (``prior_source``), so a run made under other files or other a priori values is not reused."""
+    digest = plant.content_digest() if hasattr(plant, "content_digest") else None
+    extra: dict[str, Any] = {"content_sha256": digest} if digest else {}
+    if getattr(plant, "prior_source", None):
+        extra["priors"] = plant.prior_source  # type: ignore[attr-defined]
+    return extra
+
+
 def compare(cfg: CompareConfig, run_dir: str | Path | None = None, *, scheduler: str | None = None,
             workers: int | None = None, progress: bool = True) -> dict[str, Any]:
     """The comparison table (JSON form of issue 4) for one normalization; Monte Carlo when cfg.runs > 0."""
@@ -327,8 +337,7 @@ def compare(cfg: CompareConfig, run_dir: str | Path | None = None, *, scheduler:
         if run_dir is None:
             raise InputError("a Monte Carlo comparison needs a run directory")
         cj = cfg.run_json()
-        digest = plant.content_digest() if hasattr(plant, "content_digest") else None
-        extra = {"content_sha256": digest} if digest else {}
+        extra = _run_extra(plant)
         specs = [RunSpec(f"{cfg.normalization}/{p.design.name}/{k:04d}",
                          {"config": cj, "design": i, "scale": p.scale, **extra}, k)
                  for k in range(cfg.runs) for i, p in enumerate(prepared)]  # run k of every design, then k + 1

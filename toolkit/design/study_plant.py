@@ -17,7 +17,8 @@ sensor error on one fixed draw (seed 0) on the same record.
 Speed options (docs/inputs.md "Monte Carlo speed"): ``integration_hz`` flies JSBSim at a lower rate than the
 study's 4800 Hz (``toolkit.design.study_flight``), ``estimator = "linearised"`` estimates the structure linearised
 about the trim with the linear filter error (analytic sensitivities; ``toolkit.design.linearised``) instead of the
-study's nonlinear filter error (the default). A run records which estimator produced it.
+study's nonlinear filter error (the default). A run records which estimator produced it. ``priors``: where a run's a
+priori values sit (``study_flight.comparison_priors``; with ``start = "truth"`` about the truth, drawn per run).
 """
 
 from __future__ import annotations
