@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import datetime as _dt
+import functools
 import hashlib
 import importlib.metadata
 import json
@@ -39,6 +40,23 @@ def git_commit() -> str:
         return res.stdout.strip() or "unknown"
     except (OSError, subprocess.TimeoutExpired):
         return "unknown"
+
+
+@functools.lru_cache(maxsize=1)
+def source_fingerprint() -> str:
+    """sha256 of what a computed result depends on besides its inputs: every source and data file of the toolkit
+    package (``*.py``, ``*.toml``: the sensor suites) by relative path and content, and the installed versions of
+    the packages it runs on (``package_versions``). A kept Monte Carlo run is reused only under the same one."""
+    return tree_fingerprint(Path(__file__).resolve().parent, json.dumps(package_versions(), sort_keys=True))
+
+
+def tree_fingerprint(root: Path, salt: str = "") -> str:
+    """sha256 of ``salt`` and the ``*.py``/``*.toml`` files under ``root`` (relative path and bytes, sorted)."""
+    h = hashlib.sha256(salt.encode())
+    for f in sorted(x for x in root.rglob("*") if x.suffix in (".py", ".toml") and "__pycache__" not in x.parts):
+        h.update(str(f.relative_to(root)).encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()
 
 
 def spec_hash(data: bytes | str | Mapping[str, Any]) -> str:

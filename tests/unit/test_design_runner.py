@@ -136,3 +136,20 @@ def test_same_runs_on_a_local_dask_cluster(tmp_path: Path) -> None:
                        progress=False)
     assert _table(dask) == _table(local)
     assert {r["worker_pid"] for r in dask.results}.isdisjoint({os.getpid()})  # ran in the cluster's workers
+
+
+def test_kept_runs_are_keyed_by_the_toolkits_code(tmp_path: Path) -> None:
+    """A kept comparison run is reused only under the same code (``manifest.source_fingerprint``): an edited source
+    file changes the fingerprint, and a comparison run's parameters carry it."""
+    from toolkit.design.compare import _run_extra
+    from toolkit.manifest import source_fingerprint, tree_fingerprint
+
+    (tmp_path / "pkg").mkdir()
+    src = tmp_path / "pkg" / "model.py"
+    src.write_text("K = 1\n")
+    before = tree_fingerprint(tmp_path / "pkg", "numpy 2")
+    assert tree_fingerprint(tmp_path / "pkg", "numpy 2") == before
+    src.write_text("K = 2\n")
+    assert tree_fingerprint(tmp_path / "pkg", "numpy 2") != before
+    assert tree_fingerprint(tmp_path / "pkg", "numpy 3") != tree_fingerprint(tmp_path / "pkg", "numpy 2")
+    assert _run_extra(object())["code_sha256"] == source_fingerprint()  # type: ignore[arg-type]

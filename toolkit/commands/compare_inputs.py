@@ -31,7 +31,7 @@ def run(args: argparse.Namespace) -> dict:
     from toolkit.atomic import check_folder
     from toolkit.design.compare import NORMALIZATIONS
     from toolkit.design.study_compare import load_configs
-    from toolkit.manifest import spec_hash
+    from toolkit.manifest import source_fingerprint, spec_hash
     from toolkit.paths import project_root
 
     for option, folder in (("--run-dir", args.run_dir), ("--figure-dir", args.figure_dir)):
@@ -54,8 +54,10 @@ def run(args: argparse.Namespace) -> dict:
     norms = [args.normalization or axes[0].normalization]
     if norms == ["all"]:
         norms = list(NORMALIZATIONS)
+    # the default folder is named by the settings and the toolkit's code: a new version starts a new folder
+    # (an explicit --run-dir made by other code is refused by the runner, naming it)
     base = args.run_dir or (project_root() / "reports" / args.study.stem /
-                            f"compare-{spec_hash(_hash_key(axes))[:12]}")
+                            f"compare-{spec_hash({**_hash_key(axes), 'code': source_fingerprint()})[:12]}")
     results = [_one_normalization(axes, norm, Path(base), args) for norm in norms]
     return results[0] if len(results) == 1 else {"comparisons": results}
 

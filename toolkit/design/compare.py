@@ -310,10 +310,14 @@ def plant_label(plant: Plant, cfg: CompareConfig) -> dict[str, Any]:
 
 
 def _run_extra(plant: Plant) -> dict[str, Any]:
-    """What a run depends on besides the config: the plant's files (``content_digest``) and where its a priori values
-    sit (``prior_source``), so a run made under other files or other a priori values is not reused."""
+    """What a run depends on besides the config: the plant's files (``content_digest``), where its a priori values
+    sit (``prior_source``) and the toolkit's own code (``manifest.source_fingerprint``), so a run made under other
+    files, other a priori values or another version of the toolkit is not reused."""
+    from toolkit.manifest import source_fingerprint
+
     digest = plant.content_digest() if hasattr(plant, "content_digest") else None
     extra: dict[str, Any] = {"content_sha256": digest} if digest else {}
+    extra["code_sha256"] = source_fingerprint()  # the toolkit's code and packages: another version recomputes
     if getattr(plant, "prior_source", None):
         extra["priors"] = plant.prior_source  # type: ignore[attr-defined]
     return extra

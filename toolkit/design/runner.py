@@ -104,7 +104,8 @@ def _load(path: Path, spec: RunSpec, master_seed: int) -> dict[str, Any] | None:
     if rec.get("params_hash") != spec.params_hash or rec.get("master_seed") != master_seed \
             or rec.get("seed_index") != spec.seed_index:
         raise InputError(
-            f"{path}: this run directory holds run '{spec.key}' made with other settings or seeds; "
+            f"{path}: this run directory holds run '{spec.key}' made with other settings or seeds (or another "
+            f"version of the toolkit's code or the aircraft's files); "
             f"use another run directory or remove it"
         )
     return rec
