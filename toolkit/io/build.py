@@ -14,7 +14,10 @@ p q r ← IMU Gyr (rad/s); ax ay az ← IMU Acc (specific force, m/s²); phi the
 V ← ARSP Airspeed (EAS) × EAS2TAS (CTUN.E2T, else from BARO pressure with ISA temperature), CTUN.As
 when there is no ARSP; qbar ← ½ ρ0 EAS²; h ← BARO.Alt + ORGN.Alt (EKF origin), else pressure altitude;
 u v w, alpha beta ← EKF velocity (XKF1/NKF1 VN VE VD) minus EKF wind (XKF2/NKF2 VWN VWE) rotated to body
-axes with ATT, else AOA/SSA; de da dr throttle ← RCOU through servos.toml (``pwm_<n>`` [µs] without one),
+axes with ATT, else AOA/SSA (either way the flow angles of the inertial velocity less a wind estimate that does not
+follow the gusts, not a vane's: a model that carries gusts must output those, as the study's gust structures do
+for the ``ardupilot`` suite's ``alpha_inertial``/``beta_inertial``, docs/study.md "Data systems");
+de da dr throttle ← RCOU through servos.toml (``pwm_<n>`` [µs] without one),
 or with ``input_source="aetr"`` AETR demands through ArduPilot's forward map and servos.toml;
 ``aetr_*`` AETR demands (−1..1), ``rcin_<n>`` RCIN [µs], ``sid_targ``/``sid_freq`` SIDD when present.
 """

@@ -27,7 +27,8 @@ The structure: the derivatives, biases and moment equations of ``lat_gust`` (``b
   aircraft's span;
 - the measured φ, θ, ψ (ψ absolute: the gusts are north-framed) rotate the gusts into body axes; the aerodynamics
   sees the side velocity v − r_y·(ug, vg, wg), the rates p − pg_body, r − rg_body;
-- outputs (β, ay, p, r) as ``lat_gust``; β = asin(v_air/V) about the trim's β.
+- outputs (β, ay, p, r) as ``lat_gust``; β = asin(v_air/V) about the trim's β, or with β measured inertially
+  (``Scenario.inertial``: ArduPilot's SSA) asin(v/V) of the inertial side velocity (V the measured airspeed).
 Process noise: free on vg (start: the spec's intensity, ``blocks.gust_noise``), pg, v and r (model error); the
 north and down gusts reach the lateral outputs only through sin ψ and sin φ, so their F is held at the spec's
 turbulence (a priori information, as ``lon_gust`` holds the gusts it carries but cannot identify). Without
@@ -143,6 +144,7 @@ class LatGustNed(ModelStructure):
         lp = milspec.roll_gust_scale_length(b_span, height)
         k_q, k_r = milspec.pitch_gust_wavenumber(b_span), milspec.yaw_gust_wavenumber(b_span)
         states = ("v", "p", "r", *NED_GUST_STATES)
+        inertial = scenario.inertial("beta")  # the output: β of v (inertial) instead of v_air (module docstring)
 
         def parts(x: np.ndarray, u: np.ndarray, th: np.ndarray) -> tuple:
             v, p, r, ug, vg, wg, xp, zq, zr = unpack(x)
@@ -153,13 +155,14 @@ class LatGustNed(ModelStructure):
             v_air = v - _dot(ry, ug, vg, wg)
             sb = np.clip(np.sin(beta0) + v_air / V, -0.99, 0.99)
             beta = np.arcsin(sb)
+            beta_out = np.arcsin(np.clip(np.sin(beta0) + v / V, -0.99, 0.99)) if inertial else beta
             k1 = V / V0
             pa, ra = p - _dot(rx, xp, xq, xr), r - _dot(rz, xp, xq, xr)
             pdot, rdot, ay = lateral_moments(th, k1, pa, ra, V * (beta - beta0), da, dr, p, q, r, coupling)
             vdot = body_side_acceleration(ay, g0, theta, phi, V, np.sqrt(1.0 - sb * sb), alpha, p, r)
             rates = (-(V / lu) * ug, -(2.0 * V / lu) * vg, -(2.0 * V / lw) * wg, -(V / lp) * xp,
                      -k_q * V * xq, -k_r * V * xr)
-            return (vdot, pdot + bxp, rdot + bxr, *rates), (beta + bb, ay + bay, p + bp, r + br)
+            return (vdot, pdot + bxp, rdot + bxr, *rates), (beta_out + bb, ay + bay, p + bp, r + br)
 
         def f(t: Any, x: np.ndarray, u: np.ndarray, th: np.ndarray) -> np.ndarray:
             return pack(*parts(x, u, th)[0])

@@ -51,9 +51,11 @@ The structure (body axes at the c.g., x forward, z down; Etkin & Reid 1996, Eqs.
   exact likelihood with the measurement noise estimated (``formulation = "exact"``, ``fem_exact``: one gust step
   moves α, az and q together, innovation correlations 0.9, which the textbook's diagonal R misweights; on the
   structure's own data it halved F_wg and biased Cmα by 1.7σ, the exact pass recovers both).
-Outputs (V, α, θ, q, ax, az) as in ``lon_nonlinear``; the same coefficients and parameter names. Any altitude: the
-filters are those of ``atmosphere/turb-type`` 3 (Milspec, what the study flies); type 4 (Tustin) has second-order
-v, w filters the structure does not carry (``toolkit.milspec``).
+Outputs (V, α, θ, q, ax, az) as in ``lon_nonlinear``; the same coefficients and parameter names. With the flow
+angles measured inertially (``Scenario.inertial``: ArduPilot's AOA/SSA, no vanes) the α output is atan2(w, u) of the
+inertial states, and the β input gives the inertial side velocity √(u² + w²)·tan β (the air's, less the gust).
+Any altitude: the filters are those of ``atmosphere/turb-type`` 3 (Milspec, what the study flies); type 4 (Tustin)
+has second-order v, w filters the structure does not carry (``toolkit.milspec``).
 """
 
 from __future__ import annotations
@@ -131,6 +133,7 @@ class LonGust(LonHooks, ModelStructure):
         states = ("u", "w", "theta", "q", *gust_states)
         outputs = ("V", "alpha", "theta", "q", "ax", "az")
         pitch, forces = self.pitch_model(), self.force_model()
+        alpha_in, beta_in = scenario.inertial("alpha"), scenario.inertial("beta")  # module docstring
 
         def parts(x: np.ndarray, u: np.ndarray, th: np.ndarray) -> tuple:
             xs = dict(zip(states, unpack(x), strict=True))
@@ -154,8 +157,13 @@ class LonGust(LonHooks, ModelStructure):
             vuw2 = ua * ua + wa * wa
             vuw = np.sqrt(vuw2)
             tb = np.tan(beta)
-            va = vuw * tb  # side velocity from the vane's β
-            V = vuw * np.sqrt(1.0 + tb * tb)
+            # side velocity from the vane's β, or from the inertial β less the gust
+            if beta_in:
+                va = np.sqrt(ui * ui + wi * wi) * tb - wy
+                V = np.sqrt(vuw2 + va * va)
+            else:
+                va = vuw * tb
+                V = vuw * np.sqrt(1.0 + tb * tb)
             al = np.arctan2(wa, ua)
             # JSBSim's rotary gusts have north-east-down components (FGWinds: vTurbPQR = Tl2b·(ξp, ξq, ξr)): roll xp,
             # pitch xq = ζq + (π/4b)·wg, yaw xr = ζr + (π/3b)·vg; their body-y component is the pitch gust the tail
@@ -180,7 +188,8 @@ class LonGust(LonHooks, ModelStructure):
             udot, wdot = body_translation(ax, az, g0, st, ct, cf, ui, vi, wi, p, q, r)
             qdot = scy * qbar * pitch(c, al, qa, aldot, de, k, V, T) + c_pr * p * r + c_p2 * (r * r - p * p)
             vin = np.sqrt(ui * ui + vi * vi + wi * wi)  # inertial speed: FGWinds' τ = L/V takes it (module docstring)
-            return V, al, the, q, ax, az, udot, wdot, qdot, q * cf - r * sf, (xq, xr), vin
+            al_out = np.arctan2(wi, ui) if alpha_in else al
+            return V, al_out, the, q, ax, az, udot, wdot, qdot, q * cf - r * sf, (xq, xr), vin
 
         def f(t: Any, x: np.ndarray, u: np.ndarray, th: np.ndarray) -> np.ndarray:
             _, _, _, _, _, _, udot, wdot, qdot, thetadot, (xq, xr), V = parts(x, u, th)

@@ -9,6 +9,12 @@ speed at 20 ft is 0 (level "none", or an explicit ``windspeed_20ft_mps = 0``); a
 speed is a spec error (``toolkit.study.spec``), so the simulator and the structures cannot read it two ways. Above
 1000 ft JSBSim also reads the level's probability-of-exceedance curve (``severity_index``, ``milspec.SEVERITY_INDEX``),
 which the simulation stage hands it with the wind speed (``stages.turbulence_of``).
+
+Flow angles (issue 20): a vane measures the aerodynamic α, β (of the air-relative velocity); a data system without
+vanes logs the flow angles of the inertial velocity less a wind estimate that does not follow the gusts (ArduPilot's
+AOA/SSA; the sensor sources ``alpha_inertial``, ``beta_inertial`` of ``toolkit.sensors``). ``inertial_angles`` names
+the channels the suite measures that way; the gust structures output the angle the channel measures (in calm air
+the two are one).
 """
 
 from __future__ import annotations
@@ -17,6 +23,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 from toolkit import milspec
+
+# The derived sensor sources that are a flow angle of the inertial velocity (``toolkit.sensors.DERIVED``), by channel.
+INERTIAL_SOURCES = {"alpha": "alpha_inertial", "beta": "beta_inertial"}
 
 
 @dataclass(frozen=True)
@@ -61,3 +70,14 @@ class Scenario:
     sensor_suite: str
     noise_std: Mapping[str, float] = field(default_factory=dict)  # σ of each channel the suite measures with noise
     thrust: Mapping[str, object] = field(default_factory=dict)  # the spec's [thrust] table (toolkit.study.engine)
+    inertial_angles: frozenset[str] = frozenset()  # "alpha", "beta" when measured inertially (module docstring)
+
+    def inertial(self, channel: str) -> bool:
+        """Whether the suite measures the flow angle ``channel`` ("alpha", "beta") of the inertial velocity."""
+        return channel in self.inertial_angles
+
+
+def inertial_angles_of(sensors: Mapping[str, object]) -> frozenset[str]:
+    """The flow-angle channels a suite's sensors (``SensorSuite.sensors``) measure inertially."""
+    return frozenset(ch for ch, src in INERTIAL_SOURCES.items()
+                     if ch in sensors and getattr(sensors[ch], "source", None) == src)

@@ -24,7 +24,7 @@ from toolkit.sensors import load_suite
 from toolkit.study import catalog
 from toolkit.study.engine import suite_thrust
 from toolkit.study.priors import NO_PREDICTION_PREFIXES, PriorSpec
-from toolkit.study.scenario import Scenario, Turbulence
+from toolkit.study.scenario import Scenario, Turbulence, inertial_angles_of
 from toolkit.study.schema import (
     ARRAY_TABLES,
     FOREIGN_TABLES,
@@ -174,11 +174,12 @@ class StudySpec:
         try:
             suite = load_suite(self.sensor_suite)
             noise = {n: s.noise_std for n, s in suite.sensors.items() if s.noise_std > 0}
+            inertial = inertial_angles_of(suite.sensors)
         except (InputError, OSError):
-            noise = {}
+            noise, inertial = {}, frozenset()
         return Scenario(self.aircraft, self.condition(condition).altitude_m,
                         Turbulence.resolve(self.turbulence_level, self.windspeed_20ft_mps), self.sensor_suite, noise,
-                        dict(self.raw.get("thrust") or {}))
+                        dict(self.raw.get("thrust") or {}), inertial)
 
     def estimation_maneuvers(self, model: ModelSpec) -> tuple[ManeuverSpec, ...]:
         return tuple(self.maneuver(n) for n in model.maneuvers if self.maneuver(n).use == "estimation")

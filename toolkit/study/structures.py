@@ -261,6 +261,14 @@ class LatGust(ModelStructure):
     ṙg = −rg/τr + (π/3b)·v̇g, the lateral gust vg entering the air-relative v̇ as −v̇g; with η = v + (3b/π)·rg as the
     state the one gust noise sits on rg alone (F_rg). States (η, p, r, pg, rg); without turbulence (η, p, r).
     Outputs (β, ay, p, r). The aileron position from a noisy potentiometer is smoothed (``binomial_smooth``).
+
+    A β measured inertially (``Scenario.inertial``: ArduPilot's SSA, no vane) is the flow angle of the air-relative
+    plus the gust side velocity, v_in = v + vg. In turbulence the structure then also carries zr = rg − vg·π/(3b),
+    the noise-free part of the yaw gust (ζ̇r = −rg/τr exactly, the device of ``lat_gust_ned`` and ``lon_gust``), so
+    vg = (3b/π)·(rg − zr), v_in = η − (3b/π)·zr and β = asin(v_in/V); with vg known the yaw gust's law is the exact
+    ṙg = −rg/τr − (2V/Lv)·(rg − zr) + w/k (Milspec's v̇g = −(2V/Lv)·vg + w, Lv = Lu of the gust height), where the
+    vane structure takes v̇g as white. States (η, p, r, pg, rg, zr). V is the measured airspeed where the EKF divides
+    by the speed of its inertial velocity less the wind: β's error is β·(V_in − V)/V, second order in the gust.
     """
 
     name = "lat_gust"
@@ -284,18 +292,21 @@ class LatGust(ModelStructure):
         g0 = local_gravity(trim)
         coupling = inertia_coupling(trim.inertia_kgm2)
         gusts = not scenario.turbulence.calm
+        inertial = gusts and scenario.inertial("beta")  # β of v + vg: the yaw gust's noise-free part zr as a state
         b_span = trim.geometry["b_m"]
         k_rg = milspec.yaw_gust_length(b_span)  # V·τr [m]
         a_pg = 1.0 / milspec.roll_gust_time_constant(b_span, scenario.gust_height_m, V0)
         a_rg = V0 / k_rg
-        states = ("eta", "p", "r", "pg", "rg") if gusts else ("eta", "p", "r")
+        a_v = 2.0 * V0 / milspec.scale_lengths(scenario.gust_height_m)[0]  # Milspec's side gust: τv = Lu/(2V)
+        states: tuple[str, ...] = ("eta", "p", "r", "pg", "rg") if gusts else ("eta", "p", "r")
+        states = (*states, "zr") if inertial else states
         rudder = self.rudder_model()
 
         def parts(x: np.ndarray, u: np.ndarray, th: np.ndarray) -> tuple:
             pg: Any
             rg: Any
             if gusts:
-                eta, p, r, pg, rg = unpack(x)
+                eta, p, r, pg, rg, *zr = unpack(x)
             else:
                 eta, p, r = unpack(x)
                 pg = rg = 0.0
@@ -304,16 +315,20 @@ class LatGust(ModelStructure):
             bxp, bxr, bb, bay, bp, br = unpack(th)[15:]
             sb = np.clip((eta - k_rg * rg) / V, -0.99, 0.99)
             beta = np.arcsin(sb)
+            # the output: the vane's β, or with inertial β that of v_in = η − k·zr (class docstring)
+            beta_out = np.arcsin(np.clip((eta - k_rg * zr[0]) / V, -0.99, 0.99)) if inertial else beta
             v = V * (beta - beta0)  # the side velocity the aerodynamics is linear in, about the trim
             k1 = V / V0
             pa, ra = p - pg, r - rg
             pdot, rdot, ay = lateral_moments(th, k1, pa, ra, v, da, dr, p, q, r, coupling)
             cb = np.sqrt(1.0 - sb * sb)
             vdot = body_side_acceleration(ay, g0, theta, phi, V, cb, alpha, p, r)
-            return p, r, pg, rg, beta, pdot + bxp, rdot + bxr, ay, vdot - V * rg, (bb, bay, bp, br)
+            return p, r, pg, rg, beta_out, pdot + bxp, rdot + bxr, ay, vdot - V * rg, (bb, bay, bp, br)
 
         def f(t: Any, x: np.ndarray, u: np.ndarray, th: np.ndarray) -> np.ndarray:
             _, _, pg, rg, _, pdot, rdot, _, etadot, _ = parts(x, u, th)
+            if inertial:  # the exact yaw-gust law with vg = k·(rg − zr); ζ̇r = −rg/τr
+                return pack(etadot, pdot, rdot, -a_pg * pg, -a_rg * rg - a_v * (rg - x[..., 5]), -a_rg * rg)
             if gusts:
                 return pack(etadot, pdot, rdot, -a_pg * pg, -a_rg * rg)
             return pack(etadot, pdot, rdot)
@@ -343,6 +358,8 @@ class LatGust(ModelStructure):
         if gusts:  # the rolling disturbance enters through pg; a free F_p let the filter error stall (2 of 5 seeds)
             noise["p"] = {"start": 0.0, "free": False}
             noise.update({"pg": {"start": GUST_F_START, "lower": 0.0}, "rg": {"start": GUST_F_START, "lower": 0.0}})
+        if inertial:
+            noise["zr"] = {"start": 0.0, "free": False}
         # equation error needs every state measured: the start values come from lat_linear's (same derivatives)
         start = LatLinear(trim, scenario, self.measured).build() if self.measured else None
         return Structure(model, channel, x0, noise, lateral_defaults(V0), start_with=start,
