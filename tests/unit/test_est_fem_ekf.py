@@ -49,3 +49,42 @@ def test_single_record_recovers_derivatives_and_process_noise(model_sde: Callabl
     assert res.converged, res.stop_reason
     for name, true in {**SP_TRUE, "F_w": F_W}.items():
         assert abs(res.value(name) - true) < 3.0 * res.sigma(name), name  # 3σ of the CRB
+
+
+def _scoring_inputs(rng: np.random.Generator, n: int = 200, ny: int = 3, p: int = 5) -> tuple[np.ndarray, ...]:
+    """Innovations, per-sample covariances B_k (symmetric positive definite) and perturbed rows with their steps."""
+    a = rng.standard_normal((n, ny, ny))
+    B = a @ np.swapaxes(a, 1, 2) + 0.5 * np.eye(ny)
+    e = rng.standard_normal((n, ny))
+    d = 1e-4 * (1.0 + rng.random(p))
+    ep = e[None] + d[:, None, None] * rng.standard_normal((p, n, ny))
+    s = rng.standard_normal((p, n, ny, ny))
+    bp = B[None] + d[:, None, None, None] * (s + np.swapaxes(s, 2, 3))
+    return e, B, ep, bp, d
+
+
+def test_whitened_scoring_terms_equal_the_inverse_ones() -> None:
+    """``terms`` (Cholesky: whitened products, no transposed copies) against ``_terms_inverse`` (B_k⁻¹), and an
+    indefinite B_k falls back to the inverse: the same sums to rounding."""
+    fe = EKFFilterError.__new__(EKFFilterError)
+    e, B, ep, bp, d = _scoring_inputs(np.random.default_rng(3))
+    g, M = fe.terms(e, B, ep, bp, d)
+    g0, M0 = fe._terms_inverse(e, B, ep, bp, d)
+    scale = np.sqrt(np.outer(np.diag(M0), np.diag(M0)))
+    assert np.max(np.abs(M - M0) / scale) < 1e-12
+    assert np.max(np.abs(g - g0)) < 1e-12 * np.max(np.abs(g0))
+    B[7] = np.diag([1.0, -0.5, 2.0])  # indefinite (no Cholesky), still invertible
+    bp[:, 7] = B[7] + 1e-4
+    g, M = fe.terms(e, B, ep, bp, d)
+    g0, M0 = fe._terms_inverse(e, B, ep, bp, d)
+    assert np.array_equal(g, g0) and np.array_equal(M, M0)
+
+
+def test_transition_polynomial_is_the_4th_order_taylor_series() -> None:
+    """``_taylor4`` (two products, Paterson-Stockmeyer) is I + M + M²/2 + M³/6 + M⁴/24 to rounding."""
+    from toolkit.estimation.fem_ekf import _taylor4
+
+    M = 0.3 * np.random.default_rng(4).standard_normal((2, 5, 5))
+    M2 = M @ M
+    ref = np.eye(5) + M + M2 / 2.0 + M2 @ M / 6.0 + M2 @ M2 / 24.0
+    assert np.max(np.abs(_taylor4(M) - ref)) < 1e-14

@@ -64,6 +64,7 @@ def _compare(model: Model, m: Maneuver, theta: np.ndarray, seed: int) -> None:
     xs = np.std(np.atleast_2d(m.x0), axis=0) + 1e-3
     gain = 1e-3 * rng.standard_normal((ROWS, model.nx, model.ny)) * xs[None, :, None] / zs[None, None, :]
     F = np.full((ROWS, model.nx), 1e-3)
+    F[:, 0] = 0.0  # a state without process noise (the kernel's Qd skips it; lon_gust has noise on 2 of 7)
     sigma = np.broadcast_to(0.05 * zs, (ROWS, model.ny))
     x0 = np.atleast_2d(m.x0)
     jk = jit.jit_for(model)

@@ -72,9 +72,11 @@ def _central(func: Callable[..., np.ndarray], t: float, x: np.ndarray, uk: np.nd
 
 
 def _taylor4(Ad: np.ndarray) -> np.ndarray:
-    """I + M + M²/2 + M³/6 + M⁴/24 for M (B, n, n): e^M to 4th order (what RK4 does to ẋ = A x)."""
+    """I + M + M²/2 + M³/6 + M⁴/24 for M (B, n, n): e^M to 4th order (what RK4 does to ẋ = A x), as
+    (M² (I/2 + M/6 + M²/24) + I) + M (Paterson & Stockmeyer 1973: two matrix products, Horner's nesting three)."""
     eye = np.eye(Ad.shape[-1])
-    return eye + Ad @ (eye + Ad @ (eye + Ad @ (eye + Ad / 4.0) / 3.0) / 2.0)
+    M2 = Ad @ Ad
+    return M2 @ ((0.5 * eye + Ad / 6.0) + M2 / 24.0) + eye + Ad
 
 
 def _transition(A: np.ndarray, FF: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
@@ -179,7 +181,32 @@ class EKFFilterError(ExactFilterError):
 
     def terms(self, e: np.ndarray, B: np.ndarray, ep: np.ndarray, bp: np.ndarray,
               d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """One maneuver's share of ∇L and M with B_k per sample: B (N, ny, ny), bp (p, N, ny, ny)."""
+        """One maneuver's share of ∇L and M with B_k per sample: B (N, ny, ny), bp (p, N, ny, ny).
+
+        With B_k = L_k L_kᵀ (Cholesky) every term is a product of whitened quantities: T = L⁻¹ ∂e/∂v, w = L⁻¹ e and
+        the symmetric G_i = L⁻¹ ∂B_i L⁻ᵀ give eᵀB⁻¹∂e = wᵀT, tr(B⁻¹∂B_i) = tr G_i, eᵀB⁻¹∂B_iB⁻¹e = wᵀG_i w and
+        tr(B⁻¹∂B_i B⁻¹∂B_j) = vec G_i · vec G_j: one (p, N·ny²) product, no transposed copies (27 ms a call
+        against 34-48 for ``_terms_inverse``, 21 rows, 1801 samples, 6 outputs, one thread; the same to 1.4e-14).
+        B_k of an evaluated point is positive definite (its likelihood is finite: ``fem_exact._nll``'s Cholesky);
+        where Cholesky fails anyway, ``_terms_inverse`` (B⁻¹ itself) gives the same sums."""
+        try:
+            Li = np.linalg.inv(np.linalg.cholesky(B))  # L⁻¹ (N, ny, ny)
+        except np.linalg.LinAlgError:
+            return self._terms_inverse(e, B, ep, bp, d)
+        p = d.size
+        S = (ep - e[None]) / d[:, None, None]  # ∂e_k/∂v_j (p, N, ny)
+        dB = (bp - B[None]) / d[:, None, None, None]  # (p, N, ny, ny)
+        G = Li @ dB @ np.swapaxes(Li, 1, 2)  # (p, N, ny, ny)
+        w = np.einsum("kab,kb->ka", Li, e)
+        T = np.einsum("kab,ikb->ika", Li, S).reshape(p, -1)
+        grad = T @ w.reshape(-1)
+        grad += 0.5 * (np.einsum("ikaa->i", G) - np.einsum("ka,ikac,kc->i", w, G, w))
+        Gf = G.reshape(p, -1)
+        return grad, T @ T.T + 0.5 * (Gf @ Gf.T)
+
+    def _terms_inverse(self, e: np.ndarray, B: np.ndarray, ep: np.ndarray, bp: np.ndarray,
+                       d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``terms`` by B_k⁻¹ (any invertible B_k)."""
         S = (ep - e[None]) / d[:, None, None]  # ∂e_k/∂v_j (p, N, ny)
         dB = (bp - B[None]) / d[:, None, None, None]  # (p, N, ny, ny)
         Bi = np.linalg.inv(B)  # (N, ny, ny)

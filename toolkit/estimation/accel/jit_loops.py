@@ -224,32 +224,18 @@ def _solve_t(Bk, PCt, K, lu, rhs):
 
 
 @_njit
-def _taylor4(M, out, t1, t2):
-    """I + M + M^2/2 + M^3/6 + M^4/24, nested as fem_ekf._taylor4: I + M (I + M (I + M (I + M/4)/3)/2)."""
+def _taylor4(M, out, M2, t1):
+    """I + M + M^2/2 + M^3/6 + M^4/24 as fem_ekf._taylor4: (M^2 (I/2 + M/6 + M^2/24) + I) + M (two products)."""
     n = M.shape[0]
+    _matmul(M, M, M2)
     for i in range(n):
         for j in range(n):
-            t2[i, j] = M[i, j]
-    for d in (4.0, 3.0, 2.0, 1.0):
-        for i in range(n):
-            for j in range(n):
-                t1[i, j] = (1.0 if i == j else 0.0) + t2[i, j] / d
-        if d > 1.0:
-            _matmul(M, t1, t2)
+            t1[i, j] = ((0.5 if i == j else 0.0) + M[i, j] / 6.0) + M2[i, j] / 24.0
+    _matmul(M2, t1, out)
     for i in range(n):
+        out[i, i] += 1.0
         for j in range(n):
-            out[i, j] = t1[i, j]
-
-
-@_njit
-def _symmetrise(M):
-    """M = (M + M^T)/2 in place (the diagonal stays: (a + a)/2 = a exactly)."""
-    n = M.shape[0]
-    for i in range(n):
-        for j in range(i + 1, n):
-            s = 0.5 * (M[i, j] + M[j, i])
-            M[i, j] = s
-            M[j, i] = s
+            out[i, j] += M[i, j]
 
 
 @_njit
@@ -274,7 +260,6 @@ def ekf(time, u, z, x0, theta, FF, R, P0, bad, dx, dt, Y, E, Bs, Ksum):
     T2 = np.empty((nx, nx))
     Ph = np.empty((nx, nx))
     KR = np.empty((nx, ny))
-    KRK = np.empty((nx, nx))
     half = np.empty((nx, nx))
     phi = np.empty((nx, nx))
     Ad = np.empty((nx, nx))
@@ -283,9 +268,15 @@ def ekf(time, u, z, x0, theta, FF, R, P0, bad, dx, dt, Y, E, Bs, Ksum):
     qd = np.empty((nx, nx))
     lu = np.empty((ny, ny))
     rhs = np.empty((ny, nx))
+    qi = np.empty(nx, np.int64)  # the states with process noise (Q = diag(FF): the others add nothing to Qd)
     for b in range(nb):
         p = theta[b]
         isbad = bad[b]
+        nq = 0
+        for q in range(nx):
+            if FF[b, q] != 0.0:
+                qi[nq] = q
+                nq += 1
         for i in range(nx):
             x[i] = x0[b, i]
             for j in range(nx):
@@ -295,10 +286,14 @@ def ekf(time, u, z, x0, theta, FF, R, P0, bad, dx, dt, Y, E, Bs, Ksum):
             uk = u[k]
             gj_model(t, x, uk, p, dx, y, C)  # y = g and C = dg/dx (accel.derivative, or central differences)
             _matmul(P, C.T, PCt)
-            _matmul(C, PCt, Bk)
-            for a in range(ny):
+            for a in range(ny):  # B = C PCt + R, symmetric: the upper triangle, mirrored
+                for c in range(a, ny):
+                    s = 0.0
+                    for q in range(nx):
+                        s += C[a, q] * PCt[q, c]
+                    Bk[a, c] = s
+                    Bk[c, a] = s
                 Bk[a, a] += R[b, a]
-            _symmetrise(Bk)
             for a in range(ny):
                 e[a] = z[k, a] - y[a]
                 Y[b, k, a] = y[a]
@@ -337,14 +332,19 @@ def ekf(time, u, z, x0, theta, FF, R, P0, bad, dx, dt, Y, E, Bs, Ksum):
                 for j in range(nx):
                     IKC[i, j] = (1.0 if i == j else 0.0) - KC[i, j]
             _matmul(IKC, P, T1)
-            _matmul(T1, IKC.T, T2)
             for i in range(nx):
                 for a in range(ny):
                     KR[i, a] = K[i, a] * R[b, a]
-            _matmul(KR, K.T, KRK)
-            for i in range(nx):
-                for j in range(nx):
-                    Ph[i, j] = T2[i, j] + KRK[i, j]
+            for i in range(nx):  # Ph = T1 IKC^T + KR K^T, symmetric: the upper triangle, mirrored
+                for j in range(i, nx):
+                    s = 0.0
+                    for q in range(nx):
+                        s += T1[i, q] * IKC[j, q]
+                    s2 = 0.0
+                    for a in range(ny):
+                        s2 += KR[i, a] * K[j, a]
+                    Ph[i, j] = s + s2
+                    Ph[j, i] = s + s2
             fj_model(t, xh, uk, p, dx, k1, A)  # A = df/dx and k1 = f, the first RK4 stage from xh
             for i in range(nx):
                 for j in range(nx):
@@ -355,7 +355,8 @@ def ekf(time, u, z, x0, theta, FF, R, P0, bad, dx, dt, Y, E, Bs, Ksum):
                 for j in range(nx):
                     s = 0.0
                     s2 = 0.0
-                    for q in range(nx):
+                    for r in range(nq):
+                        q = qi[r]
                         s += half[i, q] * FF[b, q] * half[j, q]
                         s2 += phi[i, q] * FF[b, q] * phi[j, q]
                     mid[i, j] = s
@@ -364,11 +365,14 @@ def ekf(time, u, z, x0, theta, FF, R, P0, bad, dx, dt, Y, E, Bs, Ksum):
                 for j in range(nx):
                     qd[i, j] = (dt / 6.0) * (((FF[b, i] if i == j else 0.0) + 4.0 * mid[i, j]) + endm[i, j])
             _matmul(phi, Ph, T1)
-            _matmul(T1, phi.T, T2)
-            for i in range(nx):
-                for j in range(nx):
-                    P[i, j] = T2[i, j] + 0.5 * (qd[i, j] + qd[j, i])
-            _symmetrise(P)
+            for i in range(nx):  # P = T1 phi^T + qd, symmetric: the upper triangle, mirrored
+                for j in range(i, nx):
+                    s = 0.0
+                    for q in range(nx):
+                        s += T1[i, q] * phi[j, q]
+                    s = s + 0.5 * (qd[i, j] + qd[j, i])
+                    P[i, j] = s
+                    P[j, i] = s
             if isbad:
                 for i in range(nx):
                     for j in range(nx):
