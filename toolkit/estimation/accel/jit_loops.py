@@ -5,8 +5,11 @@ so numba compiles (and caches on disk) the loops with the model inlined. The loo
 ``toolkit.estimation.simulate`` (RK4 with the textbook input rule, Jategaonkar, *Flight Vehicle System
 Identification*, 2nd ed., AIAA 2015, Sec. 3.3; the constant-gain filter, Eqs. 5.45-5.47) and of
 ``toolkit.estimation.fem_ekf.ekf_pass`` (the extended Kalman filter, Jazwinski 1970, Sec. 8.3), operation for
-operation in the same order; matrix products sum over the inner index in increasing order. Kept as text (not
-compiled here) because numba's on-disk cache needs the functions in a real source file.
+operation in the same order; matrix products sum over the inner index in increasing order. The EKF's symmetric
+results (B_k, the Joseph-form P̂_k, P_{k+1}) are summed on the upper triangle and mirrored where numpy computes the
+full product and symmetrises (the same to rounding, 6e-15 relative on lon_gust), and its Qd sums skip the states
+without process noise (exact zeros). Kept as text (not compiled here) because numba's on-disk cache needs the
+functions in a real source file.
 """
 
 _JACOBIAN = '''
