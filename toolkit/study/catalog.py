@@ -14,13 +14,20 @@ from toolkit.study import registry
 from toolkit.study.engine import EngineSetting, with_engine
 from toolkit.study.lat_gust import LatGustNed, LatGustSlipstream
 from toolkit.study.lon_gust import LonGust
-from toolkit.study.lon_power import LonDrag, LonGust6Power, LonGustPower, LonPower, LonSlipstream
+from toolkit.study.lon_power import (
+    LonDrag,
+    LonGust6Power,
+    LonGust6PowerSpeed,
+    LonGustPower,
+    LonPower,
+    LonSlipstream,
+)
 from toolkit.study.registry import Structure, names, register, structure_class
 from toolkit.study.scenario import Scenario
 from toolkit.study.structures import LatGust, LatLinear, LonNonlinear
 
 BUILT_IN = (LonNonlinear, LonGust, LatLinear, LatGust, LonSlipstream, LonPower, LonGustPower, LatGustNed,
-            LatGustSlipstream, LonGust6Power, LonDrag)
+            LatGustSlipstream, LonGust6Power, LonDrag, LonGust6PowerSpeed)
 for _cls in BUILT_IN:
     register(_cls)
 

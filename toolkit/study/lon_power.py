@@ -184,3 +184,35 @@ class LonGust6Power(LonGustPower):
     terms = f"all six of JSBSim's gusts as states (east, roll, yaw too), an extended Kalman filter, {ALL_POWER_TERMS}"
     carried_gusts: ClassVar[tuple[str, ...]] = GUST_STATES
     fem_formulation: ClassVar[str] = "ekf"
+
+
+SPEED_PARAMETERS = ("CmV", "CmV2")
+SPEED_TERMS = "Cm's speed dependence CmV·ΔV + CmV2·ΔV² (ΔV = V/V0 − 1: Reynolds and Mach tables, power)"
+
+
+class SpeedTerms(LonHooks):
+    """CmV·ΔV + CmV2·ΔV² added to the pitching moment, ΔV = V/V0 − 1 with V the airspeed (the model's): the speed
+    dependence of Cm that a Reynolds-number or Mach table gives (the J3Cub's Cmα(Re) clamps at the 71-KTAS trim, a
+    one-sided slope that the square's curvature follows) and that no other term carries. The u-gusts (V ±5 % rms in
+    light turbulence on a slow aircraft) excite it; without it a Cm(V) error loads Cmα̇ through the slow part of
+    α̇ − q and moves Cmα and Cmq with it (docs/study.md, "The J3Cub's longitudinal axis")."""
+
+    derivatives: ClassVar[tuple[str, ...]]
+
+    def pitch_model(self) -> Any:
+        base = super().pitch_model()
+        v0 = self.trim.state["V"]
+        i_v, i_v2 = self.derivatives.index("CmV"), self.derivatives.index("CmV2")
+
+        def pitch(c: tuple, al: Any, q: Any, aldot: Any, de: Any, k: Any, V: Any, T: Any) -> Any:
+            dv = V / v0 - 1.0
+            return base(c, al, q, aldot, de, k, V, T) + c[i_v] * dv + c[i_v2] * dv * dv
+        return pitch
+
+
+class LonGust6PowerSpeed(SpeedTerms, LonGust6Power):
+    """``lon_gust6_power`` with Cm's speed dependence (``SpeedTerms``)."""
+
+    name = "lon_gust6_power_speed"
+    terms = f"all six of JSBSim's gusts as states, an extended Kalman filter, {ALL_POWER_TERMS}, {SPEED_TERMS}"
+    derivatives: ClassVar[tuple[str, ...]] = (*POWER_PARAMETERS, *SPEED_PARAMETERS)
