@@ -127,30 +127,30 @@ def test_lon_drag_is_lon_nonlinear_with_the_elevators_drag_only() -> None:
         assert float(f1[i]) == pytest.approx(float(f0[i]), rel=1e-12, abs=1e-15)
 
 
+
 @pytest.mark.jsbsim
-def test_speed_terms_add_cm_of_the_airspeed_only() -> None:
-    """lon_gust6_power_speed is lon_gust6_power with CmV·ΔV + CmV2·ΔV² in Cm (ΔV = V/V0 − 1): q̇ higher by
-    q̄Sc̄/Iyy times that, every other rate the same; at the trim speed the terms vanish."""
+def test_sideslip_drag_adds_to_cd_only() -> None:
+    """lon_gust6_power_beta is lon_gust6_power with CDβ2·β² in CD: the x-force lower by (S/m)·q̄·CDβ2·β²·cosα in
+    body axes (the drag along the air velocity, no gusts), z by ·sinα, and the other rates through α̇ only."""
     spec = load_study_spec(C172P)  # light turbulence: the gust states are carried
     trim = stages.trim(spec.aircraft, spec.conditions[0])
     base = catalog.build("lon_gust6_power", trim, spec.scenario())
-    speed = catalog.build("lon_gust6_power_speed", trim, spec.scenario())
-    assert speed.model.parameters == (*base.model.parameters, "CmV", "CmV2")
-    assert speed.model.states == base.model.states
-    th = np.array([base.start_values({"Cmde": -1.3, "CLde": 0.0})[n] for n in base.model.parameters])
-    cmv, cmv2 = 0.05, -0.4
+    side = catalog.build("lon_gust6_power_beta", trim, spec.scenario())
+    assert side.model.parameters == (*base.model.parameters, "CDbeta2")
+    assert side.model.states == base.model.states
+    th = np.array([base.start_values({"Cmde": -1.3, "CLde": 0.0, "CLadot": 0.0})[n] for n in base.model.parameters])
+    cdb2 = 0.8
     v0, a0 = trim.state["V"], trim.state["alpha"]
-    u = np.array([trim.controls["de"], trim.thrust_N, 0.0, 0.0, 0.0, 0.0, 0.0])
+    x = np.zeros(len(base.model.states))
+    x[:4] = (v0 * math.cos(a0), v0 * math.sin(a0), trim.state["theta"], 0.0)
     g = trim.geometry
-    for ratio in (1.0, 1.04, 0.95):
-        V = ratio * v0
-        x = np.zeros(len(base.model.states))
-        x[:4] = (V * math.cos(a0), V * math.sin(a0), trim.state["theta"], 0.0)  # no gusts, no sideslip: V the air's
+    for beta in (0.0, 0.02, -0.03):
+        u = np.array([trim.controls["de"], trim.thrust_N, 0.0, 0.0, 0.0, 0.0, beta])
         f0 = unpack(base.model.f(0.0, x, u, th))
-        f1 = unpack(speed.model.f(0.0, x, u, np.append(th, (cmv, cmv2))))
-        dv = ratio - 1.0
-        qsc = 0.5 * trim.rho_kgm3 * V * V * g["S_m2"] * g["cbar_m"] / trim.inertia_kgm2["Iyy"]
-        dq = qsc * (cmv * dv + cmv2 * dv * dv)
-        assert float(f1[3] - f0[3]) == pytest.approx(dq, rel=1e-9, abs=1e-14)
-        for i in (0, 1, 2, *range(4, len(f0))):
+        f1 = unpack(side.model.f(0.0, x, u, np.append(th, cdb2)))
+        V = v0 * math.sqrt(1.0 + math.tan(beta) ** 2)
+        dcd = g["S_m2"] / trim.mass_kg * 0.5 * trim.rho_kgm3 * V * V * cdb2 * beta * beta
+        assert float(f1[0] - f0[0]) == pytest.approx(-dcd * math.cos(a0), rel=1e-9, abs=1e-14)
+        assert float(f1[1] - f0[1]) == pytest.approx(-dcd * math.sin(a0), rel=1e-9, abs=1e-14)
+        for i in (2, *range(4, len(f0))):
             assert float(f1[i]) == pytest.approx(float(f0[i]), rel=1e-12, abs=1e-15)

@@ -17,7 +17,7 @@ from toolkit.study.lon_gust import LonGust
 from toolkit.study.lon_power import (
     LonDrag,
     LonGust6Power,
-    LonGust6PowerSpeed,
+    LonGust6PowerBeta,
     LonGustPower,
     LonPower,
     LonSlipstream,
@@ -27,7 +27,7 @@ from toolkit.study.scenario import Scenario
 from toolkit.study.structures import LatGust, LatLinear, LonNonlinear
 
 BUILT_IN = (LonNonlinear, LonGust, LatLinear, LatGust, LonSlipstream, LonPower, LonGustPower, LatGustNed,
-            LatGustSlipstream, LonGust6Power, LonDrag, LonGust6PowerSpeed)
+            LatGustSlipstream, LonGust6Power, LonDrag, LonGust6PowerBeta)
 for _cls in BUILT_IN:
     register(_cls)
 

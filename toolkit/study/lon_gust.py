@@ -130,7 +130,7 @@ class LonGust(LonHooks, ModelStructure):
         gust_states = tuple(n for n in GUST_STATES if n in self.carried_gusts) if gusts else ()
         states = ("u", "w", "theta", "q", *gust_states)
         outputs = ("V", "alpha", "theta", "q", "ax", "az")
-        pitch, forces = self.pitch_model(), self.force_model()
+        pitch, forces, side_drag = self.pitch_model(), self.force_model(), self.sideslip_drag()
 
         def parts(x: np.ndarray, u: np.ndarray, th: np.ndarray) -> tuple:
             xs = dict(zip(states, unpack(x), strict=True))
@@ -169,6 +169,8 @@ class LonGust(LonHooks, ModelStructure):
             k = cbar / (2.0 * V)
             sa, ca = wa / vuw, ua / vuw
             CD, CL_rest = forces(c, al, qa, de, k)
+            if side_drag is not None:
+                CD = CD + side_drag(c, beta)
             # inertial accelerations without the α̇ term, then α̇ = (ua ẇ − wa u̇)/VUW² solved with CL's α̇ share
             X0, Z0 = body_specific_force(sm, qbar, CL_rest, CD, sa, ca, T, m)
             vi = va + wy  # inertial side velocity

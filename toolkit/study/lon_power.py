@@ -186,33 +186,30 @@ class LonGust6Power(LonGustPower):
     fem_formulation: ClassVar[str] = "ekf"
 
 
-SPEED_PARAMETERS = ("CmV", "CmV2")
-SPEED_TERMS = "Cm's speed dependence CmV·ΔV + CmV2·ΔV² (ΔV = V/V0 − 1: Reynolds and Mach tables, power)"
+SIDESLIP_TERMS = "the sideslip's drag CDβ2·β² (β the vane's)"
 
 
-class SpeedTerms(LonHooks):
-    """CmV·ΔV + CmV2·ΔV² added to the pitching moment, ΔV = V/V0 − 1 with V the airspeed (the model's): the speed
-    dependence of Cm that a Reynolds-number or Mach table gives (the J3Cub's Cmα(Re) clamps at the 71-KTAS trim, a
-    one-sided slope that the square's curvature follows) and that no other term carries. The u-gusts (V ±5 % rms in
-    light turbulence on a slow aircraft) excite it; without it a Cm(V) error loads Cmα̇ through the slow part of
-    α̇ − q and moves Cmα and Cmq with it (docs/study.md, "The J3Cub's longitudinal axis")."""
+class SideslipDrag(LonHooks):
+    """CDβ2·β² added to CD, β the measured sideslip (an input of the gust structures): every airframe's drag grows
+    with the sideslip, and in turbulence the lateral gusts make β a disturbance of the x-force (the stock JSBSim
+    models: CD_β·|β|, 0.17-0.19 per rad on the c172p and the J3Cub, β rms about 1° in light turbulence on the
+    J3Cub). Without it the u-gust state takes up that x-force, as it took up a wrong thrust speed exponent (Cmα +5 %,
+    Cmq −7.5 %: docs/study.md, "Thrust as the flight knows it"). β² rather than |β|: smooth for the EKF's Jacobians,
+    and |β|'s variance is 88 % β²'s for a Gaussian β."""
 
     derivatives: ClassVar[tuple[str, ...]]
 
-    def pitch_model(self) -> Any:
-        base = super().pitch_model()
-        v0 = self.trim.state["V"]
-        i_v, i_v2 = self.derivatives.index("CmV"), self.derivatives.index("CmV2")
+    def sideslip_drag(self) -> Any:
+        i = self.derivatives.index("CDbeta2")
 
-        def pitch(c: tuple, al: Any, q: Any, aldot: Any, de: Any, k: Any, V: Any, T: Any) -> Any:
-            dv = V / v0 - 1.0
-            return base(c, al, q, aldot, de, k, V, T) + c[i_v] * dv + c[i_v2] * dv * dv
-        return pitch
+        def drag(c: tuple, beta: Any) -> Any:
+            return c[i] * beta * beta
+        return drag
 
 
-class LonGust6PowerSpeed(SpeedTerms, LonGust6Power):
-    """``lon_gust6_power`` with Cm's speed dependence (``SpeedTerms``)."""
+class LonGust6PowerBeta(SideslipDrag, LonGust6Power):
+    """``lon_gust6_power`` with the sideslip's drag (``SideslipDrag``)."""
 
-    name = "lon_gust6_power_speed"
-    terms = f"all six of JSBSim's gusts as states, an extended Kalman filter, {ALL_POWER_TERMS}, {SPEED_TERMS}"
-    derivatives: ClassVar[tuple[str, ...]] = (*POWER_PARAMETERS, *SPEED_PARAMETERS)
+    name = "lon_gust6_power_beta"
+    terms = f"all six of JSBSim's gusts as states, an extended Kalman filter, {ALL_POWER_TERMS}, {SIDESLIP_TERMS}"
+    derivatives: ClassVar[tuple[str, ...]] = (*POWER_PARAMETERS, "CDbeta2")

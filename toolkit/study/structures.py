@@ -96,6 +96,11 @@ class LonHooks:
             return pitch_coefficient(c[:n], al, q, aldot, de, k)
         return pitch
 
+    def sideslip_drag(self) -> Any:
+        """ΔCD(c, β) of the sideslip, or None (here: none); a structure with the measured β as an input adds it
+        (``toolkit.study.lon_power.SideslipDrag``)."""
+        return None
+
     def force_model(self) -> Any:
         """(CD, CL without the α̇ term) of (c, α, q, δe, k); here ``blocks.lon_force_coefficients``."""
         alpha0 = self.trim.state["alpha"]
