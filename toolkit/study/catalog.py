@@ -1,7 +1,8 @@
 """The registry with the built-in structures in it: what the spec validator and the experiment import.
 
 Importing this module registers ``lon_nonlinear``, ``lon_gust``, ``lon_slipstream``, ``lon_power``, ``lon_drag``,
-``lon_gust_power``, ``lon_gust6_power``, ``lat_linear``, ``lat_gust``, ``lat_gust_ned`` and ``lat_gust_slipstream``
+``lon_gust_power``, ``lon_gust6_power``, ``lon_gust6_power_beta``, ``lat_linear``, ``lat_gust``, ``lat_gust_ned`` and
+``lat_gust_slipstream``
 (``toolkit.study.structures``, ``toolkit.study.lon_gust``, ``toolkit.study.lon_power``, ``toolkit.study.lat_gust``);
 a user's own structure is added with ``toolkit.study.registry.register`` (docs/study.md, "Adding a model structure").
 """
