@@ -168,6 +168,8 @@ def test_calm_spec_checks_the_power_effects_only(j3cub_spec: Path) -> None:
     lon = next(m for m in doc["models"] if m["name"] == "longitudinal")
     # no gust states without turbulence; the elevator's drag alone besides the power effects
     assert lon["candidates"] == ["lon_drag", "lon_slipstream", "lon_power"]
+    lat = next(m for m in doc["models"] if m["name"] == "lateral")
+    assert (lat["structure"], lat["candidates"]) == ("lat_linear", ["lat_gust"])  # the check picks by BIC
 
 
 def test_priors_carry_the_predictions_measured_error(j3cub_spec: Path) -> None:

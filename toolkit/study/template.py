@@ -106,6 +106,12 @@ GUST_CANDIDATES = ("lon_gust",)
 # stops at its iteration limit with Cmα +11σ, lon_gust6_power converges, BIC 1211 lower, Cmα −3.0σ (30 % priors),
 # −5.3σ (100 %): better, not yet within 3σ on every seed (docs/study.md, "The J3Cub's longitudinal axis").
 GUST_POWER_CANDIDATES = ("lon_gust_power", "lon_gust6_power")
+# In calm air the lateral model is lat_linear checked against lat_gust (the sideslip as a state, the aileron's
+# potentiometer smoothed, measurement biases; no gust states without turbulence): the check's BIC picks by evidence.
+# FE, three seeds: J3Cub lat_gust 18,400 below (lat_linear Lda -3.6, -3.1 sigma on two; lat_gust within 1.9 sigma);
+# t6texan2 lat_linear 16,000 below (lat_gust diverges there): docs/study.md, "Calm air re-measured".
+CALM_LATERAL_LINES = ['structure = "lat_linear"', 'candidates = ["lat_gust"]             # the lowest BIC is estimated '
+                      '(docs/study.md, "Calm air re-measured")']
 
 
 @dataclass
@@ -532,7 +538,7 @@ def _render(aircraft: str, has_geometry: bool, tp: TrimPoint, th: Truth, env: En
            'study seed,',
            '                                     # t6texan2 all four within 2.4 sigma, J3Cub 3 of 4 (Ndr -3.3); '
            'docs/study.md)']
-          if turbulence != "none" else ['structure = "lat_linear"']),
+          if turbulence != "none" else CALM_LATERAL_LINES),
         'maneuvers = ["aileron_doublet", "rudder_doublet", "rudder_doublet_check"]',
         'methods = ["fem", "oem"]',
         'primary = ["Lp", "Lda", "Nv", "Ndr"]',
