@@ -7,7 +7,8 @@ Every number is derived from the simulator and says where it came from (a commen
   the envelope has CL(α) and Cm(α) linear over a wider α range (``cruise_speed``: a table breakpoint beside the trim
   is identified instead of the derivative);
 - **models**: ``lon_nonlinear`` with the model-structure check's candidates from what the aircraft and the air add
-  (``lon_candidates``: a propeller, the power effects; turbulence, the gust states), ``lat_gust`` in turbulence;
+  (``lon_candidates``: a propeller, the power effects; turbulence, the gust states), ``lat_gust`` in turbulence,
+  ``lat_linear`` checked against ``lat_gust`` in calm air (``CALM_LATERAL_LINES``);
   the shipped specs' Monte Carlo (``MONTE_CARLO_RUNS``);
 - **timing**: the truth's linear model at the cruise (``truth_modes``; roll subsidence from its lateral matrix):
   Δt = k/ω_n with Jategaonkar's rules (*Flight Vehicle System Identification*, 2nd ed., 2015, Sect. 2.5.2:
