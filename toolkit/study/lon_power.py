@@ -184,3 +184,32 @@ class LonGust6Power(LonGustPower):
     terms = f"all six of JSBSim's gusts as states (east, roll, yaw too), an extended Kalman filter, {ALL_POWER_TERMS}"
     carried_gusts: ClassVar[tuple[str, ...]] = GUST_STATES
     fem_formulation: ClassVar[str] = "ekf"
+
+
+SIDESLIP_TERMS = "the sideslip's drag CDβ2·β² (β the vane's)"
+
+
+class SideslipDrag(LonHooks):
+    """CDβ2·β² added to CD, β the measured sideslip (an input of the gust structures): every airframe's drag grows
+    with the sideslip, and in turbulence the lateral gusts make β a disturbance of the x-force (the stock JSBSim
+    models: CD_β·|β|, 0.17-0.19 per rad on the c172p and the J3Cub, β rms about 1° in light turbulence on the
+    J3Cub). Without it the u-gust state takes up that x-force, as it took up a wrong thrust speed exponent (Cmα +5 %,
+    Cmq −7.5 %: docs/study.md, "Thrust as the flight knows it"). β² rather than |β|: smooth for the EKF's Jacobians,
+    and |β|'s variance is 88 % β²'s for a Gaussian β."""
+
+    derivatives: ClassVar[tuple[str, ...]]
+
+    def sideslip_drag(self) -> Any:
+        i = self.derivatives.index("CDbeta2")
+
+        def drag(c: tuple, beta: Any) -> Any:
+            return c[i] * beta * beta
+        return drag
+
+
+class LonGust6PowerBeta(SideslipDrag, LonGust6Power):
+    """``lon_gust6_power`` with the sideslip's drag (``SideslipDrag``)."""
+
+    name = "lon_gust6_power_beta"
+    terms = f"all six of JSBSim's gusts as states, an extended Kalman filter, {ALL_POWER_TERMS}, {SIDESLIP_TERMS}"
+    derivatives: ClassVar[tuple[str, ...]] = (*POWER_PARAMETERS, "CDbeta2")
