@@ -14,9 +14,10 @@ from pathlib import Path
 from typing import Any
 
 from toolkit.atomic import write_text
+from toolkit.errors import ToolkitError
 from toolkit.paths import project_root
 
-_PACKAGES = ("numpy", "scipy", "jsbsim", "pymavlink", "matplotlib", "dask", "distributed", "jinja2")
+_PACKAGES = ("numpy", "scipy", "numba", "jsbsim", "pymavlink", "matplotlib", "dask", "distributed", "jinja2")
 
 
 def package_versions() -> dict[str, str]:
@@ -53,9 +54,15 @@ def source_fingerprint() -> str:
 def tree_fingerprint(root: Path, salt: str = "") -> str:
     """sha256 of ``salt`` and the ``*.py``/``*.toml`` files under ``root`` (relative path and bytes, sorted)."""
     h = hashlib.sha256(salt.encode())
-    for f in sorted(x for x in root.rglob("*") if x.suffix in (".py", ".toml") and "__pycache__" not in x.parts):
-        h.update(str(f.relative_to(root)).encode())
-        h.update(f.read_bytes())
+    files = sorted(x for x in root.rglob("*") if x.suffix in (".py", ".toml") and "__pycache__" not in x.parts
+                   and x.is_file())  # a dangling link (an editor's lock file) is not source
+    for f in files:
+        try:
+            data = f.read_bytes()
+        except OSError as exc:
+            raise ToolkitError(f"cannot read {f} to fingerprint the toolkit's code: {exc}") from exc
+        name = f.relative_to(root).as_posix().encode()
+        h.update(len(name).to_bytes(4, "little") + name + len(data).to_bytes(8, "little") + data)
     return h.hexdigest()
 
 

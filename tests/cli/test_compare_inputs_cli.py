@@ -81,6 +81,10 @@ def test_bad_study_file_gives_a_message(tmp_path: Path) -> None:
     f.write_text("[compare]\nnormalisation = 'x'\n[[compare.designs]]\nkind = 'doublet'\n")
     res = subprocess.run(_cmd(str(f)), capture_output=True, text=True, cwd=ROOT)
     assert res.returncode == 2 and "normalisation" in res.stderr
+    acceptance = (ROOT / "tests" / "cli" / "data" / "compare_trainer_lon_gust.toml").read_text()
+    f.write_text(acceptance.replace("[compare.plant]\n", "[compare.plant]\npriors = 'datcom'\n", 1))
+    res = subprocess.run(_cmd(str(f), "--runs", "0"), capture_output=True, text=True, cwd=ROOT)
+    assert res.returncode == 2 and str(f) in res.stderr and "plant.priors 'datcom'" in res.stderr  # file and key
 
 
 PRIMARY = {"longitudinal": ["CLalpha", "Cmalpha", "Cmq", "Cmde"], "lateral": ["Lp", "Lda", "Nv", "Ndr"]}

@@ -118,7 +118,9 @@ def test_a_runs_parameters_carry_the_plants_prior_source() -> None:
     from types import SimpleNamespace
 
     from toolkit.design.compare import _run_extra
+    from toolkit.manifest import source_fingerprint
 
     plant = SimpleNamespace(content_digest=lambda: "abc", prior_source="truth")
-    assert _run_extra(plant) == {"content_sha256": "abc", "priors": "truth"}  # type: ignore[arg-type]
-    assert _run_extra(SimpleNamespace()) == {}  # type: ignore[arg-type]
+    code = {"code_sha256": source_fingerprint()}  # and the same toolkit code (test_design_runner)
+    assert _run_extra(plant) == {"content_sha256": "abc", "priors": "truth", **code}  # type: ignore[arg-type]
+    assert _run_extra(SimpleNamespace()) == code  # type: ignore[arg-type]

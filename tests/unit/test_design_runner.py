@@ -152,4 +152,7 @@ def test_kept_runs_are_keyed_by_the_toolkits_code(tmp_path: Path) -> None:
     src.write_text("K = 2\n")
     assert tree_fingerprint(tmp_path / "pkg", "numpy 2") != before
     assert tree_fingerprint(tmp_path / "pkg", "numpy 3") != tree_fingerprint(tmp_path / "pkg", "numpy 2")
+    here = tree_fingerprint(tmp_path / "pkg")
+    (tmp_path / "pkg" / ".#lock.py").symlink_to(tmp_path / "gone")  # an editor's dangling lock link: not source
+    assert tree_fingerprint(tmp_path / "pkg") == here
     assert _run_extra(object())["code_sha256"] == source_fingerprint()  # type: ignore[arg-type]

@@ -93,3 +93,6 @@ def test_differences_say_how_the_rehearsal_moved_the_surfaces() -> None:
     note = "actuator: the c172p FCS moves da, dr to a step command within one frame"
     lagged = next(d for d in differences(replace(rep, notes=(*rep.notes, note))) if d.startswith("input:"))
     assert "rehearsal actuator" in lagged
+    for suite in ("ardupilot", "ardupilot_vanes_fastlog"):  # every suite that logs servo commands
+        logged = replace(rep, spec=replace(rep.spec, sensor_suite=suite))
+        assert "logged servo outputs" in next(d for d in differences(logged) if d.startswith("input:"))

@@ -54,13 +54,13 @@ def trim_at(args: argparse.Namespace, ac: str, v: float, h: float, g: float, **k
     try:
         return trim(ac, v, h, g, rate_hz=args.rate_hz, **kw)
     except TrimError as exc:
-        raise TrimError(f"{exc}\n{envelope_hint(ac, v, h, str(exc))}") from exc
+        raise TrimError(f"{exc}\n{envelope_hint(ac, v, h, str(exc), g)}") from exc
 
 
 HINT_POINTS = 12  # speeds of the failure hint's ladder over the spec's 5-150 m/s: a factor 1.36 apart (coarse, cheap)
 
 
-def envelope_hint(ac: str, v: float, h: float, message: str = "") -> str:
+def envelope_hint(ac: str, v: float, h: float, message: str = "", gamma: float = 0.0) -> str:
     """Where the aircraft trims level at altitude ``h`` (``study.template.level_envelope`` on ``HINT_POINTS``
     speeds: seconds, more for an aircraft whose trims fail slowly) against the speed ``v`` that failed: a speed
     outside it is the likely cause (the verbs' default, 100 kt, is outside the envelope of a Cub or a jet). Not
@@ -79,8 +79,11 @@ def envelope_hint(ac: str, v: float, h: float, message: str = "") -> str:
     lo, hi = env.span()
     where = f"{ac} trims level from {lo / KT:.0f} to {hi / KT:.0f} KTAS at {h / FT:.0f} ft " \
             f"({len(env.trimmed)} of {HINT_POINTS} speeds tried)"
+    if gamma:
+        where += f" (level flight: the failed trim asked a flight-path angle of {gamma / DEG:g} deg)"
     if lo <= v <= hi:
-        return f"hint: {where}; {v / KT:.1f} kt is inside that, so the speed is not the cause"
+        alone = "alone " if gamma else ""
+        return f"hint: {where}; {v / KT:.1f} kt is inside that, so the speed {alone}is not the cause"
     return (f"hint: {where}; {v / KT:.1f} kt is {'above' if v > hi else 'below'} it: try --speed-kts "
             f"{round((lo + hi) / 2 / KT):d}")
 

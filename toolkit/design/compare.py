@@ -204,7 +204,10 @@ class Prepared:
 
 def prepare(cfg: CompareConfig) -> tuple[Plant, list[Prepared]]:
     """Build, pad and normalise every design; returns the plant and the prepared designs."""
-    plant = plant_from_mapping(cfg.plant, cfg.dt)
+    try:
+        plant = plant_from_mapping(cfg.plant, cfg.dt)
+    except InputError as exc:  # the plant's own messages name the key, not the file it came from
+        raise InputError(f"{cfg.source or 'compare'}: {exc}") from exc
     n = round(cfg.record_s / cfg.dt) + 1
     raw = [_raw_design(_design_key(cfg, i)) for i in range(len(cfg.designs))]
     us = [_padded_input(d, plant, n) for d in raw]

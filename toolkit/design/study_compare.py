@@ -78,7 +78,10 @@ def configs_from_study(path: Path, table: Mapping[str, Any]) -> list[CompareConf
         if first is None:
             raise InputError(f"{path}: model '{mspec.name}' has no estimation maneuver to compare designs on")
         plant_table = {"type": "study", "spec": str(Path(path).resolve()), **over, "model": mspec.name}
-        plant = plant_from_mapping(plant_table, dt)
+        try:
+            plant = plant_from_mapping(plant_table, dt)
+        except InputError as exc:
+            raise InputError(f"{path} [compare.plant]: {exc}") from exc
         peak = table.get("reference_peak_deg")
         try:
             cfg = CompareConfig(

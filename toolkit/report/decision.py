@@ -144,7 +144,9 @@ def differences(rep: StudyReport) -> tuple[str, ...]:
     actuated = any(n.startswith("actuator:") for n in rep.notes)
     how = ("behind the rehearsal actuator (see the notes)" if actuated
            else "as the aircraft's own flight-control system moves them")
-    read = ("the logged servo outputs, as the flight will" if spec.sensor_suite == FLIGHT_SUITE
+    from toolkit.study.stages import servo_lags
+
+    read = ("the logged servo outputs, as the flight will" if servo_lags(spec.sensor_suite)
             else "the surfaces' measured positions")
     out.append(f"input: the rehearsal moved the surfaces {how} and the estimator read {read}; the flight's script "
                "commands PWM through the servo (lag, deadband, calibration) and the log records the servo outputs")

@@ -186,7 +186,7 @@ class LonGust6Power(LonGustPower):
     fem_formulation: ClassVar[str] = "ekf"
 
 
-SIDESLIP_TERMS = "the sideslip's drag CDβ2·β² (β the vane's)"
+SIDESLIP_TERMS = "the sideslip's drag CDβ2·β² (β air-relative: the vane's, or the inertial β less the gust)"
 
 
 class SideslipDrag(LonHooks):
