@@ -139,10 +139,20 @@ def level_envelope(aircraft: str, altitude_m: float, points: int = LADDER_POINTS
         if 0.0 < tp.controls["throttle"] < 1.0 and abs(tp.state["alpha"]) < ALPHA_TRIM_MAX_DEG * DEG:
             env.trimmed.append(float(v))
     if not env.trimmed:
-        first = next(iter(env.failures.values()), "no speed trimmed inside the limits")
         raise TrimError(f"aircraft '{aircraft}' trims at no speed between {SPEC_LIMITS[0]:g} and {SPEC_LIMITS[1]:g} "
-                        f"m/s at {altitude_m:.0f} m; e.g. {first}")
+                        f"m/s at {altitude_m:.0f} m; e.g. {_telling_failure(env.failures)}")
     return env
+
+
+def _telling_failure(failures: dict[float, str]) -> str:
+    """The failed trim that says most: one with an engine not running (its cause at any speed), else the one nearest
+    the middle of the ladder (the slowest speeds fail on the stall, which says nothing of the aircraft's set-up)."""
+    if not failures:
+        return "no speed trimmed inside the limits"
+    mid = math.sqrt(SPEC_LIMITS[0] * SPEC_LIMITS[1])
+    engine = {v: m for v, m in failures.items() if "NOT RUNNING" in m}
+    pool = engine or failures
+    return pool[min(pool, key=lambda v: abs(math.log(v / mid)))]
 
 
 def linear_alpha_range(tp: TrimPoint) -> float:
