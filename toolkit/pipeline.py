@@ -70,24 +70,16 @@ class _Stages:
         self.seconds: dict[str, float] = {}
         self.t0 = time.perf_counter()
         self.count = count
-        self.started = 0
-
-    def begin(self, name: str) -> int:
-        self.started += 1
-        self.say(f"[{self.started}/{self.count}] {name} …")
-        return self.started
-
-    def end(self, name: str, k: int, t: float) -> None:
-        self.seconds[name] = time.perf_counter() - t
-        total = time.perf_counter() - self.t0
-        self.say(f"[{k}/{self.count}] {name}: {self.seconds[name]:.1f} s (total {total:.1f} s)")
 
     @contextmanager
     def stage(self, name: str) -> Iterator[None]:
-        k = self.begin(name)
+        k = len(self.seconds) + 1
+        self.say(f"[{k}/{self.count}] {name} …")
         t = time.perf_counter()
         yield
-        self.end(name, k, t)
+        self.seconds[name] = time.perf_counter() - t
+        total = time.perf_counter() - self.t0
+        self.say(f"[{k}/{self.count}] {name}: {self.seconds[name]:.1f} s (total {total:.1f} s)")
 
 
 @contextmanager

@@ -11,7 +11,8 @@ import pytest
 
 from toolkit.errors import InputError, SpecError
 from toolkit.sensors import ChannelSensor, SensorSuite, derived, load_suite, measure
-from toolkit.study.stages import first_order_lag, servo_lags, surfaces_from_commands, with_commands
+from toolkit.simulate.actuator import lag_rate_limited
+from toolkit.study.stages import servo_lags, surfaces_from_commands, with_commands
 from toolkit.timehistory import TimeHistory
 
 FS = 500.0  # the study's record rate for the trainer (4800 Hz / 9.6 → 500 Hz)
@@ -65,6 +66,11 @@ def test_thrust_model_keeps_power_constant_at_constant_throttle() -> None:
     assert T[0] == 6.0 and np.allclose(T * V, 6.0 * V[0], rtol=1e-14)  # T·V = ηP (McCormick Sect. 6.2)
     rec2 = _record({"thrust": np.full(2, 6.0), "throttle": np.array([0.5, 0.6]), "V": np.full(2, 18.0)})
     assert derived(rec2, "thrust_model")[1] == pytest.approx(7.2, rel=1e-14)  # P ∝ throttle
+
+
+def first_order_lag(t: np.ndarray, u: np.ndarray, tau: float) -> np.ndarray:
+    """The servo of the pre-processing (``surfaces_from_commands``): the lag without a rate limit."""
+    return lag_rate_limited(u, float(t[1] - t[0]), 1.0 / tau, math.inf)
 
 
 def test_servo_lag_of_a_held_step_is_exact_at_the_samples() -> None:

@@ -65,9 +65,10 @@ def envelope_hint(ac: str, v: float, h: float, message: str = "", gamma: float =
     speeds: seconds, more for an aircraft whose trims fail slowly) against the speed ``v`` that failed: a speed
     outside it is the likely cause (the verbs' default, 100 kt, is outside the envelope of a Cub or a jet). Not
     searched when the failed trim's ``message`` has an engine not running: that is its cause at any speed."""
+    from toolkit.simulate.trim import ENGINE_STOPPED
     from toolkit.study.template import level_envelope
 
-    if "NOT RUNNING" in message:
+    if ENGINE_STOPPED in message:
         return "hint: an engine did not run at the failed trim (above): that fails the trim at any speed"
     print(f"{ac}: trim failed at {v / KT:.1f} kt; trimming {HINT_POINTS} speeds at {h / FT:.0f} ft to find where "
           "it flies level ...", flush=True)

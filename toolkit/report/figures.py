@@ -299,7 +299,7 @@ def report_figures(rep: StudyReport) -> dict[str, Figure]:
 
 def report_svgs(rep: StudyReport) -> dict[str, bytes]:
     """``report_figures`` as SVG (``svg_bytes``), each figure drawn once and released: what ``render_html`` embeds.
-    The study makes them while its Monte Carlo flies (``pipeline.run_study``)."""
+    The study draws them before its Monte Carlo (``pipeline.run_study``)."""
     out = {}
     for key, fig in report_figures(rep).items():
         out[key] = svg_bytes(fig)

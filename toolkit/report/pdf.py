@@ -22,7 +22,8 @@ class PdfEngineMissingError(ToolkitError):
 
 
 def engine(path: Path | str = "report.pdf") -> Any:
-    """The WeasyPrint module (loading it takes half a second: the study loads it while its Monte Carlo flies)."""
+    """The WeasyPrint module (loading it takes half a second: the study loads it with the figures, before its Monte
+    Carlo)."""
     try:
         import weasyprint  # loads the system's Pango through cffi: an OSError where it is missing
     except (OSError, ImportError) as exc:

@@ -217,6 +217,11 @@ def _fgtrim(ac: Aircraft, speed_mps: float, altitude_m: float, gamma_rad: float,
     return fdm, props
 
 
+# How a failed trim's message marks an engine that did not run (``_engine_state``); the callers that explain a failed
+# trim (commands.trim, study.template) look for it: an engine not running fails the trim at any speed.
+ENGINE_STOPPED = "NOT RUNNING"
+
+
 def _engines(props: Props) -> list[str]:
     out: list[str] = []
     while props.has(f"propulsion/engine[{len(out)}]/set-running"):
@@ -236,7 +241,7 @@ def _engine_state(props: Props) -> str:
         thrust = props.get(f"{e}/thrust-lbs") if props.has(f"{e}/thrust-lbs") else math.nan
         # JSBSim's electric engine (power-hp, no engine-rpm or n2) never sets its running flag, even at full thrust
         electric = props.has(f"{e}/power-hp") and not (props.has(f"{e}/engine-rpm") or props.has(f"{e}/n2"))
-        state = "electric" if electric else ("running" if running else "NOT RUNNING")
+        state = "electric" if electric else ("running" if running else ENGINE_STOPPED)
         turning = f", {rpm:.0f} rpm" if math.isfinite(rpm) else ""
         parts.append(f"{e.split('/')[-1]} {state}{turning}, thrust {thrust * LBF:.0f} N")
     return ". Engines at the failed trim: " + "; ".join(parts)

@@ -133,11 +133,6 @@ def run_params(spec: StudySpec, structures: Mapping[str, str] | None = None,
             for suite in suites_of(spec) for i in range(spec.monte_carlo.runs)]
 
 
-def announce(spec: StudySpec) -> str:
-    suites = suites_of(spec)
-    return f"      Monte Carlo: {spec.monte_carlo.runs} runs x {len(suites)} data system(s) ({', '.join(suites)})"
-
-
 def summary(spec: StudySpec, ctx: experiment.StudyContext, params: Sequence[Mapping[str, Any]],
             results: Sequence[Mapping[str, Any]], warm: bool = False) -> dict[str, Any]:
     """``monte_carlo``'s result from the runs' ``results`` (in the order of ``params``)."""
@@ -164,7 +159,8 @@ def monte_carlo(spec: StudySpec, ctx: experiment.StudyContext, progress: Callabl
     (``warm_starts``), where every run's estimation starts instead of the equation error (None: cold starts)."""
     say = progress or (lambda _m: None)
     params = run_params(spec, structures, warm)
-    say(announce(spec))
+    suites = suites_of(spec)
+    say(f"      Monte Carlo: {spec.monte_carlo.runs} runs x {len(suites)} data system(s) ({', '.join(suites)})")
     t0 = time.perf_counter()
     results = (map_runs or serial)(params)
     say(f"      Monte Carlo: {len(params)} flights in {time.perf_counter() - t0:.1f} s")

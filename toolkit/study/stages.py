@@ -284,18 +284,11 @@ def servo_lags(suite_name: str) -> dict[str, float]:
     return {n: c.servo_lag_s for n, c in sensors.load_suite(suite_name).sensors.items() if c.servo_lag_s > 0}
 
 
-def first_order_lag(t: np.ndarray, u: np.ndarray, tau: float) -> np.ndarray:
-    """A held command through a first-order lag τ (the servo, trainer.xml's 25 /s), exact for the hold, from rest
-    at u_0: the rehearsal actuator's recursion without its rate limit (``simulate.actuator.lag_rate_limited``)."""
-    from toolkit.simulate.actuator import lag_rate_limited
-
-    return lag_rate_limited(u, float(t[1] - t[0]), 1.0 / tau, math.inf)
-
-
 def surfaces_from_commands(th: TimeHistory, lags: Mapping[str, float],
                            rate_limits: Mapping[str, float] | None = None) -> TimeHistory:
-    """Surface positions from logged servo commands through the known servo lag (channels in ``lags``) and, for the
-    channels in ``rate_limits`` [rad/s], its rate limit."""
+    """Surface positions from logged servo commands through the known servo lag (channels in ``lags``; trainer.xml's
+    servo: 25 /s) and, for the channels in ``rate_limits`` [rad/s], its rate limit: the held command through the
+    zero-order-hold first-order lag from rest at u_0 (``simulate.actuator.lag_rate_limited``)."""
     from toolkit.simulate.actuator import lag_rate_limited
 
     lim = dict(rate_limits or {})

@@ -333,7 +333,8 @@ class LatGust(ModelStructure):
         def f(t: Any, x: np.ndarray, u: np.ndarray, th: np.ndarray) -> np.ndarray:
             _, _, pg, rg, _, pdot, rdot, _, etadot, _ = parts(x, u, th)
             if inertial:  # the exact yaw-gust law with vg = k·(rg − zr); ζ̇r = −rg/τr
-                return pack(etadot, pdot, rdot, -a_pg * pg, -a_rg * rg - a_v * (rg - x[..., 5]), -a_rg * rg)
+                zr = unpack(x)[5]
+                return pack(etadot, pdot, rdot, -a_pg * pg, -a_rg * rg - a_v * (rg - zr), -a_rg * rg)
             if gusts:
                 return pack(etadot, pdot, rdot, -a_pg * pg, -a_rg * rg)
             return pack(etadot, pdot, rdot)

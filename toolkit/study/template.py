@@ -41,7 +41,7 @@ from toolkit.errors import InputError, ToolkitError, TrimError
 from toolkit.inputs import OMEGA_DT, Constraints, design_input
 from toolkit.simulate.linear import truth_matrices, truth_modes
 from toolkit.simulate.run import simulate
-from toolkit.simulate.trim import TrimPoint, surface_map_cached, trim, trimmed_fdm
+from toolkit.simulate.trim import ENGINE_STOPPED, TrimPoint, surface_map_cached, trim, trimmed_fdm
 from toolkit.simulate.truth import Truth, _Evaluator, truth
 from toolkit.study.propulsion import propellers
 from toolkit.study.spec import validate_text
@@ -150,7 +150,7 @@ def _telling_failure(failures: dict[float, str]) -> str:
     if not failures:
         return "no speed trimmed inside the limits"
     mid = math.sqrt(SPEC_LIMITS[0] * SPEC_LIMITS[1])
-    engine = {v: m for v, m in failures.items() if "NOT RUNNING" in m}
+    engine = {v: m for v, m in failures.items() if ENGINE_STOPPED in m}
     pool = engine or failures
     return pool[min(pool, key=lambda v: abs(math.log(v / mid)))]
 
