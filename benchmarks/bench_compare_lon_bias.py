@@ -10,7 +10,10 @@ priors about the truth with a per-run draw: ``[compare.plant] priors = "truth"``
 at the truth), ``noprior``, ``ekf`` (FE along the EKF), ``hz4800`` (JSBSim at 4800 Hz: another turbulence
 realisation, so its shift is not paired), ``v22`` (trim at 22 m/s), ``white`` (sensors ``fti_white``), ``nobias`` and
 ``nofilt`` (the fti suite without its constant biases, without its filters and latencies: written to a temporary
-suite folder), ``fftalign`` (the time-skew correction by a band-limited FFT shift instead of linear interpolation).
+suite folder), ``fftalign`` (the time-skew correction by a band-limited FFT shift instead of linear interpolation),
+``linear`` (the base's flight estimated with the textbook's linear input rule between samples instead of the
+study's ``cubic``, ``toolkit.estimation.input_rule``). ``SYSID_BENCH_CALM=1`` flies every variant in calm air,
+``SYSID_BENCH_TRUE_SURFACES=1`` has the estimator read the simulator's elevator on the sensor grid.
 CPU per run 0.6-1.4 s (FE), ``hz4800`` +0.4 s, ``ekf`` 2.6 s.
 
 ``SYSID_BENCH_DESIGN=spec SYSID_BENCH_VARIANTS=base,priortruth,white S0=0 S1=40 .venv/bin/python -m
@@ -38,7 +41,8 @@ PLANT = {"base": {"priors": "prediction"}, "draw": {}, "priortruth": {"priors": 
          "v22": {"priors": "prediction", "airspeed_mps": 22.0},
          "white": {"priors": "prediction", "sensors": "fti_white"},
          "nobias": {"priors": "prediction", "sensors": "fti_nobias"},
-         "nofilt": {"priors": "prediction", "sensors": "fti_nofilt"}, "fftalign": {"priors": "prediction"}}
+         "nofilt": {"priors": "prediction", "sensors": "fti_nofilt"}, "fftalign": {"priors": "prediction"},
+         "linear": {"priors": "prediction"}}
 OWN_FLIGHT = ("hz4800", "v22", "white", "nobias", "nofilt", "fftalign")  # the others estimate the base's flight
 
 
@@ -80,7 +84,9 @@ def run(design: str, variants: list[str], seeds: range, out: Path | None) -> lis
 
     cfg = load_configs(project_root() / "maneuvers" / "trainer.toml")[0]
     u = next(p for p in prepare(cfg)[1] if p.design.name == design).u
-    plants = {v: plant_from_mapping({**cfg.plant, **PLANT[v]}, cfg.dt) for v in variants}
+    calm = {"turbulence": "none"} if os.environ.get("SYSID_BENCH_CALM") == "1" else {}
+    true_surfaces = os.environ.get("SYSID_BENCH_TRUE_SURFACES") == "1"
+    plants = {v: plant_from_mapping({**cfg.plant, **PLANT[v], **calm}, cfg.dt) for v in variants}
     linear = stages.align
     rows = []
     for k in seeds:
@@ -94,6 +100,13 @@ def run(design: str, variants: list[str], seeds: range, out: Path | None) -> lis
                 stages.align = _fft_align if v == "fftalign" else linear  # type: ignore[assignment]
                 flights[fv] = fly(run_spec, ctx, run_seed(cfg.seed, k), pl.settings)
                 stages.align = linear
+                if true_surfaces:
+                    r0 = flights[fv]
+                    new = {"de": np.interp(r0.aligned.time, r0.true.time, r0.true["de"])}
+                    flights[fv] = dataclasses.replace(r0, aligned=r0.aligned.with_channels(new, {"de": "rad"}))
+            if v == "linear":
+                run_spec = dataclasses.replace(run_spec, estimation=dataclasses.replace(run_spec.estimation,
+                                                                                        input_rule="linear"))
             rec, truth = flights[fv], pl.truth()
             if v == "priortruth":
                 ctx = dataclasses.replace(ctx, prediction={**ctx.prediction, **{n: truth[n] for n in PRIMARY[4:]}})

@@ -259,7 +259,7 @@ def run_study(spec: StudySpec, *, out_root: Path | None = None, run_id: str | No
                    "sensors": "numpy SeedSequence children of the master seed, one per maneuver"},
             spec_sha256=spec.sha256,
             extra={"aircraft": spec.aircraft, "run_id": run_id, "spec_path": str(spec.path),
-                   "trim": first.to_dict(),
+                   "trim": first.to_dict(), "input_rule": spec.estimation.input_rule,
                    "actuator": {k: r.true.meta.get("actuator") for k, r in records.items()}})
         rep = replace(rep, manifest=manifest, monte_carlo=mc)
         write_text(staging / "estimates.json", _json(study_document(rep, tables)))

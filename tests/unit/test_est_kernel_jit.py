@@ -69,12 +69,14 @@ def _compare(model: Model, m: Maneuver, theta: np.ndarray, seed: int) -> None:
     x0 = np.atleast_2d(m.x0)
     jk = jit.jit_for(model)
     assert jk is not None, f"{model.name} is not traced"
+    um = m.u_mid  # the maneuver's input rule: linear on the published cases, the study's cubic on its structures
     with jit.use_jit(True):
-        fast = (filter_pass(model, m.time, m.u, m.z, x0, th, gain), simulate_outputs(model, m.time, m.u, x0, th),
-                ekf_pass(model, m.time, m.u, m.z, x0, th, F, sigma, 1e-5))
+        fast = (filter_pass(model, m.time, m.u, m.z, x0, th, gain, um),
+                simulate_outputs(model, m.time, m.u, x0, th, um), ekf_pass(model, m.time, m.u, m.z, x0, th, F, sigma,
+                                                                           1e-5, um))
     with kernel.use_kernels(False):
-        ref = (filter_pass(model, m.time, m.u, m.z, x0, th, gain), simulate_outputs(model, m.time, m.u, x0, th),
-               ekf_pass(model, m.time, m.u, m.z, x0, th, F, sigma, 1e-5))
+        ref = (filter_pass(model, m.time, m.u, m.z, x0, th, gain, um), simulate_outputs(model, m.time, m.u, x0, th, um),
+               ekf_pass(model, m.time, m.u, m.z, x0, th, F, sigma, 1e-5, um))
     assert np.all(np.isfinite(ref[0])) and np.all(np.isfinite(ref[1]))
     assert _rel(fast[0], ref[0]) < AGREE_RTOL, "constant-gain filter pass"
     assert _rel(fast[1], ref[1]) < AGREE_RTOL, "open-loop outputs"
@@ -126,6 +128,7 @@ def study_maneuvers() -> dict[str, tuple[Model, Maneuver, np.ndarray]]:
 def test_study_structures_agree_with_the_numpy_path(structure: str, study_maneuvers: dict) -> None:
     model, man, theta = study_maneuvers[structure]
     assert man.time.size >= jit.JIT_MIN_SAMPLES  # the study's records take the numba path by default
+    assert man.input_rule == "cubic"  # the study's rule between samples (registry.STUDY_INPUT_RULE)
     _compare(model, man, theta, seed=len(structure))
 
 

@@ -23,6 +23,7 @@ from toolkit.cases.reader import DataTable, read_table, unit_factor
 from toolkit.cases.settings import METHODS, check_settings
 from toolkit.errors import InputError, SpecError
 from toolkit.estimation.delays import with_delays
+from toolkit.estimation.input_rule import LINEAR, RULES
 from toolkit.estimation.linear import linear_model
 from toolkit.estimation.model import Model
 from toolkit.estimation.problem import Maneuver, Problem, build_problem
@@ -34,7 +35,7 @@ from toolkit.tomlfile import read_toml
 FD_METHODS = ("fd-oem", "fd-eem")  # [settings.fd-oem] / [settings.fd-eem]: FDOptions keys (docs/frequency.md)
 _TOP = {"name", "title", "reference", "data", "model", "parameters", "process_noise", "initial_state",
         "maneuvers", "settings", "validation", "signs", "delays"}
-_DATA_KEYS = {"file", "sha256", "dt", "columns", "units", "derived", "variable"}
+_DATA_KEYS = {"file", "sha256", "dt", "columns", "units", "derived", "variable", "input_rule"}
 _SEGMENT_KEYS = ("name", "rows", "initial_state", "file")
 MEASURED_SAMPLES = 5  # default samples of the straight-line fit behind initial_state = "measured": at 10-50 Hz
 # 0.1-0.4 s, short against the short period (>= 1 s) yet averaging the sensor noise of the first sample
@@ -340,6 +341,7 @@ class _Segments:
     samples: int
     free_x0: frozenset[str] = frozenset()  # states whose x0 is estimated ([initial_state] free)
     notes: list[str] = field(default_factory=list)
+    input_rule: str = LINEAR  # [data] input_rule: the inputs between samples (toolkit.estimation.input_rule)
 
     def build(self, ms: Mapping, mw: str, default_name: str, default_file: str, validation: bool) -> Maneuver:
         keys = (*_SEGMENT_KEYS, "biases") if validation else _SEGMENT_KEYS
@@ -381,7 +383,7 @@ class _Segments:
                 else float(v)
             if v == "measured":
                 self.notes.append(f"{name}: {s}(0) = {x0[j]:.6g} {why} ({MEASURED_METHOD.format(n=self.samples)})")
-        return Maneuver(name, rec.time[sl] - rec.time[sl][0], rec.U[sl], rec.Z[sl], x0)
+        return Maneuver(name, rec.time[sl] - rec.time[sl][0], rec.U[sl], rec.Z[sl], x0, self.input_rule)
 
 
 def _settings(doc: Mapping[str, Any], model: Model, where: str) -> Mapping[str, Any]:
@@ -454,7 +456,11 @@ def load_case(path: str | Path) -> Case:
         raise SpecError(f"{where} [initial_state].measured_samples: a positive integer, got {samples!r}")
     base = _initial_spec(x0spec.get("_all", x0spec), model, units, f"{where} [initial_state]")
     free_x0 = frozenset(model.states if x0_free is True else (x0_free if isinstance(x0_free, list) else ()))
-    seg = _Segments(model, records, [f for f, _ in files], read, base, units, samples, free_x0)
+    rule = dspec.get("input_rule", LINEAR)
+    if not isinstance(rule, str) or rule not in RULES:
+        raise SpecError(f"{where} [data]: input_rule = {rule!r} must be one of {', '.join(map(repr, RULES))} (the "
+                        f"inputs between samples; docs/estimation.md, 'Inputs between samples')")
+    seg = _Segments(model, records, [f for f, _ in files], read, base, units, samples, free_x0, input_rule=rule)
     mspecs = doc.get("maneuvers")
     if mspecs is None:
         mspecs = [{"name": "all" if len(files) == 1 else Path(f).stem, "file": f} for f, _ in files]

@@ -32,8 +32,8 @@ def split_case(case: Case, at_s: float) -> Case:
     for j, s in enumerate(model.states):
         if s in model.outputs:
             x0[j] = m.z[k, model.outputs.index(s)]
-    est = Maneuver(m.name, m.time[:k], m.u[:k], m.z[:k], m.x0)
-    val = Maneuver(f"{m.name}_after_{at_s:g}s", m.time[k:] - m.time[k], m.u[k:], m.z[k:], x0)
+    est = Maneuver(m.name, m.time[:k], m.u[:k], m.z[:k], m.x0, m.input_rule)
+    val = Maneuver(f"{m.name}_after_{at_s:g}s", m.time[k:] - m.time[k], m.u[k:], m.z[k:], x0, m.input_rule)
     p = case.problem
     return replace(case, problem=Problem(model, (est,), p.parameters, p.sys_index, p.noise_index, p.x0_index,
                                          p.output_names), validation=(val, *case.validation))

@@ -36,6 +36,7 @@ from toolkit.estimation import (
     output_error,
 )
 from toolkit.estimation.frequency import FDOptions, fourier_regression, frequency_output_error
+from toolkit.estimation.input_rule import midpoints
 from toolkit.estimation.problem import Maneuver, build_problem
 from toolkit.estimation.simulate import rk4_step
 from toolkit.inputs import dominant_oscillatory
@@ -186,11 +187,12 @@ class LinearShortPeriod:
         theta = self._theta(model)
         n = u.shape[0]
         u3 = u[:, None, :]
+        um = midpoints(u3)  # the input between samples: linear, as the estimation problem below (its default rule)
         x = np.zeros((1, 2))
         X = np.empty((n, 2))
         X[0] = x[0]
         for k in range(n - 1):
-            x = rk4_step(model, k * self.dt, x, self.dt, u3[k], 0.5 * (u3[k] + u3[k + 1]), u3[k + 1], theta)
+            x = rk4_step(model, k * self.dt, x, self.dt, u3[k], um[k], u3[k + 1], theta)
             if w is not None:
                 x = x + w[k]
             X[k + 1] = x[0]

@@ -144,7 +144,7 @@ def identify(spec: Any, ctx: Any, record: Any, methods: Sequence[str], structure
     notes: list[str] = []
     out: dict[str, Any] = {}
     try:
-        est = [structure.segment(record, trim)]
+        est = [structure.segment(record, trim, spec.estimation.input_rule)]
     except ToolkitError as exc:
         return {k: f"{type(exc).__name__}: {exc}" for k in methods}
     if opt.start == "truth":

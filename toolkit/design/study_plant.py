@@ -328,7 +328,7 @@ class StudyPlant:
                 "turbulence": spec.turbulence_level, "sensors": spec.sensor_suite,
                 "other_axes": getattr(base, "other_axes", "free"), "integration_hz": rate,
                 "integrators": dict(self.integrators), "start": self.start, "fem_formulation": self.fem_formulation,
-                "priors": self.priors_text(),
+                "input_rule": spec.estimation.input_rule, "priors": self.priors_text(),
                 "label": f"JSBSim {spec.aircraft}, {mspec.structure}, {spec.turbulence_level} turbulence, "
                          f"{spec.sensor_suite} sensors"}
 
@@ -422,8 +422,9 @@ class StudyPlant:
         aligned = stages.align(noisy, stages.channel_delays(noisy_spec.sensor_suite))
         rec = FlightRecord("mc", true, noisy, {}, aligned)
         structure = self._structure(self._measured_names())
-        ideal = structure.segment(clean, trim)
-        meas = structure.segment(rec, trim)
+        rule = noisy_spec.estimation.input_rule
+        ideal = structure.segment(clean, trim, rule)
+        meas = structure.segment(rec, trim, rule)
         err = meas.z - ideal.z
         R = np.var(err, axis=0)
         if np.any(R <= 0):

@@ -8,6 +8,8 @@ Public API (see docs/estimation.md):
 - ``equation_error``, ``output_error``, ``filter_error``, ``filter_error_linear`` with ``EEMOptions``,
   ``OEMOptions``, ``FEMOptions`` — the estimators, each returning an ``EstimationResult``
 - ``cramer_rao`` — information matrix and CRB along a noise-free response
+- ``with_input_rule`` — the rule for the inputs between samples ("linear", the textbook's, or "cubic";
+  ``toolkit.estimation.input_rule``)
 - ``with_priors`` — a priori values and σ on a problem (a priori weighting); ``toolkit.estimation.validation``
   — proof of match, residual analysis, modes, signs (docs/validation.md)
 """
@@ -26,6 +28,7 @@ from toolkit.estimation.problem import (
     build_problem,
     maneuver_from_timehistory,
     priors_from,
+    with_input_rule,
     with_priors,
 )
 from toolkit.estimation.result import EstimationResult
@@ -35,5 +38,5 @@ __all__ = [
     "Problem", "build_problem", "cramer_rao", "equation_error", "filter_error",
     "filter_error_linear", "input_maneuver", "linear_model", "maneuver_from_timehistory",
     "output_error", "pack",
-    "priors_from", "unpack", "with_priors",
+    "priors_from", "unpack", "with_input_rule", "with_priors",
 ]

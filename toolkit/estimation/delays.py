@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from toolkit.errors import SpecError
+from toolkit.estimation.input_rule import midpoints
 from toolkit.estimation.problem import Maneuver, Parameter, Problem
 
 PREFIX = "tau_"
@@ -101,23 +102,26 @@ def shifted_inputs(m: Maneuver, taus: Mapping[int, float]) -> np.ndarray:
     return u
 
 
-def per_input(problem: Problem, rows: np.ndarray, k: int, fn: Callable[[np.ndarray, np.ndarray], Any]) -> Any:
-    """``fn(selection, u)`` for maneuver k over the batch ``rows`` (B, n) of full vectors, grouped by the rows'
-    delays: ``selection`` the row indices of a group, ``u`` its shifted inputs (N, nu). The results (an array or
-    a tuple of arrays with a leading axis of len(selection)) are put back in row order. Without delay entries one
-    call with all rows and the recorded inputs."""
+def per_input(problem: Problem, rows: np.ndarray, k: int,
+              fn: Callable[[np.ndarray, np.ndarray, np.ndarray], Any]) -> Any:
+    """``fn(selection, u, um)`` for maneuver k over the batch ``rows`` (B, n) of full vectors, grouped by the rows'
+    delays: ``selection`` the row indices of a group, ``u`` its shifted inputs (N, nu), ``um`` their mid-step inputs
+    (N − 1, nu) by the maneuver's input rule (``toolkit.estimation.input_rule``), once per shift. The results (an
+    array or a tuple of arrays with a leading axis of len(selection)) are put back in row order. Without delay
+    entries one call with all rows, the recorded inputs and the maneuver's ``u_mid``."""
     m = problem.maneuvers[k]
     rows = np.atleast_2d(rows)
     cols = columns(problem)
     if not cols:
-        return fn(np.arange(rows.shape[0]), m.u)
+        return fn(np.arange(rows.shape[0]), m.u, m.u_mid)
     taus = rows[:, [j for _, j in cols]]
     uniq, inverse = np.unique(taus, axis=0, return_inverse=True)
     inverse = np.asarray(inverse).ravel()
     parts = []
     for g in range(uniq.shape[0]):
         sel = np.flatnonzero(inverse == g)
-        parts.append((sel, fn(sel, shifted_inputs(m, {i: uniq[g, c] for c, (i, _) in enumerate(cols)}))))
+        u = shifted_inputs(m, {i: uniq[g, c] for c, (i, _) in enumerate(cols)})
+        parts.append((sel, fn(sel, u, midpoints(u, m.input_rule))))
     if len(parts) == 1:
         return parts[0][1]
     first = parts[0][1]

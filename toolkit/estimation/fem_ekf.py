@@ -50,7 +50,7 @@ from toolkit.estimation.fem_exact import ExactFilterError
 from toolkit.estimation.model import Model, freeze
 from toolkit.estimation.problem import Maneuver
 from toolkit.estimation.riccati import linearise
-from toolkit.estimation.simulate import rk4_step
+from toolkit.estimation.simulate import mid_inputs, rk4_step
 
 
 def _stack(x: np.ndarray, dx: float) -> np.ndarray:
@@ -95,11 +95,12 @@ def _transition(A: np.ndarray, FF: np.ndarray, dt: float) -> tuple[np.ndarray, n
 
 
 def ekf_pass(model: Model, time: np.ndarray, u: np.ndarray, z: np.ndarray, x0: np.ndarray, theta: np.ndarray,
-             F: np.ndarray, sigma: np.ndarray, dx: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+             F: np.ndarray, sigma: np.ndarray, dx: float,
+             um: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Outputs (B, N, ny), innovations (B, N, ny), their covariances (B, N, ny, ny) and the time-mean gain
     (B, nx, ny) of the extended Kalman filter (module docstring) for parameter rows θ (B, np), process-noise σ
     F (B, nx), measurement-noise σ (B, ny). A row whose filter fails (no steady state at the start, a singular or
-    non-finite B_k) has NaN innovations."""
+    non-finite B_k) has NaN innovations. Mid-step inputs ``um`` (N − 1, nu) as ``simulate.filter_pass``."""
     n, nx, ny = time.size, model.nx, model.ny
     dt = float((time[-1] - time[0]) / (n - 1))
     nb = theta.shape[0]
@@ -110,9 +111,10 @@ def ekf_pass(model: Model, time: np.ndarray, u: np.ndarray, z: np.ndarray, x0: n
     P[bad] = np.eye(nx)
     R = sigma**2  # (B, ny)
     FF = F * F
+    um = mid_inputs(u, um)
     jk = _jit.jit_for(model) if _kernel.enabled() and _jit.wanted(n) else None
     if jk is not None:  # the same loop compiled (toolkit.estimation.accel.jit_loops.ekf)
-        Y, E, Bs, Ksum = jk.ekf(time, u, z, x, theta, FF, R, P, bad, dx, dt)
+        Y, E, Bs, Ksum = jk.ekf(time, u, z, x, theta, FF, R, P, bad, dx, dt, um)
         E[bad] = np.nan
         return Y, E, Bs, Ksum / max(n - 1, 1)
     th = freeze(theta)
@@ -122,7 +124,7 @@ def ekf_pass(model: Model, time: np.ndarray, u: np.ndarray, z: np.ndarray, x0: n
     Bs = np.empty((nb, n, ny, ny))
     Ksum = np.zeros((nb, nx, ny))
     u3 = u[:, None, :]
-    uavg = 0.5 * (u3[:-1] + u3[1:])
+    uavg = um[:, None, :]
     eye_y = np.eye(ny)
     eye_x = np.eye(nx)
     jac = _derivative.numpy_jacobians(model)  # the Jacobians the numba loop compiles; None: central differences
@@ -176,7 +178,7 @@ class EKFFilterError(ExactFilterError):
 
     def filter(self, m: Maneuver, theta: np.ndarray, F: np.ndarray, x0: np.ndarray,
                sigma: np.ndarray) -> tuple[np.ndarray, ...]:
-        Y, E, B, K = ekf_pass(self.p.model, m.time, m.u, m.z, x0, theta, F, sigma, self.dx)
+        Y, E, B, K = ekf_pass(self.p.model, m.time, m.u, m.z, x0, theta, F, sigma, self.dx, m.u_mid)
         return E, B, Y, K
 
     def terms(self, e: np.ndarray, B: np.ndarray, ep: np.ndarray, bp: np.ndarray,

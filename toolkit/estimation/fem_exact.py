@@ -175,8 +175,9 @@ class ExactFilterError:
             theta, F, x0 = self.p.split(rows, k)
             assert F is not None
 
-            def run(sel: np.ndarray, u: np.ndarray, m: Maneuver = m, theta: np.ndarray = theta, F: np.ndarray = F,
-                    x0: np.ndarray = x0) -> tuple[np.ndarray, ...]:
+            def run(sel: np.ndarray, u: np.ndarray, _um: np.ndarray, m: Maneuver = m, theta: np.ndarray = theta,
+                    F: np.ndarray = F, x0: np.ndarray = x0) -> tuple[np.ndarray, ...]:
+                # a shifted maneuver's u_mid: its own rule on the shifted inputs (what per_input gave as _um)
                 return self.filter(m if u is m.u else replace(m, u=u), theta[sel], F[sel], x0[sel], sigma[sel])
 
             out.append(delays.per_input(self.p, rows, k, run))
@@ -190,7 +191,7 @@ class ExactFilterError:
         Kk, Bk = exact_gains(A, C, F, sigma, m.dt)
         bad = ~np.all(np.isfinite(Kk), axis=(1, 2))
         Kk[bad] = 0.0
-        Yk = filter_pass(self.p.model, m.time, m.u, m.z, x0, theta, Kk)
+        Yk = filter_pass(self.p.model, m.time, m.u, m.z, x0, theta, Kk, m.u_mid)
         Ek = m.z[None] - Yk
         Ek[bad] = np.nan
         return Ek, Bk, Yk, Kk

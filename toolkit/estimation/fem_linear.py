@@ -3,7 +3,11 @@
 ẋ = A x + B u + bx + F w, y = C x + D u + by, all matrices affine in θ (``toolkit.estimation.linear``).
 Discretisation: exact for inputs linear between samples (first-order hold; Franklin, Powell & Workman,
 Digital Control of Dynamic Systems, 3rd ed., Sec. 6.3.2), which is what the RK4 rule of the nonlinear code
-integrates, via the matrix exponential of [[A, B̃, 0], [0, 0, I/Δt], [0, 0, 0]]·Δt with B̃ = [B, bx].
+integrates, via the matrix exponential of [[A, B̃, 0], [0, 0, I/Δt], [0, 0, 0]]·Δt with B̃ = [B, bx]. With a
+maneuver's ``input_rule = "cubic"`` (``toolkit.estimation.input_rule``) the input over a step is the parabola through
+u_k, the rule's mid-step input u_k+½ and u_k+1, u(τΔt) = u_k + (Δu_k + 4c_k) τ − 4c_k τ² with c_k = u_k+½ − ½(u_k +
+u_k+1), again exact, by one more block row of the exponential (the τ² term); the linear rule (c = 0) keeps the
+first-order hold's three blocks, so its numbers do not change.
 Sensitivities: ∂Φ/∂θ, ∂Γ/∂θ by the Fréchet derivative of that exponential; ∂P/∂θ from the Lyapunov
 equation obtained by differentiating the Riccati equation,
     Ā ∂P + ∂P Āᵀ = −(∂A P + P ∂Aᵀ − P ∂W P + ∂(FFᵀ)),   Ā = A − P W,  W = Cᵀ R⁻¹ C / Δt,
@@ -24,6 +28,7 @@ from toolkit.estimation import stats
 from toolkit.estimation.accel.blas import single_threaded_blas
 from toolkit.estimation.fem_options import FEMOptions
 from toolkit.estimation.fem_relaxation import Evaluation, FilterError, constrain_kc, run_filter_error
+from toolkit.estimation.input_rule import LINEAR
 from toolkit.estimation.problem import Problem
 from toolkit.estimation.result import EstimationResult
 from toolkit.estimation.riccati import riccati_p
@@ -35,14 +40,30 @@ def _scipy_linalg() -> Any:
     return scipy.linalg
 
 
-def _foh_block(A: np.ndarray, Bt: np.ndarray, dt: float) -> np.ndarray:
+def _foh_block(A: np.ndarray, Bt: np.ndarray, dt: float, order: int = 1) -> np.ndarray:
+    """The block matrix whose exponential gives Φ and the input maps of a polynomial input of ``order`` (1: the
+    first-order hold; 2: a parabola over the step) in normalised time τ = t/Δt."""
     nx, nb = Bt.shape
-    n = nx + 2 * nb
+    n = nx + (order + 1) * nb
     Mb = np.zeros((n, n))
     Mb[:nx, :nx] = A * dt
     Mb[:nx, nx:nx + nb] = Bt * dt
-    Mb[nx:nx + nb, nx + nb:] = np.eye(nb)
+    for j in range(order):
+        Mb[nx + j * nb:nx + (j + 1) * nb, nx + (j + 1) * nb:nx + (j + 2) * nb] = np.eye(nb)
     return Mb
+
+
+def _input_terms(u: np.ndarray, u_mid: np.ndarray, quadratic: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """ũ_k = [u_k, 1] (N, nu + 1), the τ coefficient w_k = Δũ_k + 4c_k and the τ² one (as the exponential's
+    τ²/2 block) q_k = −8c_k (None for the first-order hold), the last row zero (no step after the last sample)."""
+    n = u.shape[0]
+    ut = np.hstack([u, np.ones((n, 1))])
+    w = np.vstack([ut[1:] - ut[:-1], np.zeros((1, ut.shape[1]))])
+    if not quadratic:
+        return ut, w, None
+    c = np.zeros_like(ut)
+    c[:-1, :-1] = u_mid - 0.5 * (u[:-1] + u[1:])
+    return ut, w + 4.0 * c, -8.0 * c
 
 
 class LinearFilterError(FilterError):
@@ -62,19 +83,22 @@ class LinearFilterError(FilterError):
         A, B, C, D, bx, by = (m[0] for m in self.sys.matrices(theta))
         m = self.p.maneuvers[k]
         Bt = np.hstack([B, bx])
-        Mb = _foh_block(A, Bt, m.dt)
+        quadratic = m.input_rule != LINEAR
+        Mb = _foh_block(A, Bt, m.dt, 2 if quadratic else 1)
         E = _scipy_linalg().expm(Mb)
         nx, nb = Bt.shape
-        ut = np.hstack([m.u, np.ones((m.n, 1))])
+        ut, w, q = _input_terms(m.u, m.u_mid, quadratic)
         return dict(A=A, C=C, D=D, by=by[:, 0], F=F[0], x0=x0[0], Mb=Mb, Phi=E[:nx, :nx],
-                    G0=E[:nx, nx:nx + nb], G1=E[:nx, nx + nb:], ut=ut, Bt=Bt)
+                    G0=E[:nx, nx:nx + nb], G1=E[:nx, nx + nb:nx + 2 * nb], G2=E[:nx, nx + 2 * nb:], ut=ut, w=w, q=q,
+                    Bt=Bt)
 
     def _pass(self, mt: dict, K: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Nominal filter: predicted x̃ (N, nx), corrected x̂, outputs y (N, ny), innovations e."""
         m = self.p.maneuvers[k]
         ut = mt["ut"]
-        du = np.vstack([ut[1:] - ut[:-1], np.zeros((1, ut.shape[1]))])
-        drive = ut @ mt["G0"].T + du @ mt["G1"].T  # (N, nx)
+        drive = ut @ mt["G0"].T + mt["w"] @ mt["G1"].T  # (N, nx)
+        if mt["q"] is not None:
+            drive += mt["q"] @ mt["G2"].T
         yu = m.u @ mt["D"].T + mt["by"]  # (N, ny)
         C, Phi = mt["C"], mt["Phi"]
         n = m.n
@@ -163,14 +187,15 @@ class LinearFilterError(FilterError):
             dMb[:nx, nx:nx + nb] = dBt[j] * m.dt
             frechet.append(_scipy_linalg().expm_frechet(mt["Mb"], dMb, compute_expm=False))
         dE = np.array(frechet)
-        dPhi, dG0, dG1 = dE[:, :nx, :nx], dE[:, :nx, nx:nx + nb], dE[:, :nx, nx + nb:]
+        dPhi, dG0, dG1 = dE[:, :nx, :nx], dE[:, :nx, nx:nx + nb], dE[:, :nx, nx + nb:nx + 2 * nb]
         xt, xh, _, e = self._pass(mt, K, k)
         ut = mt["ut"]
-        du = np.vstack([ut[1:] - ut[:-1], np.zeros((1, nb))])
         # terms known before the recursion: (p, N, ·)
         pre_y = (np.einsum("pab,nb->pna", dC, xt) + np.einsum("pab,nb->pna", dD, m.u) + dby[:, None, :, 0])
         pre_x = (np.einsum("pab,nb->pna", dPhi, xh) + np.einsum("pab,nb->pna", dG0, ut)
-                 + np.einsum("pab,nb->pna", dG1, du))
+                 + np.einsum("pab,nb->pna", dG1, mt["w"]))
+        if mt["q"] is not None:
+            pre_x += np.einsum("pab,nb->pna", dE[:, :nx, nx + 2 * nb:], mt["q"])
         pre_k = np.einsum("pab,nb->pna", dK, e)
         # dx̃_{k+1} = Φ (dx̃ + ∂K e − K dy) + pre_x,  dy = pre_y + C dx̃
         AdT = (Phi @ (np.eye(nx) - K @ C)).T

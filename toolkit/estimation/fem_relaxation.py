@@ -54,7 +54,7 @@ class FilterError:
         theta, F, x0 = self.p.split(rows, k)
         assert F is not None  # __init__ refused a problem without process noise
 
-        def gain(sel: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        def gain(sel: np.ndarray, u: np.ndarray, um: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             A, C = linearise(self.p.model, x0[sel], u[0], theta[sel], float(m.time[0]), self.opt.linearisation_step)
             return steady_gain(A, C, F[sel], RI, m.dt, self.opt.riccati), C
 
@@ -65,9 +65,9 @@ class FilterError:
         for k, m in enumerate(self.p.maneuvers):
             theta, _, x0 = self.p.split(rows, k)
 
-            def run(sel: np.ndarray, u: np.ndarray, m: Maneuver = m, theta: np.ndarray = theta, x0: np.ndarray = x0,
-                    Kk: np.ndarray = K[k]) -> np.ndarray:
-                return filter_pass(self.p.model, m.time, u, m.z, x0[sel], theta[sel], Kk[sel])
+            def run(sel: np.ndarray, u: np.ndarray, um: np.ndarray, m: Maneuver = m, theta: np.ndarray = theta,
+                    x0: np.ndarray = x0, Kk: np.ndarray = K[k]) -> np.ndarray:
+                return filter_pass(self.p.model, m.time, u, m.z, x0[sel], theta[sel], Kk[sel], um)
 
             out.append(delays.per_input(self.p, rows, k, run))
         return out

@@ -49,9 +49,9 @@ def oem_outputs(problem: Problem, full: np.ndarray) -> list[np.ndarray]:
     for k, m in enumerate(problem.maneuvers):
         theta, _, x0 = problem.split(full, k)
 
-        def run(sel: np.ndarray, u: np.ndarray, m: Maneuver = m, theta: np.ndarray = theta,
+        def run(sel: np.ndarray, u: np.ndarray, um: np.ndarray, m: Maneuver = m, theta: np.ndarray = theta,
                 x0: np.ndarray = x0) -> np.ndarray:
-            return simulate_outputs(problem.model, m.time, u, x0[sel], theta[sel])
+            return simulate_outputs(problem.model, m.time, u, x0[sel], theta[sel], um)
 
         out.append(delays.per_input(problem, full, k, run))  # inputs shifted by any tau_<input> (delays)
     return out

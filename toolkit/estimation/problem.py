@@ -10,25 +10,30 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 
 import numpy as np
 
 from toolkit.errors import InputError, SpecError
+from toolkit.estimation import input_rule
 from toolkit.estimation.model import Model
 from toolkit.timehistory import TimeHistory
 
 
 @dataclass(frozen=True)
 class Maneuver:
-    """One time segment: time [s] (N,), inputs (N, nu), measured outputs (N, ny), initial state (nx,)."""
+    """One time segment: time [s] (N,), inputs (N, nu), measured outputs (N, ny), initial state (nx,), and the rule
+    for the inputs between samples (``toolkit.estimation.input_rule``: "linear", the textbook's, or "cubic")."""
 
     name: str
     time: np.ndarray
     u: np.ndarray
     z: np.ndarray
     x0: np.ndarray
+    input_rule: str = input_rule.LINEAR
 
     def __post_init__(self) -> None:
+        input_rule.check(self.input_rule, f"maneuver '{self.name}': input_rule")
         t = np.asarray(self.time, float)
         u = np.atleast_2d(np.asarray(self.u, float))
         z = np.atleast_2d(np.asarray(self.z, float))
@@ -54,6 +59,12 @@ class Maneuver:
     @property
     def n(self) -> int:
         return int(self.time.size)
+
+    @cached_property
+    def u_mid(self) -> np.ndarray:
+        """The inputs at the middle of every sample interval (N − 1, nu) by the maneuver's input rule: computed once,
+        the same array for every propagation of this maneuver."""
+        return input_rule.midpoints(self.u, self.input_rule)
 
     @property
     def dt(self) -> float:
@@ -381,3 +392,12 @@ def _initial_states(model: Model, maneuvers: Sequence[Maneuver], x0_free: bool |
             plist.append(Parameter(f"x0_{state}@{m.name}", float(m.x0[i]), state in x0_set, kind="x0",
                                    unit=model.units.get(state, "-")))
     return x0_index
+
+
+def with_input_rule(problem: Problem, rule: str) -> Problem:
+    """The problem with every maneuver's inputs between samples taken by ``rule`` (``toolkit.estimation.input_rule``:
+    "linear", the textbook's, or "cubic" for sampled smooth inputs)."""
+    input_rule.check(rule)
+    if all(m.input_rule == rule for m in problem.maneuvers):
+        return problem
+    return replace(problem, maneuvers=tuple(replace(m, input_rule=rule) for m in problem.maneuvers))

@@ -1,8 +1,10 @@
 """Batched time propagation: output-error simulation and the constant-gain filter pass.
 
-Both integrate the state equations with 4th-order Runge-Kutta over one sample interval, with the input
-rule of the textbook code (Jategaonkar, Flight Vehicle System Identification, 2nd ed., AIAA 2015, Sec. 3.3):
-u(k) at the first stage, ½(u(k) + u(k+1)) at the two middle stages, u(k+1) at the last. Every call works
+Both integrate the state equations with 4th-order Runge-Kutta over one sample interval (Jategaonkar, Flight
+Vehicle System Identification, 2nd ed., AIAA 2015, Sec. 3.3): u(k) at the first stage, the mid-step input u(k+½)
+at the two middle stages, u(k+1) at the last. u(k+½) is the argument ``um`` (N − 1, nu), the maneuver's
+``Maneuver.u_mid`` by its input rule (``toolkit.estimation.input_rule``); without it, the textbook code's
+½(u(k) + u(k+1)). Every propagation (numpy, generated Python, numba) reads the same ``um``. Every call works
 on a leading batch axis B of parameter vectors, so all perturbed-parameter runs of one Gauss-Newton step
 share a single time loop. Where the model can be traced, both run as generated scalar code instead
 (numba, ``toolkit.estimation.accel.jit``, or generated Python, ``toolkit.estimation.accel.kernel``; same
@@ -15,13 +17,23 @@ import numpy as np
 
 from toolkit.estimation.accel import jit as _jit
 from toolkit.estimation.accel import kernel as _kernel
+from toolkit.estimation.input_rule import midpoints
 from toolkit.estimation.model import Model, freeze
 
 VERIFY_RTOL = 1e-9  # kernel vs numpy loop on the first samples: both are IEEE double, only libm ulps differ
 
 
+def mid_inputs(u: np.ndarray, um: np.ndarray | None) -> np.ndarray:
+    """The mid-step inputs (N − 1, nu) of a propagation: ``um`` as given, or the linear rule's when None."""
+    if um is None:
+        return midpoints(u)
+    if um.shape != (u.shape[0] - 1, *u.shape[1:]):
+        raise ValueError(f"mid-step inputs of shape {um.shape} for inputs of shape {u.shape}")
+    return um
+
+
 def _compiled(model: Model, time: np.ndarray, u: np.ndarray, z: np.ndarray | None, x0: np.ndarray,
-              theta: np.ndarray, gain: np.ndarray | None) -> np.ndarray | None:
+              theta: np.ndarray, gain: np.ndarray | None, um: np.ndarray | None) -> np.ndarray | None:
     """Outputs from the compiled kernel, or None (numpy path): kernels off, model not traceable, kernel not
     in agreement with the numpy loop at first use, or a float exception in this pass."""
     if not _kernel.enabled():
@@ -32,19 +44,20 @@ def _compiled(model: Model, time: np.ndarray, u: np.ndarray, z: np.ndarray | Non
     if k is None:
         return None
     if k.verified is None:
-        k.verified = _verify(k, model, time, u, z, x0, theta, gain)
+        k.verified = _verify(k, model, time, u, z, x0, theta, gain, um)
         if k.verified is None:  # a float exception on the first samples: undecided, numpy for this pass
             return None
     if not k.verified:
         return None
-    return k.filter_outputs(time, u, z, x0, theta, gain)
+    return k.filter_outputs(time, u, z, x0, theta, gain, um)
 
 
 def _verify(k: _jit.JitKernel | _kernel.Kernel, model: Model, time: np.ndarray, u: np.ndarray, z: np.ndarray | None,
-            x0: np.ndarray, theta: np.ndarray, gain: np.ndarray | None) -> bool | None:
+            x0: np.ndarray, theta: np.ndarray, gain: np.ndarray | None, um: np.ndarray | None) -> bool | None:
     """The kernel reproduces the numpy filter loop on the first samples (with a gain when there is data);
     None when a float operation fails there (no verdict)."""
     n = min(time.size, 4)
+    umn = mid_inputs(u, um)[:n - 1]
     th = np.asarray(theta[:1], float)
     x = np.broadcast_to(x0, (theta.shape[0], model.nx))[:1]
     checks: list[np.ndarray | None] = [None]
@@ -56,10 +69,10 @@ def _verify(k: _jit.JitKernel | _kernel.Kernel, model: Model, time: np.ndarray, 
             try:
                 ref = _filter_one(model, time[:n], u[:n], zz, x[0], th[0],
                                   np.zeros((model.nx, model.ny)) if K is None else K[0],
-                                  float((time[n - 1] - time[0]) / (n - 1)))
+                                  float((time[n - 1] - time[0]) / (n - 1)), umn)
             except (ArithmeticError, ValueError):  # the one-row numpy loop runs on Python floats too
                 return None
-            got = k.filter_outputs(time[:n], u[:n], zz, x, th, K)
+            got = k.filter_outputs(time[:n], u[:n], zz, x, th, K, umn)
             if got is None:
                 return None
             if got.shape != (1, n, model.ny) or not np.allclose(
@@ -81,19 +94,21 @@ def rk4_step(model: Model, t: float, x: np.ndarray, dt: float, u1: np.ndarray, u
 
 
 def simulate_states(model: Model, time: np.ndarray, u: np.ndarray, x0: np.ndarray,
-                    theta: np.ndarray) -> np.ndarray:
-    """Open-loop states (B, N, nx) from x0 (B, nx) with parameters θ (B, np); inputs u (N, nu)."""
+                    theta: np.ndarray, um: np.ndarray | None = None) -> np.ndarray:
+    """Open-loop states (B, N, nx) from x0 (B, nx) with parameters θ (B, np); inputs u (N, nu), mid-step inputs
+    um (N − 1, nu) (module docstring; None: the linear rule)."""
     n = time.size
     dt = float((time[-1] - time[0]) / (n - 1))
     b = theta.shape[0]
+    um = mid_inputs(u, um)
     if model.linear is not None:
-        return _states_linear(model, u, np.broadcast_to(x0, (b, model.nx)), theta, dt)
+        return _states_linear(model, u, np.broadcast_to(x0, (b, model.nx)), theta, dt, um)
     if b == 1:
-        return _states_one(model, time, u, np.broadcast_to(x0, (1, model.nx))[0], theta[0], dt)[None]
+        return _states_one(model, time, u, np.broadcast_to(x0, (1, model.nx))[0], theta[0], dt, um)[None]
     theta = freeze(theta)
     X = np.empty((b, n, model.nx))
     u3 = u[:, None, :]
-    uavg = 0.5 * (u3[:-1] + u3[1:])
+    uavg = um[:, None, :]
     x = np.broadcast_to(x0, (b, model.nx)).astype(float)
     X[:, 0] = x
     for k in range(n - 1):
@@ -103,35 +118,38 @@ def simulate_states(model: Model, time: np.ndarray, u: np.ndarray, x0: np.ndarra
 
 
 def simulate_outputs(model: Model, time: np.ndarray, u: np.ndarray, x0: np.ndarray,
-                     theta: np.ndarray) -> np.ndarray:
-    """Open-loop model outputs (B, N, ny): states by RK4, then g over the whole record in one call."""
+                     theta: np.ndarray, um: np.ndarray | None = None) -> np.ndarray:
+    """Open-loop model outputs (B, N, ny): states by RK4 (mid-step inputs ``um``, module docstring), then g over the
+    whole record in one call."""
     # linear models without numba: the matrix recursion of simulate_states is faster than generated Python
     if model.linear is None or (_kernel.enabled() and _jit.wanted(time.size) and _jit.jit_for(model) is not None):
-        out = _compiled(model, time, u, None, x0, np.atleast_2d(theta), None)
+        out = _compiled(model, time, u, None, x0, np.atleast_2d(theta), None, um)
         if out is not None:
             return out
-    X = simulate_states(model, time, u, x0, theta)
+    X = simulate_states(model, time, u, x0, theta, um)
     return model.g(time[None, :], X, u[None, :, :], theta[:, None, :])
 
 
 def filter_pass(model: Model, time: np.ndarray, u: np.ndarray, z: np.ndarray, x0: np.ndarray,
-                theta: np.ndarray, gain: np.ndarray) -> np.ndarray:
+                theta: np.ndarray, gain: np.ndarray, um: np.ndarray | None = None) -> np.ndarray:
     """Constant-gain extended Kalman filter outputs (B, N, ny) (book Eqs. 5.45-5.47).
 
-    y_k = g(x̃_k, u_k); x̂_k = x̃_k + K (z_k − y_k); x̃_{k+1} = RK4 from x̂_k; x̃_1 = x0. ``gain`` (B, nx, ny).
+    y_k = g(x̃_k, u_k); x̂_k = x̃_k + K (z_k − y_k); x̃_{k+1} = RK4 from x̂_k (mid-step inputs ``um``, module
+    docstring); x̃_1 = x0. ``gain`` (B, nx, ny).
     """
-    out = _compiled(model, time, u, z, x0, theta, gain)
+    out = _compiled(model, time, u, z, x0, theta, gain, um)
     if out is not None:
         return out
     n = time.size
     dt = float((time[-1] - time[0]) / (n - 1))
     b = theta.shape[0]
+    um = mid_inputs(u, um)
     if b == 1:
-        return _filter_one(model, time, u, z, np.broadcast_to(x0, (1, model.nx))[0], theta[0], gain[0], dt)[None]
+        return _filter_one(model, time, u, z, np.broadcast_to(x0, (1, model.nx))[0], theta[0], gain[0], dt, um)[None]
     theta = freeze(theta)
     Y = np.empty((b, n, model.ny))
     u3 = u[:, None, :]
-    uavg = 0.5 * (u3[:-1] + u3[1:])
+    uavg = um[:, None, :]
     x = np.broadcast_to(x0, (b, model.nx)).astype(float)
     g = model.g
     kt = np.ascontiguousarray(np.swapaxes(gain, 1, 2))  # (B, ny, nx): x̂ = x̃ + e @ Kᵀ
@@ -147,12 +165,11 @@ def filter_pass(model: Model, time: np.ndarray, u: np.ndarray, z: np.ndarray, x0
 
 
 def _states_one(model: Model, time: np.ndarray, u: np.ndarray, x0: np.ndarray, theta: np.ndarray,
-                dt: float) -> np.ndarray:
+                dt: float, uavg: np.ndarray) -> np.ndarray:
     """simulate_states for one parameter vector: 1-D arrays, so model code runs on scalars (faster)."""
     n = time.size
     theta = freeze(theta)
     X = np.empty((n, model.nx))
-    uavg = 0.5 * (u[:-1] + u[1:])
     x = np.array(x0, float)
     X[0] = x
     for k in range(n - 1):
@@ -162,12 +179,11 @@ def _states_one(model: Model, time: np.ndarray, u: np.ndarray, x0: np.ndarray, t
 
 
 def _filter_one(model: Model, time: np.ndarray, u: np.ndarray, z: np.ndarray, x0: np.ndarray,
-                theta: np.ndarray, gain: np.ndarray, dt: float) -> np.ndarray:
+                theta: np.ndarray, gain: np.ndarray, dt: float, uavg: np.ndarray) -> np.ndarray:
     """filter_pass for one parameter vector (1-D arrays; same arithmetic as the batched loop)."""
     n = time.size
     theta = freeze(theta)
     Y = np.empty((n, model.ny))
-    uavg = 0.5 * (u[:-1] + u[1:])
     x = np.array(x0, float)
     g = model.g
     use_gain = bool(np.any(gain))
@@ -185,7 +201,7 @@ def rk4_linear_maps(A: np.ndarray, dt: float) -> tuple[np.ndarray, ...]:
     """The RK4 step above, for ẋ = A x + v(t), as matrices: x⁺ = Φ x + G1 v1 + G12 v½ + G2 v2.
 
     Obtained by applying the RK4 formulas to identity matrices, so the linear recursion reproduces the
-    step of ``rk4_step`` exactly (to rounding) with inputs v1 = v(t_k), v½ = ½(v(t_k) + v(t_k+1)), v2 = v(t_k+1).
+    step of ``rk4_step`` exactly (to rounding) with inputs v1 = v(t_k), v½ = v(t_k+½), v2 = v(t_k+1).
     """
     nx = A.shape[-1]
     eye = np.broadcast_to(np.eye(nx), A.shape)
@@ -203,12 +219,13 @@ def rk4_linear_maps(A: np.ndarray, dt: float) -> tuple[np.ndarray, ...]:
             step(zero, zero, zero, eye))
 
 
-def _states_linear(model: Model, u: np.ndarray, x0: np.ndarray, theta: np.ndarray, dt: float) -> np.ndarray:
+def _states_linear(model: Model, u: np.ndarray, x0: np.ndarray, theta: np.ndarray, dt: float,
+                   um: np.ndarray) -> np.ndarray:
     """simulate_states for models given by A, B, bx entries: the same RK4 step as a linear recursion."""
     A, B, _, _, bx, _ = model.linear.matrices(theta)  # (b, nx, nx), (b, nx, nu), (b, nx, 1)
     Phi, G1, G12, G2 = rk4_linear_maps(A, dt)
     v = np.einsum("bij,nj->bni", B, u) + bx[:, None, :, 0]  # (b, N, nx): B u_k + bx
-    vavg = 0.5 * (v[:, :-1] + v[:, 1:])
+    vavg = np.einsum("bij,nj->bni", B, um) + bx[:, None, :, 0]  # B u_k+½ + bx
     d = (np.einsum("bij,bnj->bni", G1, v[:, :-1]) + np.einsum("bij,bnj->bni", G12, vavg)
          + np.einsum("bij,bnj->bni", G2, v[:, 1:]))
     n = u.shape[0]

@@ -177,7 +177,8 @@ def structure_starts(structure: Structure, est: list[Maneuver], flights: list[tu
     first = structure.start_with
     if first is None:
         return start_values(structure, est, ctx, spec, notes)
-    eem = start_values(first, [first.segment(rec, trim) for rec, trim in flights], ctx, spec, notes)
+    rule = spec.estimation.input_rule
+    eem = start_values(first, [first.segment(rec, trim, rule) for rec, trim in flights], ctx, spec, notes)
     return {**structure.start_values(ctx.prediction), **{n: v for n, v in eem.items()
                                                           if n in structure.model.parameters}}
 
@@ -220,7 +221,7 @@ def validate(model: ModelSpec, structure: Structure, res: EstimationResult, mans
     theta = np.array([res.value(n) for n in structure.model.parameters])
     out = []
     for man in mans:
-        y = simulate_outputs(structure.model, man.time, man.u, man.x0[None], theta[None])[0]
+        y = simulate_outputs(structure.model, man.time, man.u, man.x0[None], theta[None], man.u_mid)[0]
         out.append(ValidationRecord(model.name, method_label(res.method), man.name, man.time,
                                     structure.model.outputs,
                                     tuple(structure.model.units.get(n, "-") for n in structure.model.outputs),
@@ -270,8 +271,11 @@ def identify(spec: StudySpec, ctx: StudyContext, records: Mapping[str, FlightRec
             scenario = spec.scenario(spec.maneuver(model.maneuvers[0]).condition)
             structure = catalog.build(model.structure, trim, scenario, tuple(first.measured.names)
                                       ).with_priors(model.priors)
-            est = [structure.segment(records[m.name], ctx.trims[m.condition]) for m in spec.estimation_maneuvers(model)]
-            val = [structure.segment(records[m.name], ctx.trims[m.condition]) for m in spec.validation_maneuvers(model)]
+            rule = spec.estimation.input_rule
+            est = [structure.segment(records[m.name], ctx.trims[m.condition], rule)
+                   for m in spec.estimation_maneuvers(model)]
+            val = [structure.segment(records[m.name], ctx.trims[m.condition], rule)
+                   for m in spec.validation_maneuvers(model)]
         except ToolkitError as exc:
             notes.append(f"model '{model.name}' ({model.structure}) not estimated: {exc}")
             say(f"{model.name}: SKIPPED ({exc})")

@@ -20,6 +20,7 @@ import numpy as np
 
 from toolkit.errors import InputError
 from toolkit.estimation import Maneuver, Model
+from toolkit.estimation.input_rule import CUBIC
 from toolkit.study.priors import NO_PREDICTION_PREFIXES, PriorSpec
 from toolkit.study.records import FlightRecord, held_inputs, zoh_inputs
 from toolkit.study.scenario import Scenario
@@ -31,6 +32,10 @@ PRIOR_REL_STD = 0.3
 # it: equation error on noisy, turbulent data can be far off; the ML methods only need a start in the right basin.
 PLAUSIBLE_FACTOR = 5.0
 AXES = ("longitudinal", "lateral")
+# The study's inputs between samples (spec [estimation] input_rule, default): its surfaces are sampled smooth signals
+# (actuator outputs), which the textbook's linear rule integrates with the gain 1 − (ωΔt)²/12 (docs/estimation.md,
+# Inputs between samples); a user's case file keeps "linear" unless it asks.
+STUDY_INPUT_RULE = CUBIC
 
 
 @dataclass(frozen=True)
@@ -91,14 +96,15 @@ class Structure:
     def initial_state(self, record: Any, trim: Any) -> np.ndarray:
         return self.x0(record)
 
-    def segment(self, record: FlightRecord, trim: Any) -> Maneuver:
-        """The record bound to the model: outputs, inputs (held ones shifted half a sample) and initial state."""
+    def segment(self, record: FlightRecord, trim: Any, input_rule: str = STUDY_INPUT_RULE) -> Maneuver:
+        """The record bound to the model: outputs, inputs (held ones shifted half a sample) and initial state; the
+        inputs between samples by ``input_rule`` (the spec's ``[estimation] input_rule``)."""
         z = np.column_stack([self.measure(record, name, trim) for name in self.model.outputs])
         held_now = held_inputs(record.true)
         held = np.array([name in held_now for name in self.model.inputs])
         u = zoh_inputs(np.column_stack([self.measure(record, name, trim) for name in self.model.inputs]), held)
         x0 = self.initial_state(record, trim)
-        return Maneuver(record.maneuver, record.measured.time - record.measured.time[0], u, z, x0)
+        return Maneuver(record.maneuver, record.measured.time - record.measured.time[0], u, z, x0, input_rule)
 
     def start_values(self, prediction: Mapping[str, float]) -> dict[str, float]:
         out = {}

@@ -156,6 +156,10 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "fd_residual": Key("str", "white", choices=("white", "process"), doc="fd-oem's residual spectrum: "
                            "'white' (measurement noise) or 'process' (the structure's process noise through the "
                            "dynamics too; docs/frequency.md)"),
+        "input_rule": Key("str", "cubic", choices=("linear", "cubic"), doc="the inputs between samples in every "
+                          "propagation: 'cubic' (4-point cubic mid-step input, limited at steps) for the sampled "
+                          "smooth surfaces of a study, 'linear' the textbook's (docs/estimation.md, Inputs between "
+                          "samples)"),
     },
     "monte_carlo": {
         "runs": Key("int", 0, lo=0, hi=1000, doc="repeat the rehearsal with independent seeds; the input-design "

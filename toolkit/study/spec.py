@@ -99,6 +99,7 @@ class EstimationSettings:
     start: str
     fd_band_hz: tuple[float, float] = (0.1, 1.5)  # frequency-domain methods (schema; docs/frequency.md)
     fd_residual: str = "white"  # fd-oem's residual spectrum
+    input_rule: str = "cubic"  # the inputs between samples (toolkit.estimation.input_rule; schema)
 
 
 @dataclass(frozen=True)
@@ -462,7 +463,7 @@ def _build(path: Path, c: dict[str, Any], digest: str) -> StudySpec:
         maneuvers=maneuvers, models=models,
         estimation=EstimationSettings(est["max_iterations"], est["tolerance"], est["start"],
                                       (float(est["fd_band_hz"][0]), float(est["fd_band_hz"][1])),
-                                      est["fd_residual"]),
+                                      est["fd_residual"], est["input_rule"]),
         monte_carlo=MonteCarloSpec(mc["runs"]),
         seed=c["seeds"]["master"], briefing=briefing, raw=c,
     )

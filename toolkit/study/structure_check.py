@@ -149,8 +149,10 @@ def check_structures(spec: Any, ctx: Any, records: Mapping[str, Any], model: Any
     for name in candidates:
         try:
             structure = catalog.build(name, trim, scenario, measured).with_priors(model.priors)
-            est = [structure.segment(records[m.name], ctx.trims[m.condition]) for m in est_specs]
-            val = [structure.segment(records[m.name], ctx.trims[m.condition]) for m in spec.validation_maneuvers(model)]
+            rule = spec.estimation.input_rule
+            est = [structure.segment(records[m.name], ctx.trims[m.condition], rule) for m in est_specs]
+            val = [structure.segment(records[m.name], ctx.trims[m.condition], rule)
+                   for m in spec.validation_maneuvers(model)]
             notes: list[str] = []
             starts = structure_starts(structure, est, [(records[m.name], ctx.trims[m.condition]) for m in est_specs],
                                       ctx, spec, notes)

@@ -43,6 +43,7 @@ from toolkit.estimation.accel.derivative import jacobian, traced
 from toolkit.estimation.accel.jit_loops import LOOPS
 from toolkit.estimation.accel.kernel import FUNCS, expression, literal, per_model
 from toolkit.estimation.accel.trace import Graph, P, Sym, UntraceableError, X
+from toolkit.estimation.input_rule import midpoints
 from toolkit.estimation.model import Model
 
 FILE_STAMP = 946684800  # the modification time of every cache file (2000-01-01): same text, same stamp
@@ -294,8 +295,9 @@ class JitKernel:
         self.verified: bool | None = None  # set by the first use (toolkit.estimation.simulate)
 
     def filter_outputs(self, time: np.ndarray, u: np.ndarray, z: np.ndarray | None, x0: np.ndarray,
-                       theta: np.ndarray, gain: np.ndarray | None) -> np.ndarray:
-        """Outputs (B, N, ny) of the constant-gain filter pass (open loop when ``gain`` is None or zero)."""
+                       theta: np.ndarray, gain: np.ndarray | None, um: np.ndarray | None = None) -> np.ndarray:
+        """Outputs (B, N, ny) of the constant-gain filter pass (open loop when ``gain`` is None or zero), mid-step
+        inputs ``um`` (N − 1, nu; None: the linear rule, ``toolkit.estimation.input_rule``)."""
         m = self.model
         n = time.size
         dt = float((time[-1] - time[0]) / (n - 1))
@@ -306,21 +308,23 @@ class JitKernel:
         use = gain is not None and bool(np.any(gain))
         K = np.ascontiguousarray(gain, dtype=float) if use else np.zeros((b, m.nx, m.ny))
         zz = np.ascontiguousarray(z, dtype=float) if use and z is not None else np.zeros((n, m.ny))
+        u12 = _f64(midpoints(u) if um is None else um)
         if b < LANES:
-            self.mod.filter_pass(_f64(time), _f64(u), zz, x, th, K, use, dt, Y)
+            self.mod.filter_pass(_f64(time), _f64(u), u12, zz, x, th, K, use, dt, Y)
             return Y
         # LANES rows side by side; the rows of the last group beyond b repeat row b - 1 (computed and dropped)
         pad = -b % LANES
         if pad:
             th, x, K = (np.concatenate([a, np.repeat(a[-1:], pad, axis=0)]) for a in (th, x, K))
             Y = np.empty((b + pad, n, m.ny))
-        self.mod.filter_pass_lanes(_f64(time), _f64(u), zz, x, th, K, use, dt, Y)
+        self.mod.filter_pass_lanes(_f64(time), _f64(u), u12, zz, x, th, K, use, dt, Y)
         return Y[:b] if pad else Y
 
     def ekf(self, time: np.ndarray, u: np.ndarray, z: np.ndarray, x0: np.ndarray, theta: np.ndarray,
             FF: np.ndarray, R: np.ndarray, P0: np.ndarray, bad: np.ndarray, dx: float,
-            dt: float) -> tuple[np.ndarray, ...]:
-        """``fem_ekf.ekf_pass``'s loop: Y, E, B_k and the gain sum; ``bad`` (B,) is updated in place."""
+            dt: float, um: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
+        """``fem_ekf.ekf_pass``'s loop: Y, E, B_k and the gain sum; ``bad`` (B,) is updated in place; mid-step inputs
+        ``um`` as ``filter_outputs``."""
         m = self.model
         n = time.size
         th = np.ascontiguousarray(theta, dtype=float)
@@ -330,7 +334,8 @@ class JitKernel:
         Bs = np.empty((nb, n, m.ny, m.ny))
         Ksum = np.zeros((nb, m.nx, m.ny))
         x = np.ascontiguousarray(np.broadcast_to(x0, (nb, m.nx)), dtype=float)
-        self.mod.ekf(_f64(time), _f64(u), _f64(z), x, th, _f64(FF), _f64(R), _f64(P0), bad, float(dx), float(dt),
+        u12 = _f64(midpoints(u) if um is None else um)
+        self.mod.ekf(_f64(time), _f64(u), u12, _f64(z), x, th, _f64(FF), _f64(R), _f64(P0), bad, float(dx), float(dt),
                      Y, E, Bs, Ksum)
         return Y, E, Bs, Ksum
 

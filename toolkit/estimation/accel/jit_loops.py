@@ -2,8 +2,9 @@
 
 ``toolkit.estimation.accel.jit`` writes one module per model: the two traced model functions followed by this text,
 so numba compiles (and caches on disk) the loops with the model inlined. The loops are the numpy reference code of
-``toolkit.estimation.simulate`` (RK4 with the textbook input rule, Jategaonkar, *Flight Vehicle System
-Identification*, 2nd ed., AIAA 2015, Sec. 3.3; the constant-gain filter, Eqs. 5.45-5.47) and of
+``toolkit.estimation.simulate`` (RK4, Jategaonkar, *Flight Vehicle System Identification*, 2nd ed., AIAA 2015,
+Sec. 3.3, with the mid-step inputs ``u12`` (N − 1, nu) computed by ``toolkit.estimation.input_rule``, the numpy
+path's array; the constant-gain filter, Eqs. 5.45-5.47) and of
 ``toolkit.estimation.fem_ekf.ekf_pass`` (the extended Kalman filter, Jazwinski 1970, Sec. 8.3), operation for
 operation in the same order; matrix products sum over the inner index in increasing order. The EKF's symmetric
 results (B_k, the Joseph-form P̂_k, P_{k+1}) are summed on the upper triangle and mirrored where numpy computes the
@@ -63,7 +64,7 @@ def _rk4_work(nx, nu):
 
 
 @_njit
-def filter_pass(time, u, z, x0, theta, gain, use_gain, dt, Y):
+def filter_pass(time, u, u12, z, x0, theta, gain, use_gain, dt, Y):
     nb, n, ny = Y.shape
     nx = x0.shape[1]
     nu = u.shape[1]
@@ -94,7 +95,7 @@ def filter_pass(time, u, z, x0, theta, gain, use_gain, dt, Y):
                 for i in range(nx):
                     xh[i] = x[i]
             for j in range(nu):
-                um[j] = 0.5 * (u[k, j] + u[k + 1, j])
+                um[j] = u12[k, j]
             _rk4(time[k], xh, u[k], um, u[k + 1], p, dt, k1, k2, k3, k4, xs, x)
 
 
@@ -123,7 +124,7 @@ def _rk4_lanes(t, x, u1, u12, u2, p, dt, k1, k2, k3, k4, xs, out):
 
 
 @_njit
-def filter_pass_lanes(time, u, z, x0, theta, gain, use_gain, dt, Y):
+def filter_pass_lanes(time, u, u12, z, x0, theta, gain, use_gain, dt, Y):
     """``filter_pass`` for a multiple of LANES rows, LANES of them side by side (``f_lanes``, ``g_lanes``): the
     same operations per row in the same order, so the same numbers."""
     nb, n, ny = Y.shape
@@ -166,7 +167,7 @@ def filter_pass_lanes(time, u, z, x0, theta, gain, use_gain, dt, Y):
                     for i in range(nx):
                         xh[r, i] = x[r, i]
             for j in range(nu):
-                um[j] = 0.5 * (u[k, j] + u[k + 1, j])
+                um[j] = u12[k, j]
             _rk4_lanes(time[k], xh, u[k], um, u[k + 1], p, dt, k1, k2, k3, k4, xs, x)
 
 
@@ -242,7 +243,7 @@ def _taylor4(M, out, M2, t1):
 
 
 @_njit
-def ekf(time, u, z, x0, theta, FF, R, P0, bad, dx, dt, Y, E, Bs, Ksum):
+def ekf(time, u, u12, z, x0, theta, FF, R, P0, bad, dx, dt, Y, E, Bs, Ksum):
     nb, n, ny = Y.shape
     nx = x0.shape[1]
     nu = u.shape[1]
@@ -381,7 +382,7 @@ def ekf(time, u, z, x0, theta, FF, R, P0, bad, dx, dt, Y, E, Bs, Ksum):
                     for j in range(nx):
                         P[i, j] = 1.0 if i == j else 0.0
             for j in range(nu):
-                um[j] = 0.5 * (u[k, j] + u[k + 1, j])
+                um[j] = u12[k, j]
             _rk4_from(t, xh, um, u[k + 1], p, dt, k1, k2, k3, k4, xs, x)
         bad[b] = isbad
 '''

@@ -29,6 +29,7 @@ import numpy as np
 
 from toolkit.estimation.accel.parallel import Remote, split_rows
 from toolkit.estimation.accel.trace import INFIX, SCALAR, Graph, P, Sym, T, U, UntraceableError, X, trace, trace_linear
+from toolkit.estimation.input_rule import midpoints
 from toolkit.estimation.model import Model
 
 MAX_INLINE_DEPTH = 24  # deeper single-use expressions get a variable (long sums of big linear models)
@@ -303,19 +304,20 @@ class Kernel:
         self._ns = ns
         self._gain, self._open, self._ctx_f, self._ctx_g = ns["run_gain"], ns["run_open"], ns["ctx_f"], ns["ctx_g"]
         self.verified: bool | None = None  # set by the first use (toolkit.estimation.simulate)
-        self._ctx_cache: dict[tuple[int, int], tuple[np.ndarray, np.ndarray, int, tuple]] = {}
+        self._ctx_cache: dict[tuple[int, int, int], tuple[np.ndarray, np.ndarray, np.ndarray | None, int, tuple]] = {}
         self._z_cache: dict[int, tuple[np.ndarray, int, list]] = {}
 
     def filter_outputs(self, time: np.ndarray, u: np.ndarray, z: np.ndarray | None, x0: np.ndarray,
-                       theta: np.ndarray, gain: np.ndarray | None) -> np.ndarray | None:
-        """Outputs (B, N, ny) of the filter pass (open loop when ``gain`` is None or zero); None when a float
+                       theta: np.ndarray, gain: np.ndarray | None, um: np.ndarray | None = None) -> np.ndarray | None:
+        """Outputs (B, N, ny) of the filter pass (open loop when ``gain`` is None or zero), mid-step inputs ``um``
+        (N − 1, nu; None: the linear rule, ``toolkit.estimation.input_rule``); None when a float
         operation fails (division by zero, math domain, overflow): the caller then runs the numpy path,
         which returns inf/nan as before."""
         n = time.size
         dt = float((time[-1] - time[0]) / (n - 1))
         b = theta.shape[0]
         try:
-            ctoken, (CG, C1, CM, C4) = self._contexts(time, u, dt)
+            ctoken, (CG, C1, CM, C4) = self._contexts(time, u, dt, um)
         except _FLOAT_ERRORS:
             return None
         X0 = np.broadcast_to(x0, (b, self.model.nx)).tolist()
@@ -347,23 +349,25 @@ class Kernel:
         self._z_cache[id(z)] = entry
         return entry[1], entry[2]
 
-    def _contexts(self, time: np.ndarray, u: np.ndarray, dt: float) -> tuple[int, tuple[list, list, list, list]]:
+    def _contexts(self, time: np.ndarray, u: np.ndarray, dt: float,
+                  um: np.ndarray | None) -> tuple[int, tuple[list, list, list, list]]:
         """Input-only terms at every step for g and the three RK4 input points, cached per maneuver (the
-        arrays of a maneuver are the same objects in every pass)."""
-        key = (id(time), id(u))
+        arrays of a maneuver, its ``u_mid`` too, are the same objects in every pass)."""
+        key = (id(time), id(u), id(um))
         hit = self._ctx_cache.get(key)
-        if hit is not None and hit[0] is time and hit[1] is u:
-            return hit[2], hit[3]
+        if hit is not None and hit[0] is time and hit[1] is u and hit[2] is um:
+            return hit[3], hit[4]
         h2 = 0.5 * dt
         t = time.tolist()
         ul = u.tolist()
         t1 = t[:-1]
-        ctx = (self._ctx_g(t, ul), self._ctx_f(t1, ul[:-1]), self._ctx_f([tk + h2 for tk in t1],
-               (0.5 * (u[:-1] + u[1:])).tolist()), self._ctx_f([tk + dt for tk in t1], ul[1:]))
+        mid = midpoints(u) if um is None else um
+        ctx = (self._ctx_g(t, ul), self._ctx_f(t1, ul[:-1]), self._ctx_f([tk + h2 for tk in t1], mid.tolist()),
+               self._ctx_f([tk + dt for tk in t1], ul[1:]))
         if len(self._ctx_cache) > 16:
             self._ctx_cache.clear()
         token = next(_TOKENS)
-        self._ctx_cache[key] = (time, u, token, ctx)
+        self._ctx_cache[key] = (time, u, um, token, ctx)
         return token, ctx
 
 

@@ -72,6 +72,7 @@ def _result(fd: FDProblem, method: str, values: np.ndarray, M: np.ndarray, cost:
             reason: str, hist_v: list, hist_c: list, Svv: np.ndarray, opt: FDOptions, dropped: list[str],
             extra: dict) -> EstimationResult:
     """The EstimationResult: time-domain outputs from the model's own simulation (delays as input shifts)."""
+    from toolkit.estimation.input_rule import midpoints
     from toolkit.estimation.simulate import simulate_outputs
 
     prob = fd.problem
@@ -80,7 +81,8 @@ def _result(fd: FDProblem, method: str, values: np.ndarray, M: np.ndarray, cost:
     for k, m in enumerate(prob.maneuvers):
         u = np.column_stack([np.interp(m.time - tau[i], m.time, m.u[:, i]) for i in range(m.u.shape[1])])
         with np.errstate(all="ignore"):
-            y = simulate_outputs(prob.model, m.time, u, m.x0[None], fd.theta(values, k)[None])[0]
+            y = simulate_outputs(prob.model, m.time, u, m.x0[None], fd.theta(values, k)[None],
+                                 midpoints(u, m.input_rule))[0]
         outputs.append(y)
     bands = [(float(d.omega[0] / (2 * np.pi)), float(d.omega[-1] / (2 * np.pi)), int(d.omega.size))
              for d in fd.data]

@@ -108,14 +108,14 @@ def open_loop(problem: Problem, values: np.ndarray, m: Maneuver) -> np.ndarray:
     """Outputs (N, ny) of the identified model simulated open loop from the maneuver's x0."""
     check_maneuver(problem, m)
     theta = system_parameters(problem, values)
-    return simulate_outputs(problem.model, m.time, m.u, m.x0[None], theta[None])[0]
+    return simulate_outputs(problem.model, m.time, m.u, m.x0[None], theta[None], m.u_mid)[0]
 
 
 def through_filter(problem: Problem, values: np.ndarray, m: Maneuver, K: np.ndarray) -> np.ndarray:
     """One-step predicted outputs (N, ny) of the constant-gain filter with the identified gain K (nx, ny)."""
     check_maneuver(problem, m)
     theta = system_parameters(problem, values)
-    return filter_pass(problem.model, m.time, m.u, m.z, m.x0[None], theta[None], np.asarray(K)[None])[0]
+    return filter_pass(problem.model, m.time, m.u, m.z, m.x0[None], theta[None], np.asarray(K)[None], m.u_mid)[0]
 
 
 def recomputed_gain(result: EstimationResult, problem: Problem, m: Maneuver) -> np.ndarray:
