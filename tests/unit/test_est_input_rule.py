@@ -223,3 +223,22 @@ b = 1.0
     (tmp_path / "c.toml").write_text(text.format(rule='input_rule = "spline"'), encoding="utf-8")
     with pytest.raises(SpecError, match="input_rule"):
         load_case(tmp_path / "c.toml")
+
+
+def test_study_spec_takes_the_cubic_rule_unless_it_asks(tmp_path: Path) -> None:
+    """Study specs: [estimation] input_rule, default "cubic" (registry.STUDY_INPUT_RULE), validated."""
+    from toolkit.paths import project_root
+    from toolkit.study.registry import STUDY_INPUT_RULE
+    from toolkit.study.spec import load_study_spec
+
+    src = project_root() / "maneuvers" / "trainer.toml"
+    assert load_study_spec(src).estimation.input_rule == STUDY_INPUT_RULE == CUBIC
+    text = src.read_text(encoding="utf-8")
+    for rule, ok in (("linear", True), ("spline", False)):
+        p = tmp_path / f"{rule}.toml"
+        p.write_text(text.replace('start = "eem"\n', f'start = "eem"\ninput_rule = "{rule}"\n', 1), encoding="utf-8")
+        if ok:
+            assert load_study_spec(p).estimation.input_rule == rule
+        else:
+            with pytest.raises(SpecError, match="input_rule"):
+                load_study_spec(p)

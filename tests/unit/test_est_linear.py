@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -94,13 +96,14 @@ def test_linear_rk4_recursion_equals_the_generic_rk4_loop() -> None:
     from toolkit.estimation.simulate import _states_one
 
     p = _problem()
-    m = p.maneuvers[0]
+    m0 = p.maneuvers[0]
     rows = np.repeat(p.values[None], 3, 0)
     rows[1, 0] *= 1.05
     rows[2, 3] *= 0.9
     theta, _, x0 = p.split(rows, 0)
     x0 = x0 + np.array([0.3, -0.01])
-    fast = simulate_outputs(p.model, m.time, m.u, x0, theta)
-    slow = np.array([p.model.g(0.0, _states_one(p.model, m.time, m.u, x0[i], theta[i], m.dt), m.u, theta[i])
-                     for i in range(3)])
-    np.testing.assert_allclose(fast, slow, rtol=1e-12, atol=1e-14)
+    for m in (m0, replace(m0, input_rule="cubic")):  # either rule's mid-step inputs (toolkit.estimation.input_rule)
+        fast = simulate_outputs(p.model, m.time, m.u, x0, theta, m.u_mid)
+        slow = np.array([p.model.g(0.0, _states_one(p.model, m.time, m.u, x0[i], theta[i], m.dt, m.u_mid), m.u,
+                                   theta[i]) for i in range(3)])
+        np.testing.assert_allclose(fast, slow, rtol=1e-12, atol=1e-14)
