@@ -13,7 +13,8 @@ realisation, so its shift is not paired), ``v22`` (trim at 22 m/s), ``white`` (s
 suite folder), ``fftalign`` (the time-skew correction by a band-limited FFT shift instead of linear interpolation),
 ``linear`` (the base's flight estimated with the textbook's linear input rule between samples instead of the
 study's ``cubic``, ``toolkit.estimation.input_rule``). ``SYSID_BENCH_CALM=1`` flies every variant in calm air,
-``SYSID_BENCH_TRUE_SURFACES=1`` has the estimator read the simulator's elevator on the sensor grid.
+``SYSID_BENCH_TRUE_SURFACES=1`` has the estimator read the simulator's elevator on the sensor grid,
+``SYSID_BENCH_SENSORS`` replaces every variant's sensor suite, ``SYSID_BENCH_METHOD=oem`` estimates by output error.
 CPU per run 0.6-1.4 s (FE), ``hz4800`` +0.4 s, ``ekf`` 2.6 s.
 
 ``SYSID_BENCH_DESIGN=spec SYSID_BENCH_VARIANTS=base,priortruth,white S0=0 S1=40 .venv/bin/python -m
@@ -84,7 +85,10 @@ def run(design: str, variants: list[str], seeds: range, out: Path | None) -> lis
 
     cfg = load_configs(project_root() / "maneuvers" / "trainer.toml")[0]
     u = next(p for p in prepare(cfg)[1] if p.design.name == design).u
-    calm = {"turbulence": "none"} if os.environ.get("SYSID_BENCH_CALM") == "1" else {}
+    calm: dict[str, Any] = {"turbulence": "none"} if os.environ.get("SYSID_BENCH_CALM") == "1" else {}
+    if os.environ.get("SYSID_BENCH_SENSORS"):
+        calm["sensors"] = os.environ["SYSID_BENCH_SENSORS"]
+    method = os.environ.get("SYSID_BENCH_METHOD", "fem")
     true_surfaces = os.environ.get("SYSID_BENCH_TRUE_SURFACES") == "1"
     plants = {v: plant_from_mapping({**cfg.plant, **PLANT[v], **calm}, cfg.dt) for v in variants}
     linear = stages.align
@@ -93,7 +97,7 @@ def run(design: str, variants: list[str], seeds: range, out: Path | None) -> lis
         flights: dict[str, Any] = {}
         for v in variants:
             pl = plants[v]
-            run_spec, ctx = pl._run_spec(u, ("fem",))
+            run_spec, ctx = pl._run_spec(u, (method,))
             c0 = time.process_time()
             fv = v if v in OWN_FLIGHT else "base"
             if fv not in flights:
@@ -112,7 +116,7 @@ def run(design: str, variants: list[str], seeds: range, out: Path | None) -> lis
                 ctx = dataclasses.replace(ctx, prediction={**ctx.prediction, **{n: truth[n] for n in PRIMARY[4:]}})
             structure = comparison_priors(pl._structure(rec.measured.names), ctx.prediction, truth, pl.prior_source,
                                           run_seed(cfg.seed, k))
-            r = identify(run_spec, ctx, rec, ("fem",), structure, None, pl.estimation, truth)["fem"]
+            r = identify(run_spec, ctx, rec, (method,), structure, None, pl.estimation, truth)[method]
             row = {"seed": k, "variant": v, "cpu_s": time.process_time() - c0, "truth": truth}
             if not isinstance(r, str):
                 row.update(values=dict(zip(r.names, map(float, r.values), strict=True)),
