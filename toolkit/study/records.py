@@ -53,7 +53,10 @@ def zoh_inputs(u: np.ndarray, held: np.ndarray | None = None) -> np.ndarray:
 
     The simulator holds each input over [t_k, t_k+1) (zero-order hold); the estimators' RK4 rule interpolates
     linearly between samples (Jategaonkar 2015, Sect. 3.6), which makes every step arrive half a sample early.
-    The half-sample shift puts the first moment of each step back at t_k. A continuous signal used as an input
+    The half-sample shift puts the first moment of each step back at t_k. The study's cubic rule between samples
+    (``toolkit.estimation.input_rule``, limited at steps) bends the two half-steps' ramps (mid values 0.22, 0.78 of
+    the step instead of 0.25, 0.75) with the same integral over the two (RK4's Simpson weights: 0.229 + 0.771 against
+    0.25 + 0.75), so the step keeps its time. A continuous signal used as an input
     (v = V·sin β, V, thrust) is already right at its sample times: shifting it would delay it by half a sample
     (5 ms at 100 Hz: a 1.3° phase lag of β in the Dutch roll, which biased Nr, Nδa, Yr by 6-13 %).
     """
