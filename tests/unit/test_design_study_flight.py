@@ -282,5 +282,6 @@ def test_plant_priors_follow_the_start_and_are_stated() -> None:
     assert "drawn per run about the simulator truth" in truth.describe()["priors"]
     assert _plant(start="truth", priors="prediction").describe()["priors"].startswith("the study's: CLq σ 1.63")
     assert _plant(priors="none").describe()["priors"].startswith("none: the model's priors")
+    assert _plant().describe()["input_rule"] == "cubic"  # the study's inputs between samples, on every output
     with pytest.raises(InputError, match=r"plant\.priors 'datcom' is not one of prediction, truth, none"):
         _plant(priors="datcom")
