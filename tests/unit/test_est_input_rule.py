@@ -242,3 +242,17 @@ def test_study_spec_takes_the_cubic_rule_unless_it_asks(tmp_path: Path) -> None:
         else:
             with pytest.raises(SpecError, match="input_rule"):
                 load_study_spec(p)
+
+
+def test_result_states_the_rule() -> None:
+    from toolkit.estimation import output_error
+
+    t = DT * np.arange(300)
+    u = np.sin(5 * t)[:, None]
+    model = _lag_model()
+    for rule in (LINEAR, CUBIC):
+        m = Maneuver("m", t, u, np.zeros((300, 1)), np.zeros(1), rule)
+        z = simulate_outputs(model, t, u, m.x0[None], np.array([[-3.0, 2.0]]), m.u_mid)[0]
+        res = output_error(build_problem(model, [replace(m, z=z)], {"a": -2.5, "b": 1.5}))
+        assert res.settings["input_rule"] == rule
+        assert np.allclose([res.value("a"), res.value("b")], [-3.0, 2.0], rtol=1e-6)  # its own rule: exact

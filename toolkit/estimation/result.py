@@ -169,5 +169,13 @@ def make_result(problem: Any, method: str, values: np.ndarray, M: np.ndarray | N
         time=tuple(m.time for m in mans), outputs=tuple(np.asarray(y) for y in outputs),
         measured=tuple(m.z for m in mans), R=np.asarray(R, float), F=None if F is None else np.asarray(F, float),
         K=None if K is None else tuple(np.asarray(k) for k in K), correlated=tuple(pairs),
-        settings=dict(settings or {}), prior=prior, prior_std=prior_std, prior_penalty=penalty,
+        settings={**(settings or {}), "input_rule": _input_rule(mans)}, prior=prior, prior_std=prior_std,
+        prior_penalty=penalty,
     )
+
+
+def _input_rule(maneuvers: Any) -> str | dict[str, str]:
+    """The inputs between samples the propagations took (``toolkit.estimation.input_rule``): one rule, or per
+    maneuver where they differ."""
+    rules = {m.name: getattr(m, "input_rule", "linear") for m in maneuvers}
+    return next(iter(rules.values())) if len(set(rules.values())) == 1 else rules
