@@ -81,16 +81,26 @@ def run_seed(master_seed: int, seed_index: int) -> np.random.SeedSequence:
     return np.random.SeedSequence(int(master_seed), spawn_key=(int(seed_index),))
 
 
-def _execute(task: Task, params: Mapping[str, Any], master_seed: int, seed_index: int) -> tuple[dict, float, int]:
-    """Worker side: run one task; returns (result, elapsed seconds, worker pid). BLAS single-threaded for the run
-    (the runs are the parallelism; a Dask worker does not get the local pool's environment, and its OpenBLAS threads
-    competed with the other worker for the same cores)."""
+_RUNS_HERE = [0]  # runs this process has executed (a worker's first run pays its set-up: plant, kernels' load)
+
+
+def _execute(task: Task, params: Mapping[str, Any], master_seed: int,
+             seed_index: int) -> tuple[dict, float, int, dict[str, float]]:
+    """Worker side: run one task; returns (result, elapsed seconds, worker pid, timing). BLAS single-threaded for
+    the run (the runs are the parallelism; a Dask worker does not get the local pool's environment, and its OpenBLAS
+    threads competed with the other worker for the same cores). ``timing``: this process's CPU seconds for the run
+    (``cpu_s``) and how many runs the process had executed before it (``worker_seq``: 0 is a worker's first run,
+    which carries the process's one-time costs)."""
     from toolkit.estimation.accel.blas import single_threaded_blas
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
+    seq = _RUNS_HERE[0]
+    _RUNS_HERE[0] += 1
     with single_threaded_blas():
         res = task(params, run_seed(master_seed, seed_index))
-    return json.loads(json.dumps(dict(res), default=json_default)), time.perf_counter() - t0, os.getpid()
+    out = json.loads(json.dumps(dict(res), default=json_default))
+    timing = {"cpu_s": time.process_time() - c0, "worker_seq": seq}
+    return out, time.perf_counter() - t0, os.getpid(), timing
 
 
 def _load(path: Path, spec: RunSpec, master_seed: int) -> dict[str, Any] | None:
@@ -236,10 +246,11 @@ def run_all(
                 failures.append(f"{s.key}: {type(exc).__name__}: {exc}")
                 bar.update(1)
                 continue
-            result, elapsed, pid = out
+            result, elapsed, pid, timing = out
             rec = {"format": RUN_FORMAT, "key": s.key, "seed_index": s.seed_index, "master_seed": master_seed,
                    "params_hash": s.params_hash, "params": s.params, "result": result,
-                   "elapsed_s": elapsed, "worker_pid": pid}
+                   "elapsed_s": elapsed, "worker_pid": pid, "worker_cpu_s": timing["cpu_s"],
+                   "worker_seq": timing["worker_seq"]}
             text = json.dumps(rec, indent=1, default=json_default)
             write_text(runs / s.filename, text + "\n")
             records[s.key] = json.loads(text)
