@@ -34,7 +34,7 @@ import numpy as np
 
 from toolkit.design import ranking as rk
 from toolkit.design.plants import Plant, plant_from_mapping
-from toolkit.design.runner import RunSpec, run_all
+from toolkit.design.runner import RunSpec, discard_prestarted, prestart, run_all
 from toolkit.design.sequences import MULTISTEP_KINDS, sequential
 from toolkit.errors import InputError
 from toolkit.estimation import stats
@@ -265,6 +265,29 @@ def monte_carlo_task(params: Mapping[str, Any], seed: np.random.SeedSequence) ->
     return out
 
 
+def monte_carlo_warm(config: Mapping[str, Any]) -> None:
+    """A worker's one-time set-up for ``monte_carlo_task`` (``runner.prestart``): the plant, the designs and the
+    plant's own ``warm`` (its structure and kernels), so the worker's first run costs what the others cost."""
+    cfg = CompareConfig(**config)
+    plant = plant_from_mapping(cfg.plant, cfg.dt)
+    for i in range(len(cfg.designs)):
+        _raw_design(_design_key(cfg, i))
+    warm = getattr(plant, "warm", None)
+    if warm is not None:
+        warm(round(cfg.record_s / cfg.dt) + 1)
+
+
+def _prestart(cfg: CompareConfig, run_dir: str | Path | None, scheduler: str | None, workers: int) -> None:
+    """Start the local workers and their set-up now, before this process's own (trim, designs, the code's
+    fingerprint), when the comparison will run on them and its run directory does not hold every run yet."""
+    if cfg.runs <= 0 or run_dir is None or scheduler or workers <= 0:
+        return
+    done = Path(run_dir) / "runs"
+    if done.is_dir() and sum(1 for _ in done.glob("*.json")) >= cfg.runs * len(cfg.designs):
+        return
+    prestart(workers, functools.partial(monte_carlo_warm, cfg.run_json()))
+
+
 # ---------------------------------------------------------------------- statistics and ranking
 def _estimators(results: Sequence[Mapping], methods: Sequence[str]) -> dict[str, list[str]]:
     """Which estimator produced each method's numbers (e.g. fem -> ["fem-linear"] with a linearised plant)."""
@@ -329,6 +352,15 @@ def _run_extra(plant: Plant) -> dict[str, Any]:
 def compare(cfg: CompareConfig, run_dir: str | Path | None = None, *, scheduler: str | None = None,
             workers: int | None = None, progress: bool = True) -> dict[str, Any]:
     """The comparison table (JSON form of issue 4) for one normalization; Monte Carlo when cfg.runs > 0."""
+    _prestart(cfg, run_dir, scheduler, cfg.workers if workers is None else workers)
+    try:
+        return _compare(cfg, run_dir, scheduler=scheduler, workers=workers, progress=progress)
+    finally:
+        discard_prestarted()
+
+
+def _compare(cfg: CompareConfig, run_dir: str | Path | None, *, scheduler: str | None, workers: int | None,
+             progress: bool) -> dict[str, Any]:
     plant, prepared = prepare(cfg)
     truth = plant.truth()
     names = list(plant.parameter_names())

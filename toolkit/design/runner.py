@@ -136,6 +136,47 @@ def _exit_with_parent() -> None:
     threading.Thread(target=watch, name="toolkit-parent-watch", daemon=True).start()
 
 
+def _init_worker(warm: Callable[[], Any] | None) -> None:
+    """Pool initializer: end with the parent (``_exit_with_parent``), then ``warm()``: the task's one-time set-up
+    in this process (imports, the plant, the kernels' load). A failing warm-up is ignored: the runs report their
+    own errors."""
+    _exit_with_parent()
+    if warm is not None:
+        try:
+            warm()
+        except Exception:  # the runs themselves meet the error and report it per run
+            pass
+
+
+def _new_pool(workers: int, warm: Callable[[], Any] | None = None) -> ProcessPoolExecutor:
+    for var in _BLAS_THREADS:  # inherited by the forkserver and its workers: parallelism is across runs
+        os.environ.setdefault(var, "1")
+    ctx = multiprocessing.get_context("forkserver")
+    return ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker, initargs=(warm,))
+
+
+_started: dict[int, ProcessPoolExecutor] = {}  # pools of prestart() not yet taken by run_all, by worker count
+
+
+def prestart(workers: int, warm: Callable[[], Any] | None = None) -> None:
+    """Start ``workers`` local worker processes now and run ``warm()`` (picklable) in each, so that their set-up
+    overlaps what the caller does before ``run_all(..., workers=workers)``, which then takes this pool (the
+    comparison's own trim, designs and fingerprint: otherwise one core idles through them, and every worker pays its
+    set-up after them). ``discard_prestarted()`` stops a pool that no run_all took."""
+    if workers <= 0 or workers in _started:
+        return
+    pool = _new_pool(workers, warm)
+    for _ in range(workers):  # one submission per worker: each starts a process (the pool spawns on demand)
+        pool.submit(int)
+    _started[workers] = pool
+
+
+def discard_prestarted() -> None:
+    """Stop the worker processes of every prestarted pool no ``run_all`` took."""
+    while _started:
+        _stop_workers(_started.popitem()[1])
+
+
 def _iter_local(task: Task, todo: Sequence[RunSpec], master_seed: int,
                 workers: int) -> Iterator[tuple[RunSpec, Any, BaseException | None]]:
     if workers <= 0:
@@ -145,10 +186,8 @@ def _iter_local(task: Task, todo: Sequence[RunSpec], master_seed: int,
             except Exception as exc:  # reported per run, the others still run
                 yield s, None, exc
         return
-    for var in _BLAS_THREADS:  # inherited by the forkserver and its workers: parallelism is across runs
-        os.environ.setdefault(var, "1")
-    ctx = multiprocessing.get_context("forkserver")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_exit_with_parent) as pool:
+    pool = _started.pop(workers, None) or _new_pool(workers)
+    with pool:
         pending: dict[Future, RunSpec] = {
             pool.submit(_execute, task, s.params, master_seed, s.seed_index): s for s in todo
         }

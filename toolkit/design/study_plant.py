@@ -439,6 +439,14 @@ class StudyPlant:
         M, sigma = cramer_rao(structure.model, [ideal], theta, R, free=names, step=CRB_STEP)
         return M, dict(zip(names, sigma.tolist(), strict=True))
 
+    def warm(self, n_samples: int) -> None:
+        """A process's one-time set-up of ``run`` done now: the structure (its measured channels: a 1 s flight) and
+        numba's kernels for records of ``n_samples`` (``accel.jit.preload``). The Monte Carlo's workers call it when
+        they start (``runner.prestart``); a run after it computes the same numbers."""
+        from toolkit.estimation.accel import jit
+
+        jit.preload(self._structure(self._measured_names()).model, n_samples)
+
     def run(self, u: np.ndarray, seed: np.random.SeedSequence, methods: Sequence[str]) -> dict[str, Any]:
         from toolkit.design.study_flight import comparison_priors, fly, identify
         from toolkit.errors import ToolkitError

@@ -299,13 +299,13 @@ class JitKernel:
         m = self.model
         n = time.size
         dt = float((time[-1] - time[0]) / (n - 1))
-        th = np.ascontiguousarray(theta, dtype=float)
+        th = _f64(theta)
         b = th.shape[0]
-        x = np.ascontiguousarray(np.broadcast_to(x0, (b, m.nx)), dtype=float)
+        x = _f64(np.broadcast_to(x0, (b, m.nx)))
         Y = np.empty((b, n, m.ny))
         use = gain is not None and bool(np.any(gain))
-        K = np.ascontiguousarray(gain, dtype=float) if use else np.zeros((b, m.nx, m.ny))
-        zz = np.ascontiguousarray(z, dtype=float) if use and z is not None else np.zeros((n, m.ny))
+        K = _f64(gain) if use and gain is not None else np.zeros((b, m.nx, m.ny))
+        zz = _f64(z) if use and z is not None else np.zeros((n, m.ny))
         if b < LANES:
             self.mod.filter_pass(_f64(time), _f64(u), zz, x, th, K, use, dt, Y)
             return Y
@@ -323,20 +323,23 @@ class JitKernel:
         """``fem_ekf.ekf_pass``'s loop: Y, E, B_k and the gain sum; ``bad`` (B,) is updated in place."""
         m = self.model
         n = time.size
-        th = np.ascontiguousarray(theta, dtype=float)
+        th = _f64(theta)
         nb = th.shape[0]
         Y = np.empty((nb, n, m.ny))
         E = np.empty((nb, n, m.ny))
         Bs = np.empty((nb, n, m.ny, m.ny))
         Ksum = np.zeros((nb, m.nx, m.ny))
-        x = np.ascontiguousarray(np.broadcast_to(x0, (nb, m.nx)), dtype=float)
+        x = _f64(np.broadcast_to(x0, (nb, m.nx)))
         self.mod.ekf(_f64(time), _f64(u), _f64(z), x, th, _f64(FF), _f64(R), _f64(P0), bad, float(dx), float(dt),
                      Y, E, Bs, Ksum)
         return Y, E, Bs, Ksum
 
 
 def _f64(a: np.ndarray) -> np.ndarray:
-    return np.ascontiguousarray(a, dtype=float)
+    """``a`` as a C-contiguous, writable float64 array (a copy where it is not): numba types a read-only array apart
+    from a writable one, so a frozen θ or a broadcast view of x0 made every loop load (or compile) twice per
+    process; one type per argument, one machine code per loop (``preload`` loads it)."""
+    return np.require(a, dtype=float, requirements=("C", "W"))
 
 
 _CACHE: dict[int, tuple[Model, Any]] = {}
@@ -349,6 +352,29 @@ def jit_for(model: Model) -> JitKernel | None:
         return None
     k: JitKernel | None = per_model(_CACHE, model, JitKernel)
     return k
+
+
+def preload(model: Model, n_samples: int) -> bool:
+    """Load (or compile) the numba kernels a pass over ``n_samples`` of ``model`` will run — the one-row and the
+    side-by-side filter passes, the EKF — by calling each on 8 samples with the argument types of a real pass, so
+    that a worker process pays numba's import and the machine code's load before its first run, not in it (the
+    Monte Carlo runner's warm-up, overlapping the comparison's own set-up). Nothing is computed that a run keeps:
+    False when the passes would not use numba (``wanted``) or the model has no kernel."""
+    if not wanted(n_samples):
+        return False
+    k = jit_for(model)
+    if k is None:
+        return False
+    n, nx, ny = 8, model.nx, model.ny
+    t = np.arange(n) * 0.01
+    u, z = np.zeros((n, model.nu)), np.zeros((n, ny))
+    with np.errstate(all="ignore"):
+        for rows in (1, LANES + 1):  # one row (filter_pass) and a batch side by side (filter_pass_lanes)
+            th, x0 = np.ones((rows, len(model.parameters))), np.ones((rows, nx))
+            k.filter_outputs(t, u, z, x0, th, np.full((rows, nx, ny), 1e-3))
+            k.ekf(t, u, z, x0, th, np.full((rows, nx), 1e-3), np.ones((rows, ny)), np.repeat(np.eye(nx)[None], rows, 0),
+                  np.zeros(rows, bool), 1e-5, 0.01)
+    return True
 
 
 def compiled_signatures(k: JitKernel) -> dict[str, Any]:
