@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
+
 from toolkit.design import RunSpec, run_all, runner
 from toolkit.design.tasks import mark_warm, noise_statistics
 
@@ -26,7 +28,8 @@ def test_prestarted_workers_are_warm_and_give_the_same_numbers(tmp_path: Path) -
     ahead = run_all(noise_statistics, _specs(6), tmp_path / "a", MASTER, workers=2, progress=False)
     plain = run_all(noise_statistics, _specs(6), tmp_path / "b", MASTER, workers=0, progress=False)
     assert [r["result"] for r in ahead.results] == [r["result"] for r in plain.results]
-    assert {r["worker_seq"] for r in ahead.results} <= set(range(6)) and min(r["worker_seq"] for r in ahead.results) == 0
+    seqs = [r["worker_seq"] for r in ahead.results]  # the runs each worker had done before a run
+    assert min(seqs) == 0 and max(seqs) < 6
     assert all(r["worker_cpu_s"] >= 0 for r in ahead.results)
 
 
@@ -39,3 +42,17 @@ def test_a_pool_no_run_took_is_stopped() -> None:
     for p in procs:
         p.join(timeout=10)
         assert not p.is_alive()
+
+
+def test_dask_workers_warm_up_ahead_of_the_runs(tmp_path: Path) -> None:
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0",
+                                  silence_logs=40) as cluster:
+        runner.prestart(0, mark_warm, cluster.scheduler_address)
+        warm = run_all(noise_statistics, _specs(4, warm=True), tmp_path / "w", MASTER,
+                       scheduler=cluster.scheduler_address, progress=False)
+        assert not runner._dask_started  # run_all took the client
+        runner.prestart(0, mark_warm, cluster.scheduler_address)
+        runner.discard_prestarted()
+        assert not runner._dask_started
+    assert [r["result"]["warm"] for r in warm.results] == [True] * 4

@@ -278,14 +278,15 @@ def monte_carlo_warm(config: Mapping[str, Any]) -> None:
 
 
 def _prestart(cfg: CompareConfig, run_dir: str | Path | None, scheduler: str | None, workers: int) -> None:
-    """Start the local workers and their set-up now, before this process's own (trim, designs, the code's
-    fingerprint), when the comparison will run on them and its run directory does not hold every run yet."""
-    if cfg.runs <= 0 or run_dir is None or scheduler or workers <= 0:
+    """Start the workers' set-up (a local pool's or the Dask cluster's) now, before this process's own (trim,
+    designs, the code's fingerprint), when the comparison will run on them and its run directory does not hold
+    every run yet."""
+    if cfg.runs <= 0 or run_dir is None or (workers <= 0 and not scheduler):
         return
     done = Path(run_dir) / "runs"
     if done.is_dir() and sum(1 for _ in done.glob("*.json")) >= cfg.runs * len(cfg.designs):
         return
-    prestart(workers, functools.partial(monte_carlo_warm, cfg.run_json()))
+    prestart(workers, functools.partial(monte_carlo_warm, cfg.run_json()), scheduler)
 
 
 # ---------------------------------------------------------------------- statistics and ranking

@@ -156,13 +156,34 @@ def _new_pool(workers: int, warm: Callable[[], Any] | None = None) -> ProcessPoo
 
 
 _started: dict[int, ProcessPoolExecutor] = {}  # pools of prestart() not yet taken by run_all, by worker count
+_dask_started: dict[str, tuple[Any, list]] = {}  # scheduler address -> (its client, the workers' warm-up futures)
 
 
-def prestart(workers: int, warm: Callable[[], Any] | None = None) -> None:
+def _warm_here(warm: Callable[[], Any]) -> None:
+    """A Dask worker's warm-up task (as ``_init_worker``'s: errors are the runs' to report)."""
+    from toolkit.estimation.accel.blas import single_threaded_blas
+
+    try:
+        with single_threaded_blas():
+            warm()
+    except Exception:  # the runs themselves meet the error and report it per run
+        pass
+
+
+def prestart(workers: int, warm: Callable[[], Any] | None = None, scheduler: str | None = None) -> None:
     """Start ``workers`` local worker processes now and run ``warm()`` (picklable) in each, so that their set-up
     overlaps what the caller does before ``run_all(..., workers=workers)``, which then takes this pool (the
     comparison's own trim, designs and fingerprint: otherwise one core idles through them, and every worker pays its
-    set-up after them). ``discard_prestarted()`` stops a pool that no run_all took."""
+    set-up after them). With ``scheduler`` (a Dask cluster) ``warm()`` is submitted to each of its workers instead,
+    ahead of the runs, and run_all takes that client. ``discard_prestarted()`` stops what no run_all took."""
+    if scheduler:
+        if warm is None or scheduler in _dask_started:
+            return
+        client = _dask_client(scheduler)
+        futs = [client.submit(_warm_here, warm, workers=[w], allow_other_workers=False, pure=False,
+                              key=f"warm-{w}-{os.getpid()}") for w in client.scheduler_info()["workers"]]
+        _dask_started[scheduler] = (client, futs)
+        return
     if workers <= 0 or workers in _started:
         return
     pool = _new_pool(workers, warm)
@@ -172,9 +193,13 @@ def prestart(workers: int, warm: Callable[[], Any] | None = None) -> None:
 
 
 def discard_prestarted() -> None:
-    """Stop the worker processes of every prestarted pool no ``run_all`` took."""
+    """Stop the worker processes of every prestarted pool no ``run_all`` took (and close such Dask clients)."""
     while _started:
         _stop_workers(_started.popitem()[1])
+    while _dask_started:
+        client, futs = _dask_started.popitem()[1]
+        client.cancel(futs)
+        client.close()
 
 
 def _iter_local(task: Task, todo: Sequence[RunSpec], master_seed: int,
@@ -221,16 +246,24 @@ def _stop_workers(pool: ProcessPoolExecutor) -> None:
         proc.join(timeout=5.0)
 
 
-def _iter_dask(task: Task, todo: Sequence[RunSpec], master_seed: int,
-               scheduler: str) -> Iterator[tuple[RunSpec, Any, BaseException | None]]:
+def _dask_client(scheduler: str) -> Any:
     try:
-        from distributed import Client, as_completed
+        from distributed import Client
     except ImportError as exc:  # pragma: no cover - dask[distributed] is a dependency
         raise ToolkitError(f"--scheduler needs dask.distributed ({exc})") from exc
     try:
-        client = Client(scheduler, timeout="10s")
+        return Client(scheduler, timeout="10s")
     except OSError as exc:
         raise InputError(f"--scheduler {scheduler}: cannot reach the Dask scheduler ({exc})") from exc
+
+
+def _iter_dask(task: Task, todo: Sequence[RunSpec], master_seed: int,
+               scheduler: str) -> Iterator[tuple[RunSpec, Any, BaseException | None]]:
+    from distributed import as_completed
+
+    client, _warming = _dask_started.pop(scheduler, (None, []))  # the warm-up futures: held until the runs end
+    if client is None:
+        client = _dask_client(scheduler)
     try:
         futs = {client.submit(_execute, task, s.params, master_seed, s.seed_index, key=f"mc-{s.key}-{master_seed}",
                               pure=False): s for s in todo}

@@ -14,7 +14,6 @@ from typing import Any
 
 import numpy as np
 
-
 _WARMED: list[int] = []  # pids of the processes in which mark_warm ran
 
 
