@@ -8,7 +8,10 @@
   worker ends when the study process dies, however it dies (``_exit_with_parent``).
 - Every finished run is written at once to ``<run_dir>/runs/<key>.json`` (atomically, by the coordinating
   process); a restarted study loads those files and computes only the missing runs. Results are always
-  returned as loaded back from the JSON files, so a resumed study gives bit-identical numbers.
+  returned as loaded back from the JSON files, so a resumed study gives bit-identical numbers. A run's file also
+  holds its seconds in the worker (``elapsed_s`` wall, ``worker_cpu_s``) and ``worker_seq`` (0: the worker's first).
+- ``prestart`` starts the workers (or submits to a Dask cluster's) a warm-up of the task's one-time set-up ahead of
+  ``run_all``, so it overlaps the caller's own set-up instead of the first runs.
 """
 
 from __future__ import annotations
