@@ -8,7 +8,10 @@
   worker ends when the study process dies, however it dies (``_exit_with_parent``).
 - Every finished run is written at once to ``<run_dir>/runs/<key>.json`` (atomically, by the coordinating
   process); a restarted study loads those files and computes only the missing runs. Results are always
-  returned as loaded back from the JSON files, so a resumed study gives bit-identical numbers.
+  returned as loaded back from the JSON files, so a resumed study gives bit-identical numbers. A run's file also
+  holds its seconds in the worker (``elapsed_s`` wall, ``worker_cpu_s``) and ``worker_seq`` (0: the worker's first).
+- ``prestart`` starts the workers (or submits to a Dask cluster's) a warm-up of the task's one-time set-up ahead of
+  ``run_all``, so it overlaps the caller's own set-up instead of the first runs.
 """
 
 from __future__ import annotations
@@ -81,16 +84,26 @@ def run_seed(master_seed: int, seed_index: int) -> np.random.SeedSequence:
     return np.random.SeedSequence(int(master_seed), spawn_key=(int(seed_index),))
 
 
-def _execute(task: Task, params: Mapping[str, Any], master_seed: int, seed_index: int) -> tuple[dict, float, int]:
-    """Worker side: run one task; returns (result, elapsed seconds, worker pid). BLAS single-threaded for the run
-    (the runs are the parallelism; a Dask worker does not get the local pool's environment, and its OpenBLAS threads
-    competed with the other worker for the same cores)."""
+_RUNS_HERE = [0]  # runs this process has executed (a worker's first run pays its set-up: plant, kernels' load)
+
+
+def _execute(task: Task, params: Mapping[str, Any], master_seed: int,
+             seed_index: int) -> tuple[dict, float, int, dict[str, float]]:
+    """Worker side: run one task; returns (result, elapsed seconds, worker pid, timing). BLAS single-threaded for
+    the run (the runs are the parallelism; a Dask worker does not get the local pool's environment, and its OpenBLAS
+    threads competed with the other worker for the same cores). ``timing``: this process's CPU seconds for the run
+    (``cpu_s``) and how many runs the process had executed before it (``worker_seq``: 0 is a worker's first run,
+    which carries the process's one-time costs)."""
     from toolkit.estimation.accel.blas import single_threaded_blas
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
+    seq = _RUNS_HERE[0]
+    _RUNS_HERE[0] += 1
     with single_threaded_blas():
         res = task(params, run_seed(master_seed, seed_index))
-    return json.loads(json.dumps(dict(res), default=json_default)), time.perf_counter() - t0, os.getpid()
+    out = json.loads(json.dumps(dict(res), default=json_default))
+    timing = {"cpu_s": time.process_time() - c0, "worker_seq": seq}
+    return out, time.perf_counter() - t0, os.getpid(), timing
 
 
 def _load(path: Path, spec: RunSpec, master_seed: int) -> dict[str, Any] | None:
@@ -126,6 +139,72 @@ def _exit_with_parent() -> None:
     threading.Thread(target=watch, name="toolkit-parent-watch", daemon=True).start()
 
 
+def _init_worker(warm: Callable[[], Any] | None) -> None:
+    """Pool initializer: end with the parent (``_exit_with_parent``), then ``warm()``: the task's one-time set-up
+    in this process (imports, the plant, the kernels' load). A failing warm-up is ignored: the runs report their
+    own errors."""
+    _exit_with_parent()
+    if warm is not None:
+        try:
+            warm()
+        except Exception:  # the runs themselves meet the error and report it per run
+            pass
+
+
+def _new_pool(workers: int, warm: Callable[[], Any] | None = None) -> ProcessPoolExecutor:
+    for var in _BLAS_THREADS:  # inherited by the forkserver and its workers: parallelism is across runs
+        os.environ.setdefault(var, "1")
+    ctx = multiprocessing.get_context("forkserver")
+    return ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker, initargs=(warm,))
+
+
+_started: dict[int, ProcessPoolExecutor] = {}  # pools of prestart() not yet taken by run_all, by worker count
+_dask_started: dict[str, tuple[Any, list]] = {}  # scheduler address -> (its client, the workers' warm-up futures)
+
+
+def _warm_here(warm: Callable[[], Any]) -> None:
+    """A Dask worker's warm-up task (as ``_init_worker``'s: errors are the runs' to report)."""
+    from toolkit.estimation.accel.blas import single_threaded_blas
+
+    try:
+        with single_threaded_blas():
+            warm()
+    except Exception:  # the runs themselves meet the error and report it per run
+        pass
+
+
+def prestart(workers: int, warm: Callable[[], Any] | None = None, scheduler: str | None = None) -> None:
+    """Start ``workers`` local worker processes now and run ``warm()`` (picklable) in each, so that their set-up
+    overlaps what the caller does before ``run_all(..., workers=workers)``, which then takes this pool (the
+    comparison's own trim, designs and fingerprint: otherwise one core idles through them, and every worker pays its
+    set-up after them). With ``scheduler`` (a Dask cluster) ``warm()`` is submitted to each of its workers instead,
+    ahead of the runs, and run_all takes that client. ``discard_prestarted()`` stops what no run_all took."""
+    if scheduler:
+        if warm is None or scheduler in _dask_started:
+            return
+        client = _dask_client(scheduler)
+        futs = [client.submit(_warm_here, warm, workers=[w], allow_other_workers=False, pure=False,
+                              key=f"warm-{w}-{os.getpid()}") for w in client.scheduler_info()["workers"]]
+        _dask_started[scheduler] = (client, futs)
+        return
+    if workers <= 0 or workers in _started:
+        return
+    pool = _new_pool(workers, warm)
+    for _ in range(workers):  # one submission per worker: each starts a process (the pool spawns on demand)
+        pool.submit(int)
+    _started[workers] = pool
+
+
+def discard_prestarted() -> None:
+    """Stop the worker processes of every prestarted pool no ``run_all`` took (and close such Dask clients)."""
+    while _started:
+        _stop_workers(_started.popitem()[1])
+    while _dask_started:
+        client, futs = _dask_started.popitem()[1]
+        client.cancel(futs)
+        client.close()
+
+
 def _iter_local(task: Task, todo: Sequence[RunSpec], master_seed: int,
                 workers: int) -> Iterator[tuple[RunSpec, Any, BaseException | None]]:
     if workers <= 0:
@@ -135,10 +214,8 @@ def _iter_local(task: Task, todo: Sequence[RunSpec], master_seed: int,
             except Exception as exc:  # reported per run, the others still run
                 yield s, None, exc
         return
-    for var in _BLAS_THREADS:  # inherited by the forkserver and its workers: parallelism is across runs
-        os.environ.setdefault(var, "1")
-    ctx = multiprocessing.get_context("forkserver")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_exit_with_parent) as pool:
+    pool = _started.pop(workers, None) or _new_pool(workers)
+    with pool:
         pending: dict[Future, RunSpec] = {
             pool.submit(_execute, task, s.params, master_seed, s.seed_index): s for s in todo
         }
@@ -172,16 +249,24 @@ def _stop_workers(pool: ProcessPoolExecutor) -> None:
         proc.join(timeout=5.0)
 
 
-def _iter_dask(task: Task, todo: Sequence[RunSpec], master_seed: int,
-               scheduler: str) -> Iterator[tuple[RunSpec, Any, BaseException | None]]:
+def _dask_client(scheduler: str) -> Any:
     try:
-        from distributed import Client, as_completed
+        from distributed import Client
     except ImportError as exc:  # pragma: no cover - dask[distributed] is a dependency
         raise ToolkitError(f"--scheduler needs dask.distributed ({exc})") from exc
     try:
-        client = Client(scheduler, timeout="10s")
+        return Client(scheduler, timeout="10s")
     except OSError as exc:
         raise InputError(f"--scheduler {scheduler}: cannot reach the Dask scheduler ({exc})") from exc
+
+
+def _iter_dask(task: Task, todo: Sequence[RunSpec], master_seed: int,
+               scheduler: str) -> Iterator[tuple[RunSpec, Any, BaseException | None]]:
+    from distributed import as_completed
+
+    client, _warming = _dask_started.pop(scheduler, (None, []))  # the warm-up futures: held until the runs end
+    if client is None:
+        client = _dask_client(scheduler)
     try:
         futs = {client.submit(_execute, task, s.params, master_seed, s.seed_index, key=f"mc-{s.key}-{master_seed}",
                               pure=False): s for s in todo}
@@ -236,10 +321,11 @@ def run_all(
                 failures.append(f"{s.key}: {type(exc).__name__}: {exc}")
                 bar.update(1)
                 continue
-            result, elapsed, pid = out
+            result, elapsed, pid, timing = out
             rec = {"format": RUN_FORMAT, "key": s.key, "seed_index": s.seed_index, "master_seed": master_seed,
                    "params_hash": s.params_hash, "params": s.params, "result": result,
-                   "elapsed_s": elapsed, "worker_pid": pid}
+                   "elapsed_s": elapsed, "worker_pid": pid, "worker_cpu_s": timing["cpu_s"],
+                   "worker_seq": timing["worker_seq"]}
             text = json.dumps(rec, indent=1, default=json_default)
             write_text(runs / s.filename, text + "\n")
             records[s.key] = json.loads(text)
