@@ -5,9 +5,14 @@ bias (docs/inputs.md, "The lateral multisine's Lδa bias and the non-converged l
 Environment: ``SYSID_LATMS_DESIGN`` the design (``multisine``, default; ``spec``, ``3211``, ``doublet``),
 ``SYSID_LATMS_SEEDS`` the comparison's seed indices as ``first:end`` (default ``0:20``), ``SYSID_LATMS_VARIANT`` a
 comma list of: ``calm`` (no turbulence), ``fti_white`` (the fti suite's white noise only), ``r4800`` (JSBSim at
-4800 Hz, its default integrators), ``half`` (half the amplitude), ``unsmoothed`` (the aileron reading not smoothed:
-``SMOOTHED_SURFACES`` empty), ``true_surfaces`` (the estimator reads the simulator's surface positions on the sensor
-grid, no potentiometer noise). ``.venv/bin/python -m benchmarks trainer_lat_multisine``.
+4800 Hz, its default integrators), ``half`` (half the amplitude), ``unsmoothed`` (the aileron reading a plain input:
+``SENSED_SURFACES`` and ``SMOOTHED_SURFACES`` empty), ``smoothed`` (session 13's: the reading an input smoothed by
+``blocks.binomial_smooth``), ``rudder_sensed`` (the rudder reading a measurement too), ``true_surfaces`` (the
+estimator reads the simulator's surface positions on the sensor grid, no potentiometer noise), ``free_fp`` (F_p
+free), ``ned`` (the structure ``lat_gust_ned``). ``SYSID_LATMS_ORDER``: the states per sensed surface
+(``surface_states.ORDER``); ``SYSID_LATMS_TAUP_SCALE``: the structure's roll-gust τp times this;
+``SYSID_LATMS_GUSTS=1``: print how JSBSim's body roll gust is made on each record (``_gust_frame``).
+``.venv/bin/python -m benchmarks trainer_lat_multisine``.
 
 Prints per run the primaries' error in % of the truth, whether FE converged and its iterations; then per primary the
 bias in % and in σ_emp, σ_emp / mean CRB, the 2σ coverage, and the converged count.
@@ -23,7 +28,8 @@ from typing import Any
 import numpy as np
 
 PRIMARY = ("Lp", "Lda", "Nv", "Ndr")
-VARIANTS = ("calm", "fti_white", "r4800", "half", "unsmoothed", "true_surfaces")
+VARIANTS = ("calm", "fti_white", "r4800", "half", "unsmoothed", "smoothed", "rudder_sensed", "true_surfaces",
+            "free_fp", "ned")
 
 
 def _setup(design: str, variants: set[str]) -> tuple[Any, np.ndarray, Any]:
@@ -38,16 +44,62 @@ def _setup(design: str, variants: set[str]) -> tuple[Any, np.ndarray, Any]:
         over["sensors"] = "fti_white"
     if "r4800" in variants:
         over.update(integration_hz=4800.0, integrators={})
-    if "unsmoothed" in variants:
-        import toolkit.study.structures as st
+    import toolkit.study.structures as st
 
-        st.SMOOTHED_SURFACES = ()  # read when the structure is built (below, once per process)
+    if "unsmoothed" in variants:  # read when the structure is built (below, once per process)
+        st.SENSED_SURFACES = st.SMOOTHED_SURFACES = ()
+    if "smoothed" in variants:
+        st.SMOOTHED_SURFACES = ("da",)
+    if "rudder_sensed" in variants:
+        st.SENSED_SURFACES = ("da", "dr")
+    if os.environ.get("SYSID_LATMS_TAUP_SCALE"):  # the structure's roll-gust time constant scaled (bisection only)
+        from toolkit import milspec
+
+        scale, tau = float(os.environ["SYSID_LATMS_TAUP_SCALE"]), milspec.roll_gust_time_constant
+        milspec.roll_gust_time_constant = lambda b, h, V: scale * tau(b, h, V)  # type: ignore[assignment]
+    if os.environ.get("SYSID_LATMS_ORDER"):
+        from toolkit.study import surface_states
+
+        surface_states.ORDER = int(os.environ["SYSID_LATMS_ORDER"])
     cfg = next(c for c in load_configs(project_root() / "maneuvers" / "trainer.toml") if c.plant["model"] == "lateral")
     cfg = cfg.with_(designs=tuple(d for d in cfg.designs if d["name"] == design), plant={**cfg.plant, **over})
     if not cfg.designs:
         raise SystemExit(f"no lateral design '{design}' in the trainer's comparison")
     plant, preps = prepare(cfg)
     return cfg, preps[0].u * (0.5 if "half" in variants else 1.0), plant
+
+
+def _ned_structure(plant: Any, measured: Any) -> Any:
+    from toolkit.design.study_plant import _study
+    from toolkit.study import catalog
+
+    spec, _, _, ctx = _study(plant.key)
+    cond = spec.maneuvers[0].condition
+    return catalog.build("lat_gust_ned", ctx.trims[cond], spec.scenario(cond), tuple(measured))
+
+
+def _gust_frame(rec: Any, seed: int) -> None:
+    """How JSBSim's body roll gust is made (FGWinds.cpp, Milspec: the NED rotary gusts (ξp, ξq, ξr), psiw = 0,
+    rotated into body axes by Tl2b): the share of the body pg variance from ξq and ξr, and its AR(1) time
+    constant on the record grid against the structure's τp."""
+    t = rec.true
+    phi, th, psi = t["phi"], t["theta"], t["psi"]
+    cf, sf, ct, st, cp, sp = np.cos(phi), np.sin(phi), np.cos(th), np.sin(th), np.cos(psi), np.sin(psi)
+    body = np.column_stack([t["pg"], t["qg"], t["rg"]])
+    # rows of Tl2b (Etkin & Reid 1996, Eq. 4.5,4); NED = Tl2bᵀ · body
+    r1 = np.column_stack([ct * cp, ct * sp, -st])
+    r2 = np.column_stack([sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct])
+    r3 = np.column_stack([cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct])
+    ned = r1 * body[:, :1] + r2 * body[:, 1:2] + r3 * body[:, 2:3]
+    parts = r1 * ned  # body pg = Σ_j r1_j · ned_j
+    var = float(np.var(t["pg"]))
+    dt = float(t.time[1] - t.time[0])
+    x = ned[:, 0]
+    a = float(np.dot(x[1:], x[:-1]) / np.dot(x[:-1], x[:-1]))
+    share = [float(np.var(parts[:, j]) / var) for j in range(3)]
+    print(f"   seed {seed} gusts: body pg σ {np.sqrt(var):.4f} rad/s; variance from ξp {share[0]:.3f}, "
+          f"ξq {share[1]:.3f}, ξr {share[2]:.3f}; |Δψ| max {np.abs(psi - psi[0]).max():.2f} rad; "
+          f"ξp AR(1) τ {-dt / np.log(a):.3f} s")
 
 
 def main() -> None:
@@ -70,8 +122,15 @@ def main() -> None:
         if "true_surfaces" in variants:
             new = {ch: np.interp(rec.aligned.time, rec.true.time, rec.true[ch]) for ch in ("da", "dr")}
             rec = dataclasses.replace(rec, aligned=rec.aligned.with_channels(new, {n: "rad" for n in new}))
-        r = identify(run_spec, ctx, rec, ("fem",), plant._structure(rec.measured.names), None, plant.estimation,
-                     truth)["fem"]
+        structure = plant._structure(rec.measured.names)
+        if "ned" in variants:  # the gusts north-east-down as JSBSim draws them (toolkit.study.lat_gust)
+            structure = _ned_structure(plant, rec.measured.names)
+        if "free_fp" in variants:  # process noise on ṗ free (a white rolling disturbance), from 0.01 rad/s/√s
+            structure = dataclasses.replace(structure, process_noise={**structure.process_noise,
+                                                                      "p": {"start": 0.01, "lower": 0.0}})
+        if os.environ.get("SYSID_LATMS_GUSTS"):
+            _gust_frame(rec, s)
+        r = identify(run_spec, ctx, rec, ("fem",), structure, None, plant.estimation, truth)["fem"]
         if isinstance(r, str):
             print(f"   seed {s}: {r}")
             continue
@@ -79,6 +138,7 @@ def main() -> None:
         sd = dict(zip(r.names, map(float, r.std), strict=True))
         rows.append((v, sd, bool(r.converged)))
         print(f"   seed {s}: " + ", ".join(f"{p} {100 * (v[p] - truth[p]) / abs(truth[p]):+.2f} %" for p in PRIMARY)
+              + "".join(f", {n} {v[n]:.4g}" for n in v if n.startswith("F_da"))
               + f"; {'converged' if r.converged else 'NOT converged'} in {r.iterations} ({r.stop_reason})", flush=True)
     print(f"   {design} {sorted(variants) or 'as shipped'}, {len(rows)} runs, CPU {time.process_time() - c0:.0f} s "
           f"(load {os.getloadavg()[0]:.1f}), converged {sum(c for *_, c in rows)}:")

@@ -3,7 +3,8 @@
 anything else that estimates a study structure call ``estimate``.
 
 Filter error (``fem``): the structure's process noise and FEMOptions (``Structure.fem_options``), the linear code
-path when the model has a linear form; output error (``oem``): at least 30 iterations (the spec's
+path when the model has a linear form, the inputs of ``Structure.sensed`` as states with their readings as outputs
+(``toolkit.study.surface_states``); output error (``oem``): at least 30 iterations (the spec's
 ``max_iterations`` when larger). Frequency domain (``fd-oem``, ``fd-eem``; docs/frequency.md): the same problem
 without process noise on the band ``fd_band_hz``; a nonlinear structure is linearised about the mean of its
 measured states and inputs. A priori information from ``prior`` (the prediction) as the structure states it.
@@ -37,6 +38,7 @@ from toolkit.estimation.frequency import (
     frequency_output_error,
     model_part,
 )
+from toolkit.study import surface_states
 from toolkit.study.registry import Structure
 
 METHODS = ("fem", "oem", "fd-oem", "fd-eem")
@@ -89,6 +91,10 @@ def estimate(structure: Structure, segments: Sequence[Maneuver], starts: Mapping
         warnings.simplefilter("always")
         if method == "fem":
             noise = structure.process_noise if process_noise is None else process_noise
+            if m is structure.model and structure.sensed:  # the noisy readings as measurements (surface_states)
+                m = surface_states.augment_model(m, structure.sensed)
+                segments = surface_states.like(m, segments)
+                noise = surface_states.process_noise(noise, structure.sensed)
             problem = build_problem(m, list(segments), table, process_noise=noise)
             form = {"formulation": fem_formulation} if fem_formulation else {}
             opts = FEMOptions(max_iterations=max_iterations, tolerance=tolerance, **{**structure.fem_options, **form})

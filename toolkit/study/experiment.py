@@ -31,7 +31,7 @@ from toolkit.estimation import (
     validation,
 )
 from toolkit.estimation.simulate import simulate_outputs
-from toolkit.study import catalog, stages
+from toolkit.study import catalog, stages, surface_states
 from toolkit.study.engine import ENGINE_PARAMETERS
 from toolkit.study.estimate import estimate, method_label
 from toolkit.study.records import FlightRecord
@@ -190,7 +190,7 @@ def to_fit(model: ModelSpec, structure: Structure, res: EstimationResult, proble
     lengths = [t.size for t in res.time]
     edges = np.concatenate([[0], np.cumsum(lengths)])
     segments = tuple((n, int(a), int(b)) for n, a, b in zip(res.maneuver_names, edges[:-1], edges[1:], strict=True))
-    m = structure.model
+    m = problem.model  # the structure's, or the filter error's with sensed surfaces as states (surface_states)
     aero = [n for n in structure.fixed if n not in ENGINE_PARAMETERS]  # the engine's: toolkit.study.engine
     engine = [n for n in structure.fixed if n in ENGINE_PARAMETERS]
     return Fit(
@@ -336,7 +336,7 @@ def _check(res: EstimationResult, problem: Any, val: list[Maneuver], trim: Any, 
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ToolkitWarning)
-            return validation.validate(res, problem, val, trim=t,
+            return validation.validate(res, problem, surface_states.like(problem.model, val), trim=t,
                                        reference_modes=tuple(ctx.modes) + tuple(ctx.truth_modes))
     except (ToolkitError, ArithmeticError, np.linalg.LinAlgError, ValueError) as exc:
         notes.append(f"{label}: validation failed ({type(exc).__name__}: {exc})")

@@ -184,11 +184,11 @@ class LatGustNed(ModelStructure):
                                  "pg": {"start": GUST_F_START, "lower": 0.0},
                                  "zq": {"start": 0.0, "free": False}, "zr": {"start": 0.0, "free": False}}
         noise.update({n: {"start": known[n], "free": False} for n in HELD_GUSTS})
-        # the record's channels (surfaces about trim, the aileron smoothed), defaults and equation-error start values
+        # the record's channels (surfaces about trim), the sensed surfaces, defaults and equation-error start values
         # are lat_gust's (the same derivatives and measured channels)
         base = LatGust(trim, scenario, self.measured).build()
         return Structure(model, base.channel, x0, noise, base.defaults, start_with=base.start_with,
-                         fem_options=base.fem_options)
+                         fem_options=base.fem_options, sensed=base.sensed)
 
 
 class LatGustSlipstream(LatGust):

@@ -49,6 +49,9 @@ class Structure:
     # the structure whose equation error gives the start values when this one has unmeasured states (None: self)
     start_with: Structure | None = None
     fem_options: Mapping[str, Any] = field(default_factory=dict)  # FEMOptions fields this structure needs
+    # inputs read by a noisy sensor that the filter error takes as states with the reading an output
+    # (toolkit.study.surface_states: errors in variables); the other methods read them as inputs
+    sensed: tuple[str, ...] = ()
 
     def a_priori(self) -> tuple[PriorSpec, ...]:
         """The a priori information of this structure: the spec's, else the defaults."""

@@ -159,7 +159,8 @@ def check_structures(spec: Any, ctx: Any, records: Mapping[str, Any], model: Any
         except (ToolkitError, ArithmeticError, np.linalg.LinAlgError) as exc:
             out.append(CandidateResult(name, False, 0, 0, math.nan, math.nan, math.nan, f"{type(exc).__name__}: {exc}"))
             continue
-        res = np.vstack(fit.measured) - np.vstack(fit.outputs)
+        # the structure's own outputs (the filter error appends sensed surfaces' readings: surface_states)
+        res = (np.vstack(fit.measured) - np.vstack(fit.outputs))[:, :structure.model.ny]
         vals = validate(model, structure, fit, val)
         theil = [u for v in vals for u in v.theil().values() if math.isfinite(u)]
         out.append(CandidateResult(name, bool(fit.converged), int(np.count_nonzero(fit.free)), int(res.shape[0]),

@@ -68,9 +68,13 @@ GUST_F_START = 0.1
 # misweights the correlated innovations). c172p at 300 ft, one aileron and one rudder doublet, seed 19300: Lp +3.4 →
 # +1.8σ, Nv +4.1 → +2.5σ (docs/study.md, "Lateral gusts at low altitude").
 LAT_GUST_FEM_OPTIONS = {"riccati": "discrete", "formulation": "exact"}
-# Surfaces whose noisy potentiometer reading is smoothed (kinks kept): the aileron, whose noise times Lδa is a white
-# rolling disturbance that pg absorbs; not the rudder, whose noise costs little (docs/notes/2026-12-study.md).
-SMOOTHED_SURFACES = ("da",)
+# (also in calm air with a sensed surface: the textbook relaxation's R update took F_p 20x too large on the
+# synthetic roll case of tests/unit/test_study_surface_states.py, the exact likelihood the truth)
+# Surfaces whose noisy potentiometer reading the filter error takes as a measurement, the surface a state
+# (toolkit.study.surface_states: errors in variables; docs/inputs.md, "The aileron reading as a measurement"). The
+# [1, 2, 1]/4 smoother it replaces (SMOOTHED_SURFACES, empty) attenuated a multisine by cos²(πfΔt): Lδa +1.35 %.
+SENSED_SURFACES = ("da",)
+SMOOTHED_SURFACES: tuple[str, ...] = ()
 
 
 class LonHooks:
@@ -265,7 +269,8 @@ class LatGust(ModelStructure):
     from the vane. In turbulence (JSBSim "Milspec", Yeager 1998 Eqs. 33-35): ṗg = −pg/τp + w_p and
     ṙg = −rg/τr + (π/3b)·v̇g, the lateral gust vg entering the air-relative v̇ as −v̇g; with η = v + (3b/π)·rg as the
     state the one gust noise sits on rg alone (F_rg). States (η, p, r, pg, rg); without turbulence (η, p, r).
-    Outputs (β, ay, p, r). The aileron position from a noisy potentiometer is smoothed (``binomial_smooth``).
+    Outputs (β, ay, p, r). The filter error takes a noisy potentiometer's aileron reading as one more output, the
+    aileron a state (``SENSED_SURFACES``, ``toolkit.study.surface_states``).
 
     A β measured inertially (``Scenario.inertial``: ArduPilot's SSA, no vane) is the flow angle of the air-relative
     plus the gust side velocity, v_in = v + vg. In turbulence the structure then also carries zr = rg − vg·π/(3b),
@@ -349,6 +354,7 @@ class LatGust(ModelStructure):
                       description="lateral-directional, sideslip and rotary gusts as states")
         trims = {"da": trim.controls.get("da", 0.0), "dr": trim.controls.get("dr", 0.0)}
         smooth = {n: scenario.noise_std[n] for n in SMOOTHED_SURFACES if scenario.noise_std.get(n, 0.0) > 0}
+        sensed = tuple(n for n in SENSED_SURFACES if scenario.noise_std.get(n, 0.0) > 0 and n not in smooth)
 
         def channel(rec: Any, name: str) -> np.ndarray:
             v = pick(rec, name)
@@ -369,4 +375,4 @@ class LatGust(ModelStructure):
         # equation error needs every state measured: the start values come from lat_linear's (same derivatives)
         start = LatLinear(trim, scenario, self.measured).build() if self.measured else None
         return Structure(model, channel, x0, noise, lateral_defaults(V0), start_with=start,
-                         fem_options=LAT_GUST_FEM_OPTIONS if gusts else {})
+                         fem_options=LAT_GUST_FEM_OPTIONS if gusts or sensed else {}, sensed=sensed)

@@ -1,0 +1,136 @@
+"""A noisy surface reading as a measurement: the surface a state, its potentiometer an output (errors in variables).
+
+Why (issue 20, acceptance 3; docs/inputs.md, "The aileron reading as a measurement"): a model input read by a
+noisy sensor (the fti suite's aileron potentiometer, σ 0.5 mrad) is an errors-in-variables problem. With the reading
+u_m = u + n fed in as the input, the state equation carries −B·n, a disturbance correlated with the regressor u_m,
+and the filter error, which takes its inputs as exact, attenuates the control derivative: Lδa −2.8 % on the
+trainer's aileron doublets, where the filter error's weight lies at frequencies at which the doublet's aileron has
+little power and the white reading noise a lot. Any fixed smoother that removes the noise distorts some other input
+(the [1, 2, 1]/4 one: cos²(πfΔt), Lδa +1.35 % on the multisine).
+
+The treatment (Söderström 2007, "Errors-in-variables methods in system identification", Automatica 43(6), Sect. 4:
+the joint-output approach, the noise-free input modelled as a stochastic process and the reading treated as one more
+output; Jategaonkar 2015, Sect. 5.4: filter error with augmented states and outputs): each sensed input ``n``
+becomes ``ORDER`` states, by default ``n_pos`` (the surface, about the trim) and ``n_rate``, an integrated random
+walk
+
+    ṅ_pos = n_rate,  ṅ_rate = w  (process noise F_n_rate, estimated),
+
+the model's equations read ``n_pos`` where they read the input ``n``, and the reading is the output ``n`` with its
+own measurement noise (the exact likelihood's G: ``structures.LAT_GUST_FEM_OPTIONS``). Order 2, not 1: a plain
+random walk holds the surface over a sample interval (a half-sample lag, 5 ms at 100 Hz, where 1 ms moves Lp by
+2 %); within an interval the integrated one moves it linearly from the filtered state. That extrapolation has the
+gain 1 + (ωΔt)²/6 on a smooth input (the RK4 input rule's trapezoid of the reading: 1 − (ωΔt)²/12): Lδa −0.4 % on
+the trainer's multisine (rms frequency 2.7 Hz). Order 3 (a constant-acceleration chain) halves that but rounds the
+doublets' servo kinks (Lp −1.9 %, Lδa +0.8 % on the spec's doublets); the reading taken one sample ahead (the
+surface interpolated, not extrapolated) raised Lδa by 2-4 % on both (docs/inputs.md, "The aileron reading as a
+measurement"). The plain model (the surface an input) stays the structure's model: equation error, output error
+and the frequency-domain methods (no process noise: the chain would be held) take it; ``estimate`` gives the
+filter error the augmented one (``augment_model``, ``like``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from toolkit.estimation import Maneuver, Model, pack, unpack
+
+SUFFIXES = ("_pos", "_rate", "_acc")  # state names of a sensed input n: n_pos, n_rate, n_acc
+ORDER = 2  # states per sensed input (module docstring)
+ORDER_KEY = "sensed_order"  # the augmented model's constant: its states per sensed input
+# Start value of the F of a chain's last state, by order (1: F_<n>_pos, 2: F_<n>_rate, 3: F_<n>_acc): the white
+# noise driving it. A 0.035 rad rms multisine at 2.7 Hz (rms frequency) band-limited to ~5 Hz has an
+# acceleration PSD of ≈ 10 (rad/s²)²/Hz (F_rate ≈ 3) and a jerk one of ≈ 3000 (F_acc ≈ 50); a doublet's sit in its
+# kinks. The filter error estimates it from there (lower bound 0).
+F_START = (0.1, 1.0, 30.0)
+
+
+def surface_state_names(name: str, order: int | None = None) -> tuple[str, ...]:
+    """The states of the sensed input ``name``: its position and ``order`` − 1 time derivatives."""
+    return tuple(f"{name}{sfx}" for sfx in SUFFIXES[:ORDER if order is None else order])
+
+
+def sensed_inputs(model: Model) -> tuple[str, ...]:
+    """The inputs of an augmented model that are read from its states (``n`` with an ``n_pos`` state and an output
+    ``n``); () for a plain model."""
+    return tuple(n for n in model.inputs if f"{n}{SUFFIXES[0]}" in model.states and n in model.outputs)
+
+
+def augment_model(model: Model, names: Sequence[str], order: int | None = None) -> Model:
+    """``model`` with each input of ``names`` a chain of ``order`` states (module docstring) and its reading an
+    output; the input column stays (unread) so that the plain model's segments feed the augmented one
+    (``augment_segment``). ``names`` empty: ``model``."""
+    names = tuple(names)
+    k = ORDER if order is None else order
+    if not names:
+        return model
+    missing = [n for n in names if n not in model.inputs]
+    if missing:
+        raise ValueError(f"model '{model.name}' has no input(s) {', '.join(missing)}")
+    if not 1 <= k <= len(SUFFIXES):
+        raise ValueError(f"surface-state order {k} is not 1 to {len(SUFFIXES)}")
+    nx, f0, g0 = model.nx, model.f, model.g
+    cols = tuple(model.inputs.index(n) for n in names)
+
+    def split(x: Any, u: Any) -> tuple[Any, Any, tuple]:
+        xs = unpack(x)
+        us = list(unpack(u))
+        for c, p in zip(cols, xs[nx::k], strict=True):
+            us[c] = p  # the state where the model reads the input
+        return pack(*xs[:nx]), pack(*us), xs
+
+    def f(t: Any, x: Any, u: Any, th: Any) -> Any:
+        xa, ua, xs = split(x, u)
+        chains = (xs[nx + j * k:nx + (j + 1) * k] for j in range(len(names)))
+        return pack(*unpack(f0(t, xa, ua, th)), *(v for c in chains for v in (*c[1:], 0.0 * c[0])))
+
+    def g(t: Any, x: Any, u: Any, th: Any) -> Any:
+        xa, ua, xs = split(x, u)
+        return pack(*unpack(g0(t, xa, ua, th)), *xs[nx::k])
+
+    states = tuple(s for n in names for s in surface_state_names(n, k))
+    units = {**model.units, **{s: model.units.get(n, "-") + "/s" * i for n in names
+                               for i, s in enumerate(surface_state_names(n, k))}}
+    return replace(model, name=f"{model.name}_sensed", states=(*model.states, *states),
+                   outputs=(*model.outputs, *names), f=f, g=g, units=units, linear=None,
+                   constants={**model.constants, ORDER_KEY: float(k)},
+                   description=f"{model.description}; {', '.join(names)} read as a measurement (surface states)")
+
+
+def augment_segment(segment: Maneuver, plain: Model, names: Sequence[str], order: int | None = None) -> Maneuver:
+    """A plain model's segment for the augmented one: the readings of ``names`` (its input columns) appended as
+    outputs, the initial surface the first reading, its derivatives 0."""
+    cols = [plain.inputs.index(n) for n in names]
+    if not cols:
+        return segment
+    k = ORDER if order is None else order
+    readings = segment.u[:, cols]
+    x0 = np.concatenate([np.asarray(segment.x0, float), np.ravel([(r, *[0.0] * (k - 1)) for r in readings[0]])])
+    return replace(segment, z=np.column_stack([segment.z, readings]), x0=x0)
+
+
+def like(model: Model, segments: Sequence[Maneuver]) -> list[Maneuver]:
+    """Segments of ``model``'s plain model (the same inputs) as ``model`` takes them: augmented when ``model`` is,
+    else unchanged (a validation maneuver for the filter error's estimate, ``experiment._check``)."""
+    names = sensed_inputs(model)
+    if not names:
+        return list(segments)
+    k = int(model.constants[ORDER_KEY])
+    return [augment_segment(s, model, names, k) for s in segments]
+
+
+def process_noise(base: Mapping[str, Any], names: Sequence[str], order: int | None = None) -> dict[str, Any]:
+    """The plain process-noise table with the surface states' entries: held at 0 but on the last of each chain
+    (the surface moves only through it), that one free from ``F_START`` unless ``base`` already states it (a
+    warm start)."""
+    out = dict(base)
+    for n in names:
+        *held, last = surface_state_names(n, order)
+        for s in held:
+            out.setdefault(s, {"start": 0.0, "free": False})
+        out.setdefault(last, {"start": F_START[len(held)], "lower": 0.0})
+    return out
