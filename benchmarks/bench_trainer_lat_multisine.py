@@ -9,9 +9,10 @@ comma list of: ``calm`` (no turbulence), ``fti_white`` (the fti suite's white no
 ``SENSED_SURFACES`` and ``SMOOTHED_SURFACES`` empty), ``smoothed`` (session 13's: the reading an input smoothed by
 ``blocks.binomial_smooth``), ``rudder_sensed`` (the rudder reading a measurement too), ``true_surfaces`` (the
 estimator reads the simulator's surface positions on the sensor grid, no potentiometer noise), ``free_fp`` (F_p
-free), ``ned`` (the structure ``lat_gust_ned``). ``SYSID_LATMS_ORDER``: the states per sensed surface
-(``surface_states.ORDER``); ``SYSID_LATMS_TAUP_SCALE``: the structure's roll-gust τp times this;
-``SYSID_LATMS_GUSTS=1``: print how JSBSim's body roll gust is made on each record (``_gust_frame``).
+free), ``ned`` (the structure ``lat_gust_ned``).
+``SYSID_LATMS_ORDER``: the states per sensed surface (``surface_states.ORDER``); ``SYSID_LATMS_TAUP_SCALE``: the
+structure's roll-gust τp times this; ``SYSID_LATMS_GUSTS=1``: print how JSBSim's body roll gust is made on each
+record (``_gust_frame``).
 ``.venv/bin/python -m benchmarks trainer_lat_multisine``.
 
 Prints per run the primaries' error in % of the truth, whether FE converged and its iterations; then per primary the

@@ -68,8 +68,8 @@ GUST_F_START = 0.1
 # misweights the correlated innovations). c172p at 300 ft, one aileron and one rudder doublet, seed 19300: Lp +3.4 →
 # +1.8σ, Nv +4.1 → +2.5σ (docs/study.md, "Lateral gusts at low altitude").
 LAT_GUST_FEM_OPTIONS = {"riccati": "discrete", "formulation": "exact"}
-# (also in calm air with a sensed surface: the textbook relaxation's R update took F_p 20x too large on the
-# synthetic roll case of tests/unit/test_study_surface_states.py, the exact likelihood the truth)
+# (also in calm air with a sensed surface: on the synthetic roll case of tests/unit/test_study_surface_states.py the
+# textbook relaxation estimated F_p 0.43 for the true 0.02, the exact likelihood 0.021; docs/inputs.md)
 # Surfaces whose noisy potentiometer reading the filter error takes as a measurement, the surface a state
 # (toolkit.study.surface_states: errors in variables; docs/inputs.md, "The aileron reading as a measurement"). The
 # [1, 2, 1]/4 smoother it replaces (SMOOTHED_SURFACES, empty) attenuated a multisine by cos²(πfΔt): Lδa +1.35 %.

@@ -42,10 +42,9 @@ from toolkit.estimation import Maneuver, Model, pack, unpack
 SUFFIXES = ("_pos", "_rate", "_acc")  # state names of a sensed input n: n_pos, n_rate, n_acc
 ORDER = 2  # states per sensed input (module docstring)
 ORDER_KEY = "sensed_order"  # the augmented model's constant: its states per sensed input
-# Start value of the F of a chain's last state, by order (1: F_<n>_pos, 2: F_<n>_rate, 3: F_<n>_acc): the white
-# noise driving it. A 0.035 rad rms multisine at 2.7 Hz (rms frequency) band-limited to ~5 Hz has an
-# acceleration PSD of ≈ 10 (rad/s²)²/Hz (F_rate ≈ 3) and a jerk one of ≈ 3000 (F_acc ≈ 50); a doublet's sit in its
-# kinks. The filter error estimates it from there (lower bound 0).
+# Start values of the chain's F by state (pos: held; rate; acc), the white noise driving each: a 0.035 rad rms
+# multisine at 2.7 Hz (rms frequency) band-limited to ~5 Hz has an acceleration PSD of ≈ 10 (rad/s²)²/Hz (F_rate ≈
+# 3) and a jerk one of ≈ 3000 (F_acc ≈ 50); a doublet's sit in its kinks. The filter error estimates them (≥ 0).
 F_START = (0.1, 1.0, 30.0)
 
 
@@ -124,13 +123,13 @@ def like(model: Model, segments: Sequence[Maneuver]) -> list[Maneuver]:
 
 
 def process_noise(base: Mapping[str, Any], names: Sequence[str], order: int | None = None) -> dict[str, Any]:
-    """The plain process-noise table with the surface states' entries: held at 0 but on the last of each chain
-    (the surface moves only through it), that one free from ``F_START`` unless ``base`` already states it (a
-    warm start)."""
+    """The plain process-noise table with the surface states' entries: F_<n>_pos held at 0 (the surface moves
+    through its rate), every derivative's free from ``F_START`` (with order 3 a rate noise takes a servo's kink, an
+    acceleration noise a smooth input's curvature) unless ``base`` already states it (a warm start)."""
     out = dict(base)
     for n in names:
-        *held, last = surface_state_names(n, order)
-        for s in held:
-            out.setdefault(s, {"start": 0.0, "free": False})
-        out.setdefault(last, {"start": F_START[len(held)], "lower": 0.0})
+        pos, *derivatives = surface_state_names(n, order)
+        out.setdefault(pos, {"start": 0.0, "free": False})
+        for j, s in enumerate(derivatives, start=1):
+            out.setdefault(s, {"start": F_START[j], "lower": 0.0})
     return out
