@@ -21,8 +21,10 @@ own measurement noise (the exact likelihood's G: ``structures.LAT_GUST_FEM_OPTIO
 random walk holds the surface over a sample interval (a half-sample lag, 5 ms at 100 Hz, where 1 ms moves Lp by
 2 %); within an interval the integrated one moves it linearly from the filtered state. That extrapolation has the
 gain 1 + (ωΔt)²/6 on a smooth input (the RK4 input rule's trapezoid of the reading: 1 − (ωΔt)²/12): Lδa −0.4 % on
-the trainer's multisine (rms frequency 2.7 Hz). Order 3 (a constant-acceleration chain) halves that but rounds the
-doublets' servo kinks (Lp −1.9 %, Lδa +0.8 % on the spec's doublets); the reading taken one sample ahead (the
+the trainer's multisine (rms frequency 2.7 Hz). Order 3 with the noise on the acceleration alone (a
+constant-acceleration chain) halves that but rounds the doublets' servo kinks (Lp −1.9 %, Lδa +0.8 % on the spec's
+doublets); with the noise on the rate and the acceleration (``process_noise``) the filter error puts F_<n>_acc at 0
+on every run, which is order 2 again. The reading taken one sample ahead (the
 surface interpolated, not extrapolated) raised Lδa by 2-4 % on both (docs/inputs.md, "The aileron reading as a
 measurement"). The plain model (the surface an input) stays the structure's model: equation error, output error
 and the frequency-domain methods (no process noise: the chain would be held) take it; ``estimate`` gives the
@@ -124,12 +126,13 @@ def like(model: Model, segments: Sequence[Maneuver]) -> list[Maneuver]:
 
 def process_noise(base: Mapping[str, Any], names: Sequence[str], order: int | None = None) -> dict[str, Any]:
     """The plain process-noise table with the surface states' entries: F_<n>_pos held at 0 (the surface moves
-    through its rate), every derivative's free from ``F_START`` (with order 3 a rate noise takes a servo's kink, an
-    acceleration noise a smooth input's curvature) unless ``base`` already states it (a warm start)."""
+    through its rate; free with order 1, a random walk), every derivative's free from ``F_START`` (with order 3 a rate
+    noise takes a servo's kink, an acceleration noise a smooth input's curvature) unless ``base`` already states it
+    (a warm start)."""
     out = dict(base)
     for n in names:
         pos, *derivatives = surface_state_names(n, order)
-        out.setdefault(pos, {"start": 0.0, "free": False})
+        out.setdefault(pos, {"start": 0.0, "free": False} if derivatives else {"start": F_START[0], "lower": 0.0})
         for j, s in enumerate(derivatives, start=1):
             out.setdefault(s, {"start": F_START[j], "lower": 0.0})
     return out
