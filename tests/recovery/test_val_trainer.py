@@ -26,7 +26,7 @@ def reports() -> dict:
     from toolkit.estimation import build_problem
     from toolkit.estimation.problem import Problem
     from toolkit.estimation.validation import validate
-    from toolkit.study import catalog, stages
+    from toolkit.study import catalog, stages, surface_states
     from toolkit.study import experiment as ex
     from toolkit.study.spec import load_study_spec
 
@@ -48,6 +48,7 @@ def reports() -> dict:
                 res = result.results.get((model.name, method))
                 if res is None:
                     continue
+                res = surface_states.plain_result(res, st.model)  # the sensed aileron's chain dropped (FE)
                 noise = st.process_noise if method == "fem" else None
                 prob = build_problem(st.model, est, {n: res.value(n) for n in st.model.parameters},
                                      process_noise=noise)

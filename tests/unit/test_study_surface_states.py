@@ -148,3 +148,24 @@ def test_estimate_gives_only_the_filter_error_the_augmented_model() -> None:
     assert np.array_equal(seg.z[:, 1], man.u[:, 0]) and np.array_equal(seg.u, man.u)
     oe = estimate(s, [man], {"Lp": LP, "Lda": LDA}, "oem", 30, 1e-4)
     assert oe.problem.model is plain
+
+
+def test_the_filter_error_estimate_in_the_plain_layout_validates_on_the_plain_model() -> None:
+    from toolkit.estimation import validation
+    from toolkit.study.registry import Structure
+
+    plain = _roll_model()
+    man = _roll_flight(1)
+    s = Structure(plain, lambda rec, name: np.zeros(1), lambda rec: np.zeros(1), {"p": {"start": F_P, "lower": 0.0}},
+                  {}, fem_options={"formulation": "exact", "riccati": "discrete"}, sensed=("da",))
+    fe = estimate(s, [man], {"Lp": LP, "Lda": LDA}, "fem", 30, 1e-4)
+    res = surface_states.plain_result(fe.result, plain)
+    prob = surface_states.plain_problem(fe.result, fe.problem, s)
+    assert res.names == prob.names and "F_da_rate" not in res.names and "x0_da_pos@roll" not in res.names
+    assert res.output_names == ("p",) and res.state_names == ("p",) and np.shape(res.R) == (1,)
+    assert all(np.shape(k) == (1, 1) for k in res.K) and res.outputs[0].shape == (man.time.size, 1)
+    for n in ("Lp", "Lda", "F_p"):
+        assert res.value(n) == fe.result.value(n)
+    rep = validation.validate(res, prob, [man])
+    assert {m.mode for m in rep.matches} == {"open-loop", "filter"}
+    assert all(m.output_names == ("p",) for m in rep.matches)

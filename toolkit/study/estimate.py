@@ -91,10 +91,8 @@ def estimate(structure: Structure, segments: Sequence[Maneuver], starts: Mapping
         warnings.simplefilter("always")
         if method == "fem":
             noise = structure.process_noise if process_noise is None else process_noise
-            if m is structure.model and structure.sensed:  # the noisy readings as measurements (surface_states)
-                m = surface_states.augment_model(m, structure.sensed)
-                segments = surface_states.like(m, segments)
-                noise = surface_states.process_noise(noise, structure.sensed)
+            if m is structure.model:  # noisy readings as measurements (Structure.sensed, surface_states)
+                m, segments, noise = surface_states.for_filter_error(structure, segments, noise)
             problem = build_problem(m, list(segments), table, process_noise=noise)
             form = {"formulation": fem_formulation} if fem_formulation else {}
             opts = FEMOptions(max_iterations=max_iterations, tolerance=tolerance, **{**structure.fem_options, **form})

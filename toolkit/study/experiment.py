@@ -301,7 +301,7 @@ def identify(spec: StudySpec, ctx: StudyContext, records: Mapping[str, FlightRec
                 say(f"{model.name} {method}: {'converged' if res.converged else 'NOT converged'}")
                 continue
             vals.extend(validate(model, structure, res, val))
-            report = _check(res, problem, val, trim, ctx, f"{model.name} {method}", notes)
+            report = _check(res, problem, val, trim, ctx, f"{model.name} {method}", notes, structure)
             if report is not None:
                 reports[(model.name, method)] = report
             say(f"{model.name} {method}: {'converged' if res.converged else 'NOT converged'} in "
@@ -330,13 +330,17 @@ def _checked_structure(spec: StudySpec, ctx: StudyContext, records: Mapping[str,
 
 
 def _check(res: EstimationResult, problem: Any, val: list[Maneuver], trim: Any, ctx: StudyContext, label: str,
-           notes: list[str]) -> Any:
-    """Validation report of one estimate (issue 8); a failure becomes a note, never a lost study."""
+           notes: list[str], structure: Structure | None = None) -> Any:
+    """Validation report of one estimate (issue 8); a failure becomes a note, never a lost study. A filter-error
+    estimate with sensed surfaces as states is validated on the structure's plain model (``surface_states``)."""
     t = {"V": trim.state["V"], "alpha": trim.state["alpha"], "theta": trim.state["theta"]}
     try:
+        if structure is not None and surface_states.sensed_inputs(problem.model):
+            res, problem = (surface_states.plain_result(res, structure.model),
+                            surface_states.plain_problem(res, problem, structure))
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ToolkitWarning)
-            return validation.validate(res, problem, surface_states.like(problem.model, val), trim=t,
+            return validation.validate(res, problem, val, trim=t,
                                        reference_modes=tuple(ctx.modes) + tuple(ctx.truth_modes))
     except (ToolkitError, ArithmeticError, np.linalg.LinAlgError, ValueError) as exc:
         notes.append(f"{label}: validation failed ({type(exc).__name__}: {exc})")

@@ -39,7 +39,7 @@ from typing import Any
 
 import numpy as np
 
-from toolkit.estimation import Maneuver, Model, pack, unpack
+from toolkit.estimation import EstimationResult, Maneuver, Model, Problem, build_problem, pack, unpack
 
 SUFFIXES = ("_pos", "_rate", "_acc")  # state names of a sensed input n: n_pos, n_rate, n_acc
 ORDER = 2  # states per sensed input (module docstring)
@@ -116,7 +116,7 @@ def augment_segment(segment: Maneuver, plain: Model, names: Sequence[str], order
 
 def like(model: Model, segments: Sequence[Maneuver]) -> list[Maneuver]:
     """Segments of ``model``'s plain model (the same inputs) as ``model`` takes them: augmented when ``model`` is,
-    else unchanged (a validation maneuver for the filter error's estimate, ``experiment._check``)."""
+    else unchanged."""
     names = sensed_inputs(model)
     if not names:
         return list(segments)
@@ -136,3 +136,62 @@ def process_noise(base: Mapping[str, Any], names: Sequence[str], order: int | No
         for j, s in enumerate(derivatives, start=1):
             out.setdefault(s, {"start": F_START[j], "lower": 0.0})
     return out
+
+
+def for_filter_error(structure: Any, segments: Sequence[Maneuver], noise: Mapping[str, Any],
+                     ) -> tuple[Model, list[Maneuver], dict[str, Any]]:
+    """The model, segments and process-noise table the filter error estimates for a study ``Structure`` on its
+    ``segments`` with the process noise ``noise``: augmented by the structure's ``sensed`` inputs (``study.estimate``
+    and whoever rebuilds a filter-error problem from its result)."""
+    if not structure.sensed:
+        return structure.model, list(segments), dict(noise)
+    m = augment_model(structure.model, structure.sensed)
+    return m, like(m, segments), process_noise(noise, structure.sensed)
+
+
+def plain_result(result: EstimationResult, plain: Model) -> EstimationResult:
+    """A filter-error ``result`` of the augmented model in the layout of the ``plain`` one: the chains' F and x0
+    entries, their states and the readings' outputs dropped (R, F and K the plain rows). The validation report
+    takes the estimate in that form (``experiment._check``): its open-loop proof of match simulates the plain model
+    on the validation maneuvers, with the reading as the input, where the augmented model would hold the surface."""
+    chain = [s for s in result.state_names if s not in plain.states]
+    if not chain:
+        return result
+    drop = {f"F_{s}" for s in chain}
+    x0 = tuple(f"x0_{s}@" for s in chain)
+    keep = np.array([n not in drop and not n.startswith(x0) for n in result.names])
+    kept = {n for n, k in zip(result.names, keep, strict=True) if k}
+    free_keep = [i for i, n in enumerate(result.free_names) if n in kept]
+    oi = [i for i, n in enumerate(result.output_names) if n in plain.outputs]
+    si = [i for i, n in enumerate(result.state_names) if n in plain.states]
+    R = np.asarray(result.R, float)
+    F = None if result.F is None else np.asarray(result.F, float)
+    return replace(
+        result, names=tuple(n for n in result.names if n in kept), values=result.values[keep],
+        free=result.free[keep], std=result.std[keep],
+        kinds=tuple(k for k, m in zip(result.kinds, keep, strict=True) if m),
+        free_names=tuple(result.free_names[i] for i in free_keep),
+        correlation=result.correlation[np.ix_(free_keep, free_keep)],
+        information=result.information[np.ix_(free_keep, free_keep)], history_values=result.history_values[:, keep],
+        output_names=tuple(result.output_names[i] for i in oi), state_names=tuple(result.state_names[i] for i in si),
+        outputs=tuple(y[:, oi] for y in result.outputs), measured=tuple(z[:, oi] for z in result.measured),
+        R=R[oi] if R.ndim == 1 else R[np.ix_(oi, oi)],
+        F=None if F is None else (F[si] if F.ndim == 1 else F[np.ix_(si, si)]),
+        K=None if result.K is None else tuple(np.asarray(k)[np.ix_(si, oi)] for k in result.K),
+        correlated=tuple(c for c in result.correlated if c[0] in kept and c[1] in kept),
+        prior=None if result.prior is None else result.prior[keep],
+        prior_std=None if result.prior_std is None else result.prior_std[keep])
+
+
+def plain_problem(result: EstimationResult, problem: Problem, structure: Any) -> Problem:
+    """The plain model's filter-error problem of ``structure`` in the layout of ``plain_result(result, ...)``: its
+    segments without the readings' outputs and the chains' initial states, the estimates as start values with the
+    result's free flags."""
+    plain = structure.model
+    n_out, nx = plain.ny, plain.nx
+    segments = [replace(m, z=m.z[:, :n_out], x0=np.asarray(m.x0)[:nx]) for m in problem.maneuvers]
+    free = dict(zip(result.names, map(bool, result.free), strict=True))
+    value = dict(zip(result.names, map(float, result.values), strict=True))
+    table = {n: {"start": value[n], "free": free[n]} for n in plain.parameters}
+    noise = {s: {"start": value[f"F_{s}"], "free": free[f"F_{s}"]} for s in plain.states}
+    return build_problem(plain, segments, table, process_noise=noise)
