@@ -13,13 +13,15 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 from types import SimpleNamespace
+from typing import Any
 
 import numpy as np
 import pytest
 
-from toolkit.estimation import FEMOptions, Maneuver, Model, build_problem, filter_error, pack, unpack
+from toolkit.estimation import FEMOptions, Maneuver, Model, build_problem, filter_error, pack, unpack, validation
 from toolkit.study import surface_states
 from toolkit.study.estimate import estimate
+from toolkit.study.registry import Structure
 from toolkit.study.spec import load_study_spec
 from toolkit.study.structures import LatGust
 
@@ -135,14 +137,18 @@ def test_errors_in_variables_the_reading_as_a_measurement_recovers_lda() -> None
     assert abs(sensed[:, 0].mean() - LDA) < K_SIGMA * sensed[:, 1].mean() / np.sqrt(n)
 
 
-def test_estimate_gives_only_the_filter_error_the_augmented_model() -> None:
-    from toolkit.study.registry import Structure
+def _sensed_fit(seed: int) -> tuple[Structure, Maneuver, Any]:
+    """The roll model as a study structure with δa sensed, and the filter error through ``study.estimate``."""
+    s = Structure(_roll_model(), lambda rec, name: np.zeros(1), lambda rec: np.zeros(1),
+                  {"p": {"start": F_P, "lower": 0.0}}, {}, fem_options={"formulation": "exact", "riccati": "discrete"},
+                  sensed=("da",))
+    man = _roll_flight(seed)
+    return s, man, estimate(s, [man], {"Lp": LP, "Lda": LDA}, "fem", 30, 1e-4)
 
-    plain = _roll_model()
-    man = _roll_flight(0)
-    s = Structure(plain, lambda rec, name: np.zeros(1), lambda rec: np.zeros(1), {"p": {"start": F_P, "lower": 0.0}},
-                  {}, fem_options={"formulation": "exact", "riccati": "discrete"}, sensed=("da",))
-    fe = estimate(s, [man], {"Lp": LP, "Lda": LDA}, "fem", 30, 1e-4)
+
+def test_estimate_gives_only_the_filter_error_the_augmented_model() -> None:
+    s, man, fe = _sensed_fit(0)
+    plain = s.model
     assert fe.problem.model.outputs == ("p", "da") and "F_da_rate" in fe.result.names
     seg = fe.problem.maneuvers[0]  # the reading as the second output
     assert np.array_equal(seg.z[:, 1], man.u[:, 0]) and np.array_equal(seg.u, man.u)
@@ -151,15 +157,8 @@ def test_estimate_gives_only_the_filter_error_the_augmented_model() -> None:
 
 
 def test_the_filter_error_estimate_in_the_plain_layout_validates_on_the_plain_model() -> None:
-    from toolkit.estimation import validation
-    from toolkit.study.registry import Structure
-
-    plain = _roll_model()
-    man = _roll_flight(1)
-    s = Structure(plain, lambda rec, name: np.zeros(1), lambda rec: np.zeros(1), {"p": {"start": F_P, "lower": 0.0}},
-                  {}, fem_options={"formulation": "exact", "riccati": "discrete"}, sensed=("da",))
-    fe = estimate(s, [man], {"Lp": LP, "Lda": LDA}, "fem", 30, 1e-4)
-    res = surface_states.plain_result(fe.result, plain)
+    s, man, fe = _sensed_fit(1)
+    res = surface_states.plain_result(fe.result, s.model)
     prob = surface_states.plain_problem(fe.result, fe.problem, s)
     assert res.names == prob.names and "F_da_rate" not in res.names and "x0_da_pos@roll" not in res.names
     assert res.output_names == ("p",) and res.state_names == ("p",) and np.shape(res.R) == (1,)
