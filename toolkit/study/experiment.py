@@ -31,7 +31,7 @@ from toolkit.estimation import (
     validation,
 )
 from toolkit.estimation.simulate import simulate_outputs
-from toolkit.study import catalog, stages
+from toolkit.study import catalog, stages, surface_states
 from toolkit.study.engine import ENGINE_PARAMETERS
 from toolkit.study.estimate import estimate, method_label
 from toolkit.study.records import FlightRecord
@@ -191,7 +191,7 @@ def to_fit(model: ModelSpec, structure: Structure, res: EstimationResult, proble
     lengths = [t.size for t in res.time]
     edges = np.concatenate([[0], np.cumsum(lengths)])
     segments = tuple((n, int(a), int(b)) for n, a, b in zip(res.maneuver_names, edges[:-1], edges[1:], strict=True))
-    m = structure.model
+    m = problem.model  # the structure's, or the filter error's with sensed surfaces as states (surface_states)
     aero = [n for n in structure.fixed if n not in ENGINE_PARAMETERS]  # the engine's: toolkit.study.engine
     engine = [n for n in structure.fixed if n in ENGINE_PARAMETERS]
     return Fit(
@@ -305,7 +305,7 @@ def identify(spec: StudySpec, ctx: StudyContext, records: Mapping[str, FlightRec
                 say(f"{model.name} {method}: {'converged' if res.converged else 'NOT converged'}")
                 continue
             vals.extend(validate(model, structure, res, val))
-            report = _check(res, problem, val, trim, ctx, f"{model.name} {method}", notes)
+            report = _check(res, problem, val, trim, ctx, f"{model.name} {method}", notes, structure)
             if report is not None:
                 reports[(model.name, method)] = report
             say(f"{model.name} {method}: {'converged' if res.converged else 'NOT converged'} in "
@@ -334,10 +334,14 @@ def _checked_structure(spec: StudySpec, ctx: StudyContext, records: Mapping[str,
 
 
 def _check(res: EstimationResult, problem: Any, val: list[Maneuver], trim: Any, ctx: StudyContext, label: str,
-           notes: list[str]) -> Any:
-    """Validation report of one estimate (issue 8); a failure becomes a note, never a lost study."""
+           notes: list[str], structure: Structure | None = None) -> Any:
+    """Validation report of one estimate (issue 8); a failure becomes a note, never a lost study. A filter-error
+    estimate with sensed surfaces as states is validated on the structure's plain model (``surface_states``)."""
     t = {"V": trim.state["V"], "alpha": trim.state["alpha"], "theta": trim.state["theta"]}
     try:
+        if structure is not None and surface_states.sensed_inputs(problem.model):
+            res, problem = (surface_states.plain_result(res, structure.model),
+                            surface_states.plain_problem(res, problem, structure))
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ToolkitWarning)
             return validation.validate(res, problem, val, trim=t,
