@@ -78,14 +78,21 @@ def test_sample_rate_and_hold() -> None:
 
 
 def test_antialias_filter_matches_analytic_response() -> None:
-    """2nd-order Butterworth: unit DC gain, |H| = 1/√2 at the cut-off (bilinear transform with pre-warping)."""
+    """2nd-order Butterworth by the bilinear transform without pre-warping: unit DC gain, |H| = 1/√2 where the
+    transform maps the digital frequency onto the analog cut-off, (2/Δt)·tan(ωΔt/2) = ωc, and the analog filter's
+    low-frequency group delay √2/(2π·fc) (what the pre-processing undoes)."""
     fc = 10.0
     b, a = butter2_coefficients(fc, FS)
-    def gain(f: float) -> float:
+    def response(f: float) -> complex:
         z = np.exp(-1j * 2 * math.pi * f / FS * np.arange(3))
-        return abs(np.dot(b, z) / np.dot(a, z))
+        return complex(np.dot(b, z) / np.dot(a, z))
+    def gain(f: float) -> float:
+        return abs(response(f))
     assert gain(0.0) == pytest.approx(1.0, abs=1e-12)
-    assert gain(fc) == pytest.approx(1 / math.sqrt(2), abs=1e-12)
+    assert gain(FS / math.pi * math.atan(math.pi * fc / FS)) == pytest.approx(1 / math.sqrt(2), abs=1e-12)
+    df = 1e-3  # Hz: the phase slope at DC
+    tau = -np.angle(response(df)) / (2 * math.pi * df)
+    assert tau == pytest.approx(math.sqrt(2.0) / (2 * math.pi * fc), rel=1e-6)
     t = np.arange(4000) / FS
     y = lowpass(np.sin(2 * math.pi * 30.0 * t), fc, FS)
     assert np.max(np.abs(y[1000:])) == pytest.approx(gain(30.0), rel=0.01)

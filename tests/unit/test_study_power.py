@@ -13,6 +13,7 @@ from scipy.stats import multivariate_normal
 from toolkit.errors import InputError, SpecError
 from toolkit.estimation import unpack
 from toolkit.study import catalog, stages
+from toolkit.study.lon_gust import LON_GUST_BIASES
 from toolkit.study.propulsion import model_mass_kg, propellers, slipstream_dynamic_pressure
 from toolkit.study.spec import load_study_spec, validate_text
 from toolkit.study.structure_check import WHITE_BAND_Z, neg2_log_likelihood, whiteness_outside
@@ -136,7 +137,8 @@ def test_sideslip_drag_adds_to_cd_only() -> None:
     trim = stages.trim(spec.aircraft, spec.conditions[0])
     base = catalog.build("lon_gust6_power", trim, spec.scenario())
     side = catalog.build("lon_gust6_power_beta", trim, spec.scenario())
-    assert side.model.parameters == (*base.model.parameters, "CDbeta2")
+    n_der = len(base.model.parameters) - len(LON_GUST_BIASES)  # the output biases follow the derivatives
+    assert side.model.parameters == (*base.model.parameters[:n_der], "CDbeta2", *LON_GUST_BIASES)
     assert side.model.states == base.model.states
     th = np.array([base.start_values({"Cmde": -1.3, "CLde": 0.0, "CLadot": 0.0})[n] for n in base.model.parameters])
     cdb2 = 0.8
@@ -147,7 +149,7 @@ def test_sideslip_drag_adds_to_cd_only() -> None:
     for beta in (0.0, 0.02, -0.03):
         u = np.array([trim.controls["de"], trim.thrust_N, 0.0, 0.0, 0.0, 0.0, beta])
         f0 = unpack(base.model.f(0.0, x, u, th))
-        f1 = unpack(side.model.f(0.0, x, u, np.append(th, cdb2)))
+        f1 = unpack(side.model.f(0.0, x, u, np.insert(th, n_der, cdb2)))
         V = v0 * math.sqrt(1.0 + math.tan(beta) ** 2)
         dcd = g["S_m2"] / trim.mass_kg * 0.5 * trim.rho_kgm3 * V * V * cdb2 * beta * beta
         assert float(f1[0] - f0[0]) == pytest.approx(-dcd * math.cos(a0), rel=1e-9, abs=1e-14)

@@ -67,7 +67,7 @@ def _noise_floor(noise: Mapping[str, Any]) -> dict[str, Any]:
 
 
 @functools.lru_cache(maxsize=8)
-def _delays(suite: str) -> tuple[tuple[str, float], ...]:
+def _delays(suite: str) -> tuple[tuple[str, stages.Acquisition], ...]:
     return tuple(stages.channel_delays(suite).items())
 
 

@@ -1,9 +1,9 @@
 """Sensor models (numpy only): turn a true simulated record into a measured one.
 
 Per channel, in this order: optional anti-alias filter (2nd-order Butterworth by the bilinear transform, run
-at the record rate), latency (pure delay), sampling (the channel's own rate, held onto the suite's output
-grid), scale factor and bias, white Gaussian noise, quantization (round to the nearest multiple of the
-quantum). All values in the channel's SI unit. Random draws come only from the ``numpy.random.Generator``
+at the record rate: ``butter2_coefficients``), latency (pure delay), sampling (the channel's own rate, held onto
+the suite's output grid), scale factor and bias, white Gaussian noise, quantization (round to the nearest multiple
+of the quantum). All values in the channel's SI unit. Random draws come only from the ``numpy.random.Generator``
 passed in (independent from the JSBSim turbulence seed); same generator state ⇒ bit-identical output.
 
 Named suites live in ``toolkit/sensors/suites/<name>.toml``::
@@ -166,11 +166,16 @@ def _with_base(p: Path, data: dict[str, Any], seen: tuple[str, ...]) -> dict[str
 
 
 def butter2_coefficients(cutoff_hz: float, fs_hz: float) -> tuple[np.ndarray, np.ndarray]:
-    """2nd-order Butterworth low-pass by the bilinear transform with pre-warping (Oppenheim & Schafer,
-    Discrete-Time Signal Processing, 3rd ed., 2010, section 7.2.3)."""
+    """2nd-order Butterworth low-pass by the bilinear transform s = (2/Δt)(z − 1)/(z + 1) without pre-warping
+    (Oppenheim & Schafer, Discrete-Time Signal Processing, 3rd ed., 2010, section 7.2.3): the digital response at
+    ω is the analog one at (2/Δt)·tan(ωΔt/2) = ω·(1 + (ωΔt)²/12 + ...), so the low band keeps the analog filter's
+    phase (its group delay √2/(2π·fc) at DC exactly), which is what the pre-processing undoes
+    (``toolkit.study.alignment``). Pre-warping at fc puts the −3 dB point on fc but scales the low band's delay by
+    tan(πfc/fs)/(πfc/fs): +1.2 % (0.09 ms) for 30 Hz at 500 Hz, a skew between filtered and unfiltered channels of
+    the size that biases the derivatives (docs/inputs.md, "The fti acquisition in the pre-processing")."""
     if not 0 < cutoff_hz < fs_hz / 2:
         raise InputError(f"anti-alias cut-off {cutoff_hz} Hz must be between 0 and Nyquist ({fs_hz / 2} Hz)")
-    k = math.tan(math.pi * cutoff_hz / fs_hz)
+    k = math.pi * cutoff_hz / fs_hz
     q = math.sqrt(2.0)
     norm = 1.0 / (1.0 + q * k + k * k)
     b = np.array([k * k, 2 * k * k, k * k]) * norm

@@ -106,7 +106,7 @@ def fly(spec: StudySpec, ctx: StudyContext, seed: int | np.random.SeedSequence) 
 
 
 def fly_maneuver(spec: StudySpec, ctx: StudyContext, m: Any, ss: np.random.SeedSequence,
-                 delays: Mapping[str, float], rate_hz: float | None = None,
+                 delays: Mapping[str, float | stages.Acquisition], rate_hz: float | None = None,
                  integrators: Mapping[str, str] | None = None) -> FlightRecord:
     """One maneuver for its child seed ``ss``: the JSBSim turbulence seed and the sensor Generator spawned from it,
     simulate, measure, align. ``rate_hz``/``integrators``: as ``study.stages.simulate`` (the Monte Carlo plant)."""

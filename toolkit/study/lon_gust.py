@@ -89,6 +89,13 @@ LON_GUST_INPUTS = ("de", "thrust", "phi", "psi", "p", "r", "beta")
 # Samples averaged for the initial state: the record starts from calm air (the gust states are 0 there) but the
 # vertical gust grows at once — over 0.5 s the record's α mean already carried 0.5σw/V of gust.
 X0_SAMPLES = 5
+# The inertial sensors' constant biases (every IMU has them: the fti suite's q −0.0005 rad/s, ax, az 0.01 m/s²; the
+# ardupilot suite's 5-6 times those), output biases of the q, ax, az the structure compares with: unmodelled they
+# moved Cmα by 0.45 σ_emp on the trainer's comparison (docs/inputs.md, "The trainer's longitudinal biases"). Not
+# carried: biases of V, α, θ (air data and attitude: an α or V offset is the trim's CL0, CD0 to a single-condition
+# record, the suites give them none), and of the inputs p, r (they reach the outputs only through p·r, r·sinφ and
+# p·v: at the fti's 0.0005 rad/s below 1e-5 of the q̇, θ̇ and ẇ terms).
+LON_GUST_BIASES = ("by_q", "by_ax", "by_az")
 
 
 class LonGust(LonHooks, ModelStructure):
@@ -99,6 +106,7 @@ class LonGust(LonHooks, ModelStructure):
     axis = "longitudinal"
     surfaces = ("elevator",)
     derivatives: ClassVar[tuple[str, ...]] = LON_PARAMETERS
+    biases = LON_GUST_BIASES
     default_priors = LON_PRIORS
     needs = ("V", "alpha", "theta", "q", "ax", "az", "phi", "psi", "p", "r", "beta", "de")
     # the gust states carried (a subset of GUST_STATES) and the filter-error formulation in turbulence
@@ -132,6 +140,7 @@ class LonGust(LonHooks, ModelStructure):
         gust_states = tuple(n for n in GUST_STATES if n in self.carried_gusts) if gusts else ()
         states = ("u", "w", "theta", "q", *gust_states)
         outputs = ("V", "alpha", "theta", "q", "ax", "az")
+        i_bias = len(self.derivatives)  # the output biases follow a subclass's added derivatives
         pitch, forces, side_drag = self.pitch_model(), self.force_model(), self.sideslip_drag()
         alpha_in, beta_in = scenario.inertial("alpha"), scenario.inertial("beta")  # module docstring
 
@@ -207,7 +216,8 @@ class LonGust(LonHooks, ModelStructure):
 
         def g(t: Any, x: np.ndarray, u: np.ndarray, th: np.ndarray) -> np.ndarray:
             V, al, the, q, ax, az, *_ = parts(x, u, th)
-            every = {"V": V, "alpha": al, "theta": the, "q": q, "ax": ax, "az": az}
+            bq, bax, baz = unpack(th)[i_bias:i_bias + 3] if self.biases else (0.0, 0.0, 0.0)
+            every = {"V": V, "alpha": al, "theta": the, "q": q + bq, "ax": ax + bax, "az": az + baz}
             return pack(*(every[n] for n in outputs))
 
         model = Model(name=f"{scenario.aircraft}_lon", states=states, inputs=LON_GUST_INPUTS, outputs=outputs,
@@ -232,7 +242,8 @@ class LonGust(LonHooks, ModelStructure):
             noise.update({n: {"start": known[n], "lower": 0.0} for n in ("ug", "wg")})
             # carried only when carried_gusts asks (lon_gust_power): held at the spec's turbulence
             noise.update({n: {"start": known.get(n, 0.0), "free": False} for n in gust_states if n not in noise})
-        return Structure(model, pick, x0, noise, {**GENERIC_START, **self.extra_start},
+        starts = {**GENERIC_START, **dict.fromkeys(self.biases, 0.0), **self.extra_start}
+        return Structure(model, pick, x0, noise, starts,
                          fixed=LON_FIXED + self.extra_fixed(), priors=self.default_priors,
                          start_with=self.start_structure(),
                          fem_options={"riccati": "discrete", "formulation": self.fem_formulation} if gusts else {})

@@ -16,6 +16,8 @@ import numpy as np
 
 from toolkit.errors import ToolkitError
 from toolkit.inputs import OMEGA_DT, Constraints, InputDesign, design_input
+from toolkit.study import alignment
+from toolkit.study.alignment import Acquisition
 from toolkit.study.records import SERVO_PROPERTY
 from toolkit.study.scenario import Scenario
 from toolkit.study.schema import SCHEMA, SPECTRAL_DESIGNS
@@ -259,21 +261,19 @@ def measure(spec: StudySpec, true: TimeHistory, rng: np.random.Generator) -> Tim
     return sensors.measure(true, spec.sensor_suite, rng)
 
 
-def channel_delays(suite_name: str) -> dict[str, float]:
-    """Known delay of each measured channel [s]: latency, the anti-alias filter's low-frequency group delay
-    √2/(2π·fc) (2nd-order Butterworth), and half the hold interval of a channel sampled slower than the grid."""
+def channel_delays(suite_name: str) -> dict[str, Acquisition]:
+    """Known acquisition chain of each measured channel (``alignment.Acquisition``: latency, the anti-alias filter
+    (2nd-order Butterworth), the hold interval of a channel sampled slower than the grid); its ``delay_s`` is the
+    low-frequency delay τ + √2/(2π·fc) + half the hold."""
     from toolkit import sensors
 
     suite = sensors.load_suite(suite_name)
     out = {}
     for name, c in suite.sensors.items():
-        tau = c.latency_s
-        if c.antialias_hz:
-            tau += math.sqrt(2.0) / (2.0 * math.pi * c.antialias_hz)
-        if c.rate_hz and (not suite.rate_hz or c.rate_hz < suite.rate_hz):
-            tau += 0.5 / c.rate_hz
-        if tau > 0:
-            out[name] = tau
+        hold = 1.0 / c.rate_hz if c.rate_hz and (not suite.rate_hz or c.rate_hz < suite.rate_hz) else 0.0
+        a = Acquisition(c.latency_s, c.antialias_hz, hold)
+        if a:
+            out[name] = a
     return out
 
 
@@ -315,8 +315,8 @@ def servo_model(lags: Mapping[str, float], actuator: Mapping[str, Any] | None
     return out, lim
 
 
-def align(th: TimeHistory, delays: Mapping[str, float]) -> TimeHistory:
-    """Time-skew correction (data compatibility, Jategaonkar 2015, Sect. 10.2): advance every channel by its known
-    delay, by linear interpolation; the last samples hold."""
-    new = {n: np.interp(th.time + delays[n], th.time, th[n]) for n in th.names if delays.get(n)}
-    return th.with_channels(new, {n: th.units[n] for n in new}).with_meta(time_aligned_s=dict(delays))
+def align(th: TimeHistory, delays: Mapping[str, float | Acquisition]) -> TimeHistory:
+    """Time-skew correction (data compatibility, Jategaonkar 2015, Sect. 10.2): every channel corrected for its known
+    acquisition chain (``channel_delays``; a number is a pure latency [s]) by ``alignment.align``: the exact phase of
+    the latency and the anti-alias filter on the grid's channels, the held channels by linear interpolation."""
+    return alignment.align(th, delays)

@@ -1,0 +1,99 @@
+"""Time-skew correction of a measured record (data compatibility, Jategaonkar 2015, Sect. 10.2): each channel's
+known acquisition chain — the suite's anti-alias filter (2nd-order Butterworth), its pure latency, and the hold of a
+channel sampled slower than the grid — undone on the suite's grid, so that every channel stands at the same time.
+
+A channel at the grid rate is corrected by the exact phase of its chain: its spectrum (of the even extension of the
+record, continuous at both ends) times exp(+j·2πf·τ)·exp(−j·arg B(j2πf)), B the analog Butterworth
+1/(1 + √2·s/ωc + s²/ωc²) (Butterworth 1930; Oppenheim & Schafer 2010, Sect. 7.2). The earlier treatment, an advance
+by τ + √2/(2π·fc) (the filter's low-frequency group delay) by linear interpolation, was two approximations: the
+filter's phase beyond its linear term (−(√2/3)·x³, x = f/fc), and the interpolation's own low-pass, gain
+1 − d(1 − d)·(2πfΔt)²/2 for an advance by d of a sample (at 3 Hz on a 100 Hz grid −0.28 % for the fti's 2 ms rate-gyro
+latency, −0.33 % for its 12.5 ms vane chain): a different gain on each output, which the estimated derivatives take
+up (docs/inputs.md, "The fti acquisition in the pre-processing").
+
+The filter's gain departure |B| = 1/√(1 + x⁴) (−0.04 % at 5 Hz for 30 Hz) is not divided out: near the Nyquist
+frequency 1/|B| would raise the white noise several-fold. With ``matched_gain`` the channels without that filter get
+|B| instead (zero phase), so that every channel carries the same real gain Π|B_f| of the suite's distinct filters:
+exact for LTI dynamics, at the price of colouring the noise of the channels it filters.
+
+A channel held at a lower rate (``hold_s`` > 0: ArduPilot's 10 Hz airspeed, its 25 Hz servo commands) is a staircase,
+not a band-limited signal: a band-limited shift would ring at every step. It is advanced by its low-frequency delay
+(latency + filter + half the hold) by linear interpolation, the reconstruction of its hold.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from toolkit.timehistory import TimeHistory
+
+
+@dataclass(frozen=True)
+class Acquisition:
+    """A channel's known acquisition chain: pure latency [s], 2nd-order Butterworth cut-off [Hz] (None: no filter),
+    the hold interval [s] of a channel updated slower than the grid (0: at the grid rate)."""
+
+    latency_s: float = 0.0
+    antialias_hz: float | None = None
+    hold_s: float = 0.0
+
+    @property
+    def delay_s(self) -> float:
+        """The chain's low-frequency delay: latency, √2/(2π·fc), half the hold."""
+        tau = self.latency_s + 0.5 * self.hold_s
+        return tau + (butterworth_delay_s(self.antialias_hz) if self.antialias_hz else 0.0)
+
+    def __bool__(self) -> bool:
+        return self.delay_s > 0
+
+
+def butterworth_delay_s(cutoff_hz: float) -> float:
+    """Low-frequency group delay of the 2nd-order Butterworth low-pass, √2/(2π·fc) [s]."""
+    return math.sqrt(2.0) / (2.0 * math.pi * cutoff_hz)
+
+
+def butterworth_response(f: np.ndarray, cutoff_hz: float) -> np.ndarray:
+    """The analog 2nd-order Butterworth's frequency response at ``f`` [Hz]."""
+    s = 1j * np.asarray(f, float) / cutoff_hz
+    return 1.0 / (1.0 + math.sqrt(2.0) * s + s * s)
+
+
+def align(th: TimeHistory, chains: Mapping[str, float | Acquisition], matched_gain: bool = False) -> TimeHistory:
+    """Every channel of ``chains`` corrected for its chain (module docstring); a number is a pure latency [s].
+    ``matched_gain``: the channels without a filter get the others' filter gains (module docstring)."""
+    acq = {n: (c if isinstance(c, Acquisition) else Acquisition(latency_s=float(c))) for n, c in chains.items()}
+    dt = (th.time[-1] - th.time[0]) / (th.n - 1) if th.n > 1 else 1.0
+    f = np.fft.rfftfreq(2 * th.n, dt)
+    cutoffs = sorted({a.antialias_hz for n, a in acq.items() if a.antialias_hz and not a.hold_s and n in th})
+    new = {}
+    for n in th.names:
+        a = acq.get(n, Acquisition())
+        if a.hold_s > 0:
+            new[n] = np.interp(th.time + a.delay_s, th.time, th[n])
+            continue
+        gain = np.ones(f.size)
+        if matched_gain:
+            for fc in cutoffs:
+                if fc != a.antialias_hz:
+                    gain = gain * np.abs(butterworth_response(f, fc))
+        if not a and not matched_gain:
+            continue
+        phase = 2.0 * math.pi * f * a.latency_s
+        if a.antialias_hz:
+            phase = phase - np.angle(butterworth_response(f, a.antialias_hz))
+        if not np.any(phase) and np.all(gain == 1.0):
+            continue
+        new[n] = _filtered(np.asarray(th[n], float), gain * np.exp(1j * phase))
+    meta = {n: a.delay_s for n, a in acq.items() if a}
+    return th.with_channels(new, {n: th.units[n] for n in new}).with_meta(time_aligned_s=meta)
+
+
+def _filtered(x: np.ndarray, response: np.ndarray) -> np.ndarray:
+    """``x`` through ``response`` (on the rfft bins of its even extension, length 2N): continuous at both ends, so a
+    record that starts from trim keeps its start."""
+    ext = np.concatenate([x, x[::-1]])
+    return np.fft.irfft(np.fft.rfft(ext) * response, ext.size)[: x.size]
