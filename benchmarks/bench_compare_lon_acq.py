@@ -8,13 +8,15 @@ bias/σ_emp, σ_emp/mean CRB, 2σ coverage and the paired shift against the firs
 Variants (which of the three changes of the session are in):
 ``old`` (main before: the sensor filter pre-warped at fc, the delay approximation by linear interpolation, no
 output biases), ``bias`` (old + ``lon_gust``'s by_q, by_ax, by_az), ``nowarp`` (bias + the sensor filter without
-pre-warping), ``exact`` (the shipped tree: biases, filter without pre-warping, ``alignment.align``'s exact phase),
-``matched`` (exact + the common filter gain on the unfiltered channels), ``exactnb`` (exact without the biases),
+pre-warping), ``exact`` (biases, filter without pre-warping, ``alignment.align``'s exact phase alone),
+``matched`` (the shipped tree: exact + the common filter gain on the unfiltered channels), ``exactnb`` (exact
+without the biases),
 ``eproxy`` (exact + the elevator the estimator reads pre-compensated for its input rule, ũ = u − Δ²u/12: a stand-in
 for a higher-order input rule between samples, docs/inputs.md, the lateral multisine).
 
 ``SYSID_BENCH_DESIGN=spec SYSID_BENCH_VARIANTS=old,bias,exact S0=0 S1=40 .venv/bin/python -m
-benchmarks.bench_compare_lon_acq`` (``SYSID_BENCH_OUT``: a JSON-lines file of every run's estimates, appended)
+benchmarks.bench_compare_lon_acq`` (``SYSID_BENCH_AXIS=lateral``: the lateral comparison, ``lat_gust``, instead;
+``SYSID_BENCH_OUT``: a JSON-lines file of every run's estimates, appended)
 """
 
 from __future__ import annotations
@@ -61,8 +63,8 @@ def _variant(v: str) -> Iterator[None]:
         ts.butter2_coefficients = _prewarped  # type: ignore[assignment]
     if v in ("old", "bias", "nowarp"):
         stages.align = _linear_align  # type: ignore[assignment]
-    if v == "matched":
-        stages.align = lambda th, c: alignment.align(th, c, matched_gain=True)  # type: ignore[assignment]
+    if v in ("exact", "exactnb", "eproxy"):
+        stages.align = lambda th, c: alignment.align(th, c, matched_gain=False)  # type: ignore[assignment]
     if v in ("old", "exactnb"):
         LonGust.biases = ()
     try:
@@ -79,16 +81,23 @@ def _precompensated(rec: Any) -> Any:
     return dataclasses.replace(rec, aligned=th.with_channels({"de": de - d2 / 12.0}, {"de": th.units["de"]}))
 
 
-def run(design: str, variants: list[str], seeds: range, out: Path | None) -> list[dict[str, Any]]:
+def _config(axis: str) -> Any:
+    """The trainer's comparison of one axis (the spec's models in order: longitudinal, lateral)."""
+    from toolkit.design.study_compare import load_configs
+    from toolkit.paths import project_root
+
+    return load_configs(project_root() / "maneuvers" / "trainer.toml")[0 if axis == "longitudinal" else 1]
+
+
+def run(design: str, variants: list[str], seeds: range, out: Path | None, axis: str = "longitudinal"
+        ) -> list[dict[str, Any]]:
     from toolkit.design import study_plant
     from toolkit.design.compare import prepare
     from toolkit.design.plants import plant_from_mapping
     from toolkit.design.runner import run_seed
-    from toolkit.design.study_compare import load_configs
     from toolkit.design.study_flight import comparison_priors, fly, identify
-    from toolkit.paths import project_root
 
-    cfg = load_configs(project_root() / "maneuvers" / "trainer.toml")[0]
+    cfg = _config(axis)
     u = next(p for p in prepare(cfg)[1] if p.design.name == design).u
     pl = plant_from_mapping(dict(cfg.plant), cfg.dt)
     rows = []
@@ -105,7 +114,8 @@ def run(design: str, variants: list[str], seeds: range, out: Path | None) -> lis
                 base = study_plant._structure.__wrapped__(pl.key, tuple(rec.measured.names))  # type: ignore[attr-defined]
                 structure = comparison_priors(base, ctx.prediction, truth, pl.prior_source, seed)
                 r = identify(run_spec, ctx, rec, ("fem",), structure, None, pl.estimation, truth)["fem"]
-            row = {"seed": k, "variant": v, "cpu_s": time.process_time() - c0, "truth": truth, "design": design}
+            row = {"seed": k, "variant": v, "cpu_s": time.process_time() - c0, "truth": truth, "design": design,
+                   "axis": axis}
             if not isinstance(r, str):
                 row.update(values=dict(zip(r.names, map(float, r.values), strict=True)),
                            std=dict(zip(r.names, map(float, r.std), strict=True)), converged=bool(r.converged))
@@ -118,7 +128,7 @@ def run(design: str, variants: list[str], seeds: range, out: Path | None) -> lis
 
 
 def main() -> None:
-    from benchmarks.bench_compare_lon_bias import summary
+    from benchmarks.bench_compare_lon_bias import PRIMARY, summary
 
     variants = os.environ.get("SYSID_BENCH_VARIANTS", "old,exact").split(",")
     bad = [v for v in variants if v not in VARIANTS]
@@ -126,8 +136,10 @@ def main() -> None:
         raise SystemExit(f"unknown variant(s) {bad}: {', '.join(VARIANTS)}")
     out = os.environ.get("SYSID_BENCH_OUT")
     seeds = range(int(os.environ.get("S0", "0")), int(os.environ.get("S1", "40")))
-    rows = run(os.environ.get("SYSID_BENCH_DESIGN", "spec"), variants, seeds, Path(out) if out else None)
-    summary([{**r, "variant": "base" if r["variant"] == variants[0] else r["variant"]} for r in rows])
+    axis = os.environ.get("SYSID_BENCH_AXIS", "longitudinal")
+    rows = run(os.environ.get("SYSID_BENCH_DESIGN", "spec"), variants, seeds, Path(out) if out else None, axis)
+    names = PRIMARY if axis == "longitudinal" else _config(axis).primary
+    summary([{**r, "variant": "base" if r["variant"] == variants[0] else r["variant"]} for r in rows], names)
 
 
 if __name__ == "__main__":

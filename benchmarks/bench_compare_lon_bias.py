@@ -112,7 +112,7 @@ def run(design: str, variants: list[str], seeds: range, out: Path | None) -> lis
     return rows
 
 
-def summary(rows: list[dict[str, Any]]) -> None:
+def summary(rows: list[dict[str, Any]], names: tuple[str, ...] = PRIMARY) -> None:
     by: dict[str, dict[int, dict]] = {}
     for r in rows:
         if "values" in r:
@@ -121,7 +121,7 @@ def summary(rows: list[dict[str, Any]]) -> None:
     for v, runs in by.items():
         tr = next(iter(runs.values()))["truth"]
         cells = []
-        for p in PRIMARY:
+        for p in names:
             x = np.array([r["values"][p] for r in runs.values()])
             sd = np.array([r["std"][p] for r in runs.values()])
             s = x.std(ddof=1)

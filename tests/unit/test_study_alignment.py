@@ -48,10 +48,12 @@ def _gain_and_skew(aligned: TimeHistory) -> tuple[float, float]:
     return float(c[0]), float(c[1])
 
 
+@pytest.mark.parametrize("matched", [True, False])
 @pytest.mark.parametrize(("latency", "fc"), [(0.002, 30.0), (0.005, 30.0), (0.0, 20.0), (0.013, None)])
-def test_alignment_undoes_the_sensor_chain(latency: float, fc: float | None) -> None:
+def test_alignment_undoes_the_sensor_chain(latency: float, fc: float | None, matched: bool) -> None:
+    """With the phase alone or the matched gains (the unfiltered 'u' then carries |B|: −0.04 % at 5 Hz at most)."""
     meas, _ = _measured(latency, fc)
-    gain, skew = _gain_and_skew(alignment.align(meas, {"y": Acquisition(latency, fc)}))
+    gain, skew = _gain_and_skew(alignment.align(meas, {"y": Acquisition(latency, fc)}, matched_gain=matched))
     assert abs(gain) < GAIN_TOL and abs(skew) < TIME_TOL_S
 
 
@@ -82,12 +84,19 @@ def test_held_channel_is_advanced_by_linear_interpolation() -> None:
 
 def test_matched_gain_filters_the_unfiltered_channels_with_the_suites_gain() -> None:
     meas, _ = _measured(0.0, 30.0)
-    out = alignment.align(meas, {"y": Acquisition(0.0, 30.0)}, matched_gain=True)
-    np.testing.assert_array_equal(out["y"], alignment.align(meas, {"y": Acquisition(0.0, 30.0)})["y"])
+    chains = {"y": Acquisition(0.0, 30.0)}
+    out = stages.align(meas, chains)  # the study's: matched gains
+    np.testing.assert_array_equal(out["y"], alignment.align(meas, chains, matched_gain=False)["y"])
     f = np.fft.rfftfreq(2 * meas.n, 1.0 / GRID)
     want = np.abs(alignment.butterworth_response(f, 30.0))
     ext = np.concatenate([meas["u"], meas["u"][::-1]])
     np.testing.assert_allclose(out["u"], np.fft.irfft(np.fft.rfft(ext) * want, ext.size)[: meas.n], atol=1e-12)
+    # a surface reconstructed from held servo commands gets the same gain; a held channel none
+    held = {"y": Acquisition(0.0, 30.0), "u": Acquisition(0.0, None, 0.04)}
+    surf = stages.matched_surfaces(meas, {"u": 0.04}, held)
+    np.testing.assert_allclose(surf["u"], out["u"], atol=1e-12)
+    np.testing.assert_array_equal(stages.align(meas, held)["u"], np.interp(meas.time + 0.02, meas.time, meas["u"]))
+    assert stages.matched_surfaces(meas, {}, held) is meas
 
 
 def _trim() -> SimpleNamespace:

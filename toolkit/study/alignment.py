@@ -7,14 +7,18 @@ record, continuous at both ends) times exp(+j·2πf·τ)·exp(−j·arg B(j2πf)
 1/(1 + √2·s/ωc + s²/ωc²) (Butterworth 1930; Oppenheim & Schafer 2010, Sect. 7.2). The earlier treatment, an advance
 by τ + √2/(2π·fc) (the filter's low-frequency group delay) by linear interpolation, was two approximations: the
 filter's phase beyond its linear term (−(√2/3)·x³, x = f/fc), and the interpolation's own low-pass, gain
-1 − d(1 − d)·(2πfΔt)²/2 for an advance by d of a sample (at 3 Hz on a 100 Hz grid −0.28 % for the fti's 2 ms rate-gyro
-latency, −0.33 % for its 12.5 ms vane chain): a different gain on each output, which the estimated derivatives take
-up (docs/inputs.md, "The fti acquisition in the pre-processing").
+1 − d(1 − d)·(2πfΔt)²/2 for an advance by d of a sample: on a 0.5-5 Hz multisine through the fti chains −0.10 % on
+the rate gyros and accelerometers (9.5 ms), −0.38 % on the vanes (12.5 ms), a different gain on each output, which the
+estimated derivatives take up (docs/inputs.md, "The fti acquisition in the pre-processing").
 
-The filter's gain departure |B| = 1/√(1 + x⁴) (−0.04 % at 5 Hz for 30 Hz) is not divided out: near the Nyquist
-frequency 1/|B| would raise the white noise several-fold. With ``matched_gain`` the channels without that filter get
-|B| instead (zero phase), so that every channel carries the same real gain Π|B_f| of the suite's distinct filters:
-exact for LTI dynamics, at the price of colouring the noise of the channels it filters.
+The filter's gain |B| = 1/√(1 + x⁴) is not divided out (near the Nyquist frequency 1/|B| would raise the white noise
+several-fold). Instead every channel at the grid rate gets the gains of the suite's other filters, zero phase
+(``matched_gain``, the default): each then carries the same real gain Π|B_f| of the suite's distinct cut-offs, which
+keeps the input-output relation of LTI dynamics exact over the whole band (matched filtering). In the low band the
+gain is 1 − x⁴/2 (−0.04 % at 5 Hz for 30 Hz), but the surfaces have content up to the Nyquist frequency (the servo's
+response to each step), to which the model's accelerations and rates answer at once; with the phase alone the model
+saw that content unfiltered against filtered outputs (trainer comparison, 40 paired runs: Cmδe +0.30 σ_emp against
+the matched gains). The price: the noise of the channels it filters (surfaces, attitudes) is coloured above fc.
 
 A channel held at a lower rate (``hold_s`` > 0: ArduPilot's 10 Hz airspeed, its 25 Hz servo commands) is a staircase,
 not a band-limited signal: a band-limited shift would ring at every step. It is advanced by its low-frequency delay
@@ -24,7 +28,7 @@ not a band-limited signal: a band-limited shift would ring at every step. It is 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -62,26 +66,19 @@ def butterworth_response(f: np.ndarray, cutoff_hz: float) -> np.ndarray:
     return 1.0 / (1.0 + math.sqrt(2.0) * s + s * s)
 
 
-def align(th: TimeHistory, chains: Mapping[str, float | Acquisition], matched_gain: bool = False) -> TimeHistory:
+def align(th: TimeHistory, chains: Mapping[str, float | Acquisition], matched_gain: bool = True) -> TimeHistory:
     """Every channel of ``chains`` corrected for its chain (module docstring); a number is a pure latency [s].
-    ``matched_gain``: the channels without a filter get the others' filter gains (module docstring)."""
+    ``matched_gain``: every channel at the grid rate carries the gain of all the suite's filters (module docstring);
+    False: the phase alone is corrected."""
     acq = {n: (c if isinstance(c, Acquisition) else Acquisition(latency_s=float(c))) for n, c in chains.items()}
-    dt = (th.time[-1] - th.time[0]) / (th.n - 1) if th.n > 1 else 1.0
-    f = np.fft.rfftfreq(2 * th.n, dt)
-    cutoffs = sorted({a.antialias_hz for n, a in acq.items() if a.antialias_hz and not a.hold_s and n in th})
+    f = np.fft.rfftfreq(2 * th.n, _step(th))
     new = {}
     for n in th.names:
         a = acq.get(n, Acquisition())
         if a.hold_s > 0:
             new[n] = np.interp(th.time + a.delay_s, th.time, th[n])
             continue
-        gain = np.ones(f.size)
-        if matched_gain:
-            for fc in cutoffs:
-                if fc != a.antialias_hz:
-                    gain = gain * np.abs(butterworth_response(f, fc))
-        if not a and not matched_gain:
-            continue
+        gain = _matched_gain(f, acq, th, a.antialias_hz) if matched_gain else np.ones(f.size)
         phase = 2.0 * math.pi * f * a.latency_s
         if a.antialias_hz:
             phase = phase - np.angle(butterworth_response(f, a.antialias_hz))
@@ -90,6 +87,32 @@ def align(th: TimeHistory, chains: Mapping[str, float | Acquisition], matched_ga
         new[n] = _filtered(np.asarray(th[n], float), gain * np.exp(1j * phase))
     meta = {n: a.delay_s for n, a in acq.items() if a}
     return th.with_channels(new, {n: th.units[n] for n in new}).with_meta(time_aligned_s=meta)
+
+
+def matched(th: TimeHistory, names: Sequence[str], chains: Mapping[str, float | Acquisition]) -> TimeHistory:
+    """The channels ``names`` (unfiltered, at the grid rate: the surfaces the pre-processing reconstructs from held
+    servo commands) given the gain of the suite's filters, zero phase, as ``align`` gives its unfiltered channels."""
+    acq = {n: (c if isinstance(c, Acquisition) else Acquisition(latency_s=float(c))) for n, c in chains.items()}
+    f = np.fft.rfftfreq(2 * th.n, _step(th))
+    gain = _matched_gain(f, acq, th, None)
+    if np.all(gain == 1.0):
+        return th
+    new = {n: _filtered(np.asarray(th[n], float), gain.astype(complex)) for n in names if n in th}
+    return th.with_channels(new, {n: th.units[n] for n in new})
+
+
+def _step(th: TimeHistory) -> float:
+    return float(th.time[-1] - th.time[0]) / (th.n - 1) if th.n > 1 else 1.0
+
+
+def _matched_gain(f: np.ndarray, acq: Mapping[str, Acquisition], th: TimeHistory, own: float | None) -> np.ndarray:
+    """Π|B_fc(f)| over the distinct cut-offs of the record's grid-rate channels, less the channel's own filter."""
+    cutoffs = sorted({a.antialias_hz for n, a in acq.items() if a.antialias_hz and not a.hold_s and n in th})
+    gain = np.ones(f.size)
+    for fc in cutoffs:
+        if fc != own:
+            gain = gain * np.abs(butterworth_response(f, fc))
+    return gain
 
 
 def _filtered(x: np.ndarray, response: np.ndarray) -> np.ndarray:

@@ -117,6 +117,7 @@ def fly_maneuver(spec: StudySpec, ctx: StudyContext, m: Any, ss: np.random.SeedS
     measured = stages.measure(spec, true, rng)
     lags, limits = stages.servo_model(_servo_lags(spec.sensor_suite), true.meta.get("actuator"))
     aligned = stages.surfaces_from_commands(stages.align(measured, delays), lags, limits)
+    aligned = stages.matched_surfaces(aligned, lags, delays)
     return FlightRecord(m.name, true, measured, {"turbulence": jsb_seed}, aligned)
 
 

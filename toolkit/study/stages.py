@@ -318,5 +318,14 @@ def servo_model(lags: Mapping[str, float], actuator: Mapping[str, Any] | None
 def align(th: TimeHistory, delays: Mapping[str, float | Acquisition]) -> TimeHistory:
     """Time-skew correction (data compatibility, Jategaonkar 2015, Sect. 10.2): every channel corrected for its known
     acquisition chain (``channel_delays``; a number is a pure latency [s]) by ``alignment.align``: the exact phase of
-    the latency and the anti-alias filter on the grid's channels, the held channels by linear interpolation."""
+    the latency and the anti-alias filter on the grid's channels, each of them with the gain of all the suite's
+    filters (so all share it), the held channels by linear interpolation."""
     return alignment.align(th, delays)
+
+
+def matched_surfaces(th: TimeHistory, lags: Mapping[str, float], delays: Mapping[str, float | Acquisition]
+                     ) -> TimeHistory:
+    """The surfaces reconstructed from held servo commands (``surfaces_from_commands``, the channels of ``lags``)
+    given the suite's filter gain as ``align`` gives its unfiltered channels (``alignment.matched``)."""
+    names = [n for n in lags if n in th]
+    return alignment.matched(th, names, delays) if names else th
