@@ -12,7 +12,8 @@ pre-warping), ``exact`` (biases, filter without pre-warping, ``alignment.align``
 ``matched`` (the shipped tree: exact + the common filter gain on the unfiltered channels), ``exactnb`` (exact
 without the biases),
 ``eproxy`` (exact + the elevator the estimator reads pre-compensated for its input rule, ũ = u − Δ²u/12: a stand-in
-for a higher-order input rule between samples, docs/inputs.md, the lateral multisine).
+for a higher-order input rule between samples, docs/inputs.md, the lateral multisine). A suffix ``:ns`` (``old:ns``)
+flies the variant with no surface smoothed (``structures.SMOOTHED_SURFACES`` empty: the lateral aileron).
 
 ``SYSID_BENCH_DESIGN=spec SYSID_BENCH_VARIANTS=old,bias,exact S0=0 S1=40 .venv/bin/python -m
 benchmarks.bench_compare_lon_acq`` (``SYSID_BENCH_AXIS=lateral``: the lateral comparison, ``lat_gust``, instead;
@@ -55,10 +56,13 @@ def _linear_align(th: Any, chains: Any) -> Any:
 @contextmanager
 def _variant(v: str) -> Iterator[None]:
     import toolkit.sensors as ts
-    from toolkit.study import alignment, stages
+    from toolkit.study import alignment, stages, structures
     from toolkit.study.lon_gust import LonGust
 
-    saved = ts.butter2_coefficients, stages.align, LonGust.biases
+    v, _, mod = v.partition(":")
+    saved = ts.butter2_coefficients, stages.align, LonGust.biases, structures.SMOOTHED_SURFACES
+    if mod == "ns":
+        structures.SMOOTHED_SURFACES = ()
     if v in ("old", "bias"):
         ts.butter2_coefficients = _prewarped  # type: ignore[assignment]
     if v in ("old", "bias", "nowarp"):
@@ -70,7 +74,7 @@ def _variant(v: str) -> Iterator[None]:
     try:
         yield
     finally:
-        ts.butter2_coefficients, stages.align, LonGust.biases = saved
+        ts.butter2_coefficients, stages.align, LonGust.biases, structures.SMOOTHED_SURFACES = saved
 
 
 def _precompensated(rec: Any) -> Any:
@@ -108,7 +112,7 @@ def run(design: str, variants: list[str], seeds: range, out: Path | None, axis: 
             seed = run_seed(cfg.seed, k)
             with _variant(v):
                 rec = fly(run_spec, ctx, seed, pl.settings)
-                if v == "eproxy":
+                if v.startswith("eproxy"):
                     rec = _precompensated(rec)
                 truth = pl.truth()
                 base = study_plant._structure.__wrapped__(pl.key, tuple(rec.measured.names))  # type: ignore[attr-defined]
@@ -131,7 +135,7 @@ def main() -> None:
     from benchmarks.bench_compare_lon_bias import PRIMARY, summary
 
     variants = os.environ.get("SYSID_BENCH_VARIANTS", "old,exact").split(",")
-    bad = [v for v in variants if v not in VARIANTS]
+    bad = [v for v in variants if v.partition(":")[0] not in VARIANTS]
     if bad:
         raise SystemExit(f"unknown variant(s) {bad}: {', '.join(VARIANTS)}")
     out = os.environ.get("SYSID_BENCH_OUT")

@@ -90,8 +90,9 @@ LON_GUST_INPUTS = ("de", "thrust", "phi", "psi", "p", "r", "beta")
 # vertical gust grows at once — over 0.5 s the record's α mean already carried 0.5σw/V of gust.
 X0_SAMPLES = 5
 # The inertial sensors' constant biases (every IMU has them: the fti suite's q −0.0005 rad/s, ax, az 0.01 m/s²; the
-# ardupilot suite's 5-6 times those), output biases of the q, ax, az the structure compares with: unmodelled they
-# moved Cmα by 0.45 σ_emp on the trainer's comparison (docs/inputs.md, "The trainer's longitudinal biases"). Not
+# ardupilot suite's 5-6 times those), output biases of the q, ax, az the structure compares with: unmodelled, taking
+# them out of the suite moved Cmα by −0.45 σ_emp on the trainer's comparison (docs/inputs.md, "The trainer's
+# longitudinal biases"; carried: "The fti acquisition in the pre-processing"). Not
 # carried: biases of V, α, θ (air data and attitude: an α or V offset is the trim's CL0, CD0 to a single-condition
 # record, the suites give them none), and of the inputs p, r (they reach the outputs only through p·r, r·sinφ and
 # p·v: at the fti's 0.0005 rad/s below 1e-5 of the q̇, θ̇ and ẇ terms).
@@ -141,6 +142,7 @@ class LonGust(LonHooks, ModelStructure):
         states = ("u", "w", "theta", "q", *gust_states)
         outputs = ("V", "alpha", "theta", "q", "ax", "az")
         i_bias = len(self.derivatives)  # the output biases follow a subclass's added derivatives
+        biased = bool(self.biases)
         pitch, forces, side_drag = self.pitch_model(), self.force_model(), self.sideslip_drag()
         alpha_in, beta_in = scenario.inertial("alpha"), scenario.inertial("beta")  # module docstring
 
@@ -216,7 +218,7 @@ class LonGust(LonHooks, ModelStructure):
 
         def g(t: Any, x: np.ndarray, u: np.ndarray, th: np.ndarray) -> np.ndarray:
             V, al, the, q, ax, az, *_ = parts(x, u, th)
-            bq, bax, baz = unpack(th)[i_bias:i_bias + 3] if self.biases else (0.0, 0.0, 0.0)
+            bq, bax, baz = unpack(th)[i_bias:i_bias + 3] if biased else (0.0, 0.0, 0.0)
             every = {"V": V, "alpha": al, "theta": the, "q": q + bq, "ax": ax + bax, "az": az + baz}
             return pack(*(every[n] for n in outputs))
 
