@@ -5,7 +5,7 @@ model and primary derivative the error against the truth in % and in the estimat
 ``SYSID_BENCH_VARIANTS=old,matched SYSID_BENCH_SEEDS=0,1,2 .venv/bin/python -m benchmarks.bench_study_acq``
 (the seed list are offsets added to the spec's seed; 0 is the study's own flight). ``SYSID_BENCH_MC=20``: instead the
 study's Monte Carlo runs 0..19 (``monte_carlo.MC_STREAM``, the planned suite), with per variant FE bias/σ_emp and
-σ_emp/mean σ of each primary.
+σ_emp/mean σ of each primary. ``SYSID_BENCH_SUITE=ardupilot``: the study's compare suite instead of the planned one.
 """
 
 from __future__ import annotations
@@ -22,12 +22,14 @@ def main() -> None:
     from benchmarks.bench_compare_lon_acq import _variant
     from toolkit.paths import project_root
     from toolkit.study import experiment
-    from toolkit.study.monte_carlo import MC_STREAM
+    from toolkit.study.monte_carlo import MC_STREAM, with_suite
     from toolkit.study.spec import load_study_spec
 
     variants = os.environ.get("SYSID_BENCH_VARIANTS", "old,exact").split(",")
     offsets = [int(s) for s in os.environ.get("SYSID_BENCH_SEEDS", "0").split(",")]
     spec = load_study_spec(project_root() / "maneuvers" / "trainer.toml")
+    if os.environ.get("SYSID_BENCH_SUITE"):  # another data system, as the study's [sensors] compare flies it
+        spec = with_suite(spec, os.environ["SYSID_BENCH_SUITE"])
     n_mc = int(os.environ.get("SYSID_BENCH_MC", "0"))
     seeds: list[Any] = ([np.random.SeedSequence([spec.seed, MC_STREAM, i]) for i in range(n_mc)] if n_mc
                         else [spec.seed + k for k in offsets])
