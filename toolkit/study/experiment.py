@@ -106,7 +106,7 @@ def fly(spec: StudySpec, ctx: StudyContext, seed: int | np.random.SeedSequence) 
 
 
 def fly_maneuver(spec: StudySpec, ctx: StudyContext, m: Any, ss: np.random.SeedSequence,
-                 delays: Mapping[str, float], rate_hz: float | None = None,
+                 delays: Mapping[str, float | stages.Acquisition], rate_hz: float | None = None,
                  integrators: Mapping[str, str] | None = None) -> FlightRecord:
     """One maneuver for its child seed ``ss``: the JSBSim turbulence seed and the sensor Generator spawned from it,
     simulate, measure, align. ``rate_hz``/``integrators``: as ``study.stages.simulate`` (the Monte Carlo plant)."""
@@ -117,6 +117,7 @@ def fly_maneuver(spec: StudySpec, ctx: StudyContext, m: Any, ss: np.random.SeedS
     measured = stages.measure(spec, true, rng)
     lags, limits = stages.servo_model(_servo_lags(spec.sensor_suite), true.meta.get("actuator"))
     aligned = stages.surfaces_from_commands(stages.align(measured, delays), lags, limits)
+    aligned = stages.matched_surfaces(aligned, lags, delays)
     return FlightRecord(m.name, true, measured, {"turbulence": jsb_seed}, aligned)
 
 
