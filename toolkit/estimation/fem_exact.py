@@ -439,7 +439,10 @@ def exact_pass(problem: Problem, opt: FEMOptions, first: EstimationResult,
     settings = {**asdict(opt), "measurement_noise_std": dict(
         zip(problem.model.outputs, (float(s) for s in sigma), strict=True)),
         "innovation_covariance": [(b.mean(axis=0) if tv else b).tolist() for b in ev.B],
-        "negative_log_likelihood": float(ev.cost)}
+        "negative_log_likelihood": float(ev.cost),
+        # the σ held on their lower bound, counted as known in the bounds (validation.sensitivity reads it)
+        "measurement_noise_held": [o for o, a, b in zip(problem.model.outputs, v[idx.size:], lower[idx.size:],
+                                                         strict=True) if not a > b]}
     if tv:
         settings["innovation_covariance_note"] = "time mean of the extended Kalman filter's B_k; K is its mean gain"
     kind = "time-varying EKF" if tv else "exact likelihood"

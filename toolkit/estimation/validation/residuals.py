@@ -39,7 +39,7 @@ from toolkit.errors import IdentifiabilityError, InputError
 from toolkit.estimation.problem import Problem
 from toolkit.estimation.result import EstimationResult
 from toolkit.estimation.validation.metrics import result_problem
-from toolkit.estimation.validation.sensitivity import sensitivities
+from toolkit.estimation.validation.sensitivity import likelihood_terms, sensitivities, uses_likelihood
 
 WHITENESS_LAGS = 20  # h: lags in the Ljung-Box statistic (a common choice for records of a few hundred samples)
 WHITENESS_ALPHA = 0.05  # significance level of the whiteness test
@@ -178,8 +178,14 @@ class ColouredBounds:
 
 def coloured_bounds(names: Sequence[str], S: Sequence[np.ndarray], V: Sequence[np.ndarray], RI: np.ndarray,
                     prior_weight: np.ndarray | None = None,
-                    max_lag: int | str | None = "auto", cross: bool = True) -> ColouredBounds:
-    """Plain and coloured-residual Cramér-Rao standard deviations (module docstring)."""
+                    max_lag: int | str | None = "auto", cross: bool = True, *,
+                    information: np.ndarray | None = None, report: int | None = None) -> ColouredBounds:
+    """Plain and coloured-residual Cramér-Rao standard deviations (module docstring).
+
+    ``information``: a further information matrix (p, p) that enters M and the middle matrix alike, as the prior
+    (the innovation covariance's share of an exact-likelihood filter error: ``sensitivity.likelihood_terms``);
+    ``report``: bounds of the first ``report`` parameters only, the others marginalised (their rows and columns
+    of the full M⁻¹ and M⁻¹ B M⁻¹ dropped)."""
     p = S[0].shape[-1]
     M = np.zeros((p, p))
     B = np.zeros((p, p))
@@ -191,24 +197,34 @@ def coloured_bounds(names: Sequence[str], S: Sequence[np.ndarray], V: Sequence[n
     if prior_weight is not None:
         M = M + np.diag(prior_weight)
         B = B + np.diag(prior_weight)
+    if information is not None:
+        M = M + information
+        B = B + information
     try:
         Mi = np.linalg.inv(M)
     except np.linalg.LinAlgError:
         raise IdentifiabilityError(f"coloured bounds: singular information matrix ({', '.join(names)})") from None
     cov = Mi @ B @ Mi
-    return ColouredBounds(tuple(names), np.sqrt(np.abs(np.diag(Mi))), np.sqrt(np.abs(np.diag(cov))))
+    k = len(names) if report is None else report
+    return ColouredBounds(tuple(names)[:k], np.sqrt(np.abs(np.diag(Mi)))[:k], np.sqrt(np.abs(np.diag(cov)))[:k])
 
 
 def corrected_bounds(result: EstimationResult, problem: Problem, max_lag: int | str | None = "auto",
                      cross: bool = True) -> ColouredBounds | None:
     """Plain and coloured-residual bounds of an output-error or filter-error ``result`` of ``problem`` (the problem
-    it was estimated on), from one more sensitivity evaluation at the estimates; None without free parameters.
+    it was estimated on), from one more sensitivity evaluation at the estimates with the filter the estimate came
+    from (``sensitivity`` module docstring; the exact-likelihood formulations whitened by their B_k, the
+    measurement-noise σ marginalised); None without free parameters.
     The one method behind ``validate``'s and ``estimate``'s corrected σ."""
     if result.method == "eem":
         raise InputError("coloured-residual bounds: equation error has no output sensitivities (use oem or fem)")
     p = result_problem(result, problem)
     if not p.free_index.size:
         return None
+    if uses_likelihood(result):
+        lt = likelihood_terms(result, p)
+        return coloured_bounds(lt.names, lt.T, lt.w, np.ones(p.model.ny), lt.prior_weight, max_lag, cross,
+                               information=lt.covariance_information, report=lt.n_free)
     S, V, RI = sensitivities(result, p)
     terms = p.prior_terms()
     return coloured_bounds(p.free_names, S, V, RI, None if terms is None else terms[1], max_lag, cross)
