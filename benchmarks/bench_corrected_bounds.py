@@ -1,15 +1,18 @@
 """Brief C of session 14 (issue 21, acceptance 3): is the residual-corrected σ the honest one? One structure fitted
-by filter error on a spec's flight per master seed (``experiment.fly``), the fit and its problem pickled to OUT, then
+by filter error on a spec's flight per master seed (``experiment.fly``), the fit pickled to OUT, then
 per primary the Cramér-Rao σ, the residual-corrected σ (``validation.residuals.corrected_bounds``: the innovations
 and sensitivities of the filter the estimate came from), the error and both ratios, and the CPU seconds of the fit
-and of the bounds. ``--bounds`` skips the fits and reads OUT's pickles (a changed bounds code on the same fits);
-With more than one seed, the rms error over the seeds (σ_emp about the truth) against the rms of each σ.
+and of the bounds. ``--bounds`` skips the fits and reads OUT's pickles (a changed bounds code on the same fits; the
+flights are flown again, the problem rebuilt). With more than one seed, the rms error over the seeds (σ_emp about
+the truth) against the rms of each σ.
 
-``.venv/bin/python -m benchmarks.bench_corrected_bounds SPEC STRUCTURE OUT SEED [SEED ...] [--bounds]``
+``.venv/bin/python -m benchmarks.bench_corrected_bounds SPEC STRUCTURE OUT SEED [SEED ...] [--bounds]
+[--lags=auto,50,200,all]`` (``--lags``: the corrected σ with the lag sums truncated at each)
 """
 
 from __future__ import annotations
 
+import functools
 import math
 import pickle
 import sys
@@ -20,13 +23,21 @@ from typing import Any
 import numpy as np
 
 
-def setup(spec_path: Path, structure_name: str, seed: int) -> dict[str, Any]:
-    """The flight of ``seed`` and the structure's estimation segments and start values (no fit)."""
-    from toolkit.study import catalog, experiment
+@functools.lru_cache(maxsize=1)
+def _prepared(spec_path: Path) -> tuple[Any, Any]:
+    """The spec and its study context (trims, prediction, truth, designs): once for every seed."""
+    from toolkit.study import experiment
     from toolkit.study.spec import load_study_spec
 
     spec = load_study_spec(spec_path)
-    ctx = experiment.prepare(spec)
+    return spec, experiment.prepare(spec)
+
+
+def setup(spec_path: Path, structure_name: str, seed: int) -> dict[str, Any]:
+    """The flight of ``seed`` and the structure's estimation segments and start values (no fit)."""
+    from toolkit.study import catalog, experiment
+
+    spec, ctx = _prepared(spec_path)
     records = experiment.fly(spec, ctx, seed)
     model = next(m for m in spec.models if structure_name in (m.structure, *m.candidates))
     est_specs = spec.estimation_maneuvers(model)
@@ -62,9 +73,32 @@ def problem_of(case: dict[str, Any], result: Any) -> Any:
     return build_problem(structure.model, list(case["est"]), table, process_noise=structure.process_noise)
 
 
+def lag_variants(entry: dict[str, Any], lags: list[str]) -> None:
+    """The corrected σ of the primaries with the lag sums truncated at each of ``lags`` ("auto", an int, "all"),
+    from one ``likelihood_terms`` pass (exact-likelihood filter error only), and the whitened innovations'
+    decorrelation lag."""
+    from toolkit.estimation.validation.metrics import result_problem
+    from toolkit.estimation.validation.residuals import coloured_bounds, decorrelation_lag
+    from toolkit.estimation.validation.sensitivity import likelihood_terms
+
+    res = entry["result"]
+    p = result_problem(res, entry["problem"])
+    lt = likelihood_terms(res, p)
+    k0 = [decorrelation_lag(w) for w in lt.w]
+    cells = []
+    for lag in lags:
+        max_lag: int | str | None = None if lag == "all" else (lag if lag == "auto" else int(lag))
+        b = coloured_bounds(lt.names, lt.T, lt.w, np.ones(p.model.ny), lt.prior_weight, max_lag,
+                            information=lt.covariance_information, report=lt.n_free)
+        shown = [n for n in (*entry["primary"], "Cmadot") if n in b.names]
+        cells.append(f"{lag}: " + " ".join(f"{n} ×{b.ratio[b.names.index(n)]:.2f}" for n in shown))
+    print(f"    whitened innovations' decorrelation lag per maneuver {k0}; corrected/CRB with the lags summed to "
+          + "; ".join(cells), flush=True)
+
+
 def bounds(entry: dict[str, Any]) -> list[tuple[str, float, float, float, float]]:
     """Per primary (name, truth, error, CRB σ, corrected σ), and prints them."""
-    from toolkit.estimation.validation.residuals import corrected_bounds
+    from toolkit.estimation.validation.residuals import corrected_bounds, whiteness
 
     res, problem, truth = entry["result"], entry["problem"], entry["truth"]
     cpu = time.process_time()
@@ -82,11 +116,15 @@ def bounds(entry: dict[str, Any]) -> list[tuple[str, float, float, float, float]
                      f"({err / cor:+.1f}σ, ×{cor / crb:.2f})")
     print(f"seed {entry['seed']} [{'converged' if res.converged else 'NOT converged'} {res.iterations}, fit "
           f"{entry['fit_cpu']:.0f} s CPU, bounds {dt:.1f} s CPU]: " + "; ".join(cells), flush=True)
+    print("    innovations, lag-1 autocorrelation and share of lags 1-20 outside ±1.96/√N per output: " + ", ".join(
+        f"{w.output} {float(np.mean([a[1] for a in w.acf])):+.2f} {w.fraction_outside:.2f}"
+        for w in whiteness(problem.model.outputs, res.residuals)), flush=True)
     return rows
 
 
 def main(argv: list[str]) -> None:
     flags = {a for a in argv if a.startswith("--")}
+    lags = next((a.split("=", 1)[1].split(",") for a in flags if a.startswith("--lags=")), [])
     spec_path, structure_name, out_dir, *seeds = [a for a in argv if not a.startswith("--")]
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -102,6 +140,8 @@ def main(argv: list[str]) -> None:
             path.write_bytes(pickle.dumps({k: entry[k] for k in ("seed", "result", "fit_cpu")}))
         try:  # the fits are what a long run is for: a bounds failure is printed, the next seed flown
             table.append(bounds(entry))
+            if lags:
+                lag_variants(entry, lags)
         except Exception as exc:
             print(f"seed {s}: bounds failed ({type(exc).__name__}: {exc})", flush=True)
     if len(table) > 1:

@@ -84,3 +84,14 @@ def test_coloured_measurement_noise_corrected_sigma_is_the_monte_carlo_sigma(
     over_coloured = emp / np.sqrt(np.mean(np.array(coloured) ** 2, axis=0))
     assert np.all(over_plain > COLOURED_BAND[1]), over_plain  # the case is one where the CRB is wrong
     assert np.all((over_coloured > COLOURED_BAND[0]) & (over_coloured < COLOURED_BAND[1])), over_coloured
+
+
+def test_measurement_noise_on_its_bound_counts_as_known(model_sde: Callable[..., np.ndarray]) -> None:
+    """w measured without noise: its G sits on the lower bound (``measurement_noise_held``) and is known in the
+    estimator's CRB; the plain bound leaves it out as well (with it, the marginal σ would differ)."""
+    prob = _sp_problem(_sp_data(model_sde, 5, noise=np.array([0.03, 0.0, 0.002])))
+    res = _fit(prob, "exact")
+    assert res.converged and res.settings["measurement_noise_held"] == ["w"]
+    b = corrected_bounds(res, prob)
+    assert b is not None
+    np.testing.assert_allclose(b.plain, [res.sigma(n) for n in b.names], rtol=TOL_PLAIN)
