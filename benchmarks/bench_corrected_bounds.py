@@ -94,6 +94,27 @@ def lag_variants(entry: dict[str, Any], lags: list[str]) -> None:
         cells.append(f"{lag}: " + " ".join(f"{n} ×{b.ratio[b.names.index(n)]:.2f}" for n in shown))
     print(f"    whitened innovations' decorrelation lag per maneuver {k0}; corrected/CRB with the lags summed to "
           + "; ".join(cells), flush=True)
+    # the same sandwich with the score's own autocovariance (Newey & West, Econometrica 55(3), 1987: Bartlett weights
+    # over |m| ≤ L) instead of Morelli's stationary residual correlation: it sees colour where the sensitivities are
+    M = sum(np.einsum("kap,kaq->pq", t, t) for t in lt.T) + lt.covariance_information + np.diag(lt.prior_weight)
+    Mi = np.linalg.inv(M)
+    g = [np.einsum("kap,ka->kp", t, w) for t, w in zip(lt.T, lt.w, strict=True)]  # per-sample score (N, p)
+    plain = np.sqrt(np.diag(Mi))
+    hac = []
+    for lag in (a for a in lags if a not in ("auto", "all")):
+        L = int(lag)
+        V = np.zeros_like(M)
+        for gk in g:
+            V += gk.T @ gk
+            for m in range(1, min(L, gk.shape[0] - 1) + 1):
+                c = gk[:-m].T @ gk[m:]
+                V += (1.0 - m / (L + 1.0)) * (c + c.T)
+        cov = Mi @ (V + lt.covariance_information + np.diag(lt.prior_weight)) @ Mi
+        ratio = np.sqrt(np.abs(np.diag(cov))) / plain
+        shown = [n for n in (*entry["primary"], "Cmadot") if n in lt.names]
+        hac.append(f"{L}: " + " ".join(f"{n} ×{ratio[lt.names.index(n)]:.2f}" for n in shown))
+    if hac:
+        print("    Newey-West score HAC/CRB, Bartlett lag " + "; ".join(hac), flush=True)
 
 
 def bounds(entry: dict[str, Any]) -> list[tuple[str, float, float, float, float]]:

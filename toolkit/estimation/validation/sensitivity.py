@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from toolkit.errors import ConvergenceError
+from toolkit.estimation.accel import jit
 from toolkit.estimation.fem_ekf import EKFFilterError
 from toolkit.estimation.fem_exact import ExactFilterError
 from toolkit.estimation.fem_options import FEMOptions
@@ -106,7 +107,8 @@ def likelihood_terms(result: EstimationResult, problem: Problem) -> LikelihoodTe
     sigma = np.array([float(result.settings["measurement_noise_std"][o]) for o in outputs])
     base = np.asarray(result.values, float)
     v = np.concatenate([base[fe.idx], sigma**2])
-    ev = fe.evaluate(v, base, with_gradient=True)
+    with jit.for_problem(sum(int(m.time.size) for m in problem.maneuvers)):  # numba as the estimate had it
+        ev = fe.evaluate(v, base, with_gradient=True)
     if not np.isfinite(ev.cost) or ev.diverged or ev.d is None or ev.Ep is None or ev.Bp is None:
         raise ConvergenceError("coloured-residual bounds: the estimator's filter diverges at the estimate or when "
                                f"{', '.join(ev.diverged) or 'a parameter'} is perturbed")
