@@ -45,7 +45,7 @@ def fem_options(result: EstimationResult) -> FEMOptions:
 
 def uses_likelihood(result: EstimationResult) -> bool:
     """A filter-error result of the exact-likelihood formulations (measurement noise estimated, B_k(θ))."""
-    return result.method.startswith("fem") and result.settings.get("formulation") in LIKELIHOOD_FORMULATIONS \
+    return result.method == "fem" and result.settings.get("formulation") in LIKELIHOOD_FORMULATIONS \
         and "measurement_noise_std" in result.settings
 
 
