@@ -11,13 +11,15 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
 from toolkit.errors import InputError
 from toolkit.estimation.frequency.fourier import INTERPOLATIONS, Spectra, harmonic_band, spectra
 from toolkit.estimation.frequency.system import SystemForm
-from toolkit.estimation.problem import Parameter, Problem
+from toolkit.estimation.input_rule import CUBIC
+from toolkit.estimation.problem import Maneuver, Parameter, Problem
 from toolkit.estimation.result import EstimationResult
 
 DEFAULT_BAND_HZ = (0.1, 1.5)  # rigid-body band of M&K 2016's flight-test examples (Ch. 7): 0.1-1.5 Hz
@@ -40,8 +42,9 @@ class FDOptions:
     start: str = "eem"  # fd-oem start values: "eem" (Fourier-transform regression when states are measured) or "case"
     smooth_bins: int = SMOOTH_BINS
     residual: str = "white"  # fd-oem residual spectrum: "white" (one S_vv) or "process" (process noise, fdnoise.py)
-    input_interpolation: str = "linear"  # inputs between samples: "linear" (the RK4 input rule of the time-domain
-    # methods, Jategaonkar 2015 Sect. 3.3) or "cubic" (smooth inputs); outputs and states are always cubic
+    input_interpolation: str | None = None  # inputs between samples: "linear" (the textbook's RK4 input rule,
+    # Jategaonkar 2015 Sect. 3.3) or "cubic" (smooth inputs); None: each maneuver's input_rule, as the time-domain
+    # methods take it (``input_interpolation``); outputs and states are always cubic
 
     def __post_init__(self) -> None:
         band = tuple(float(b) for b in self.band_hz)
@@ -54,11 +57,29 @@ class FDOptions:
             raise InputError(f"start must be 'eem' or 'case', got {self.start!r}")
         if self.residual not in RESIDUALS:
             raise InputError(f"residual must be one of {', '.join(RESIDUALS)}, got {self.residual!r}")
-        if self.input_interpolation not in INTERPOLATIONS:
+        if self.input_interpolation is not None and self.input_interpolation not in INTERPOLATIONS:
             raise InputError(f"input_interpolation must be one of {', '.join(INTERPOLATIONS)}, got "
                              f"{self.input_interpolation!r}")
         if self.smooth_bins < 1 or self.smooth_bins % 2 == 0:
             raise InputError(f"smooth_bins must be a positive odd number, got {self.smooth_bins}")
+
+
+def input_interpolation(options: FDOptions, m: Maneuver) -> str:
+    """How maneuver ``m``'s inputs are transformed: ``options.input_interpolation`` when set, else the maneuver's
+    input rule (``toolkit.estimation.input_rule``: its "cubic" mid-step inputs are the cubic interpolant's, its
+    "linear" the linear one's), so that fd-oem and fd-eem read the samples as the time-domain methods do. On a
+    sampled smooth input the linear interpolant's transform has the gain ≈ 1 − (ωΔt)²/12, the time-domain linear
+    rule's (docs/frequency.md: Zδe +0.35 % at Δt 0.02 s, +2.3 % at 0.05 s; cubic ≤ 0.004 %)."""
+    if options.input_interpolation is not None:
+        return options.input_interpolation
+    return "cubic" if m.input_rule == CUBIC else "linear"
+
+
+def interpolation_setting(options: FDOptions, maneuvers: Sequence[Maneuver]) -> dict[str, Any]:
+    """The result's record of the interpolations taken: one, or per maneuver where they differ."""
+    taken = {m.name: input_interpolation(options, m) for m in maneuvers}
+    one = set(taken.values())
+    return {"input_interpolation": one.pop() if len(one) == 1 else taken}
 
 
 @dataclass(frozen=True)
@@ -109,7 +130,7 @@ def fd_problem(problem: Problem, options: FDOptions) -> FDProblem:
     for m in base.maneuvers:
         T = m.dt * (m.n - 1)
         omega = harmonic_band(*options.band_hz, T, m.dt, options.harmonic_step)
-        data.append(spectra(m.u, m.z, m.dt, omega, options.input_interpolation))
+        data.append(spectra(m.u, m.z, m.dt, omega, input_interpolation(options, m)))
     params = list(base.parameters)
     n_model = len(params)
     delay_index = np.arange(n_model, n_model + model.nu)

@@ -33,7 +33,15 @@ import numpy as np
 from toolkit.errors import InputError
 from toolkit.estimation import stats
 from toolkit.estimation.accel.blas import single_threaded
-from toolkit.estimation.frequency.common import FDOptions, fix, held, informative, smoothed_power
+from toolkit.estimation.frequency.common import (
+    FDOptions,
+    fix,
+    held,
+    informative,
+    input_interpolation,
+    interpolation_setting,
+    smoothed_power,
+)
 from toolkit.estimation.frequency.fourier import (
     MIN_SAMPLES,
     Spectra,
@@ -188,7 +196,7 @@ def fourier_regression(problem: Problem, options: FDOptions | None = None) -> Es
     data = []
     for m in base.maneuvers:
         omega = harmonic_band(*opt.band_hz, m.dt * (m.n - 1), m.dt, opt.harmonic_step)
-        data.append(spectra(m.u, m.z, m.dt, omega, opt.input_interpolation))
+        data.append(spectra(m.u, m.z, m.dt, omega, input_interpolation(opt, m)))
     linear = base.model.linear is not None
     reg = regression(base, SystemForm(base.model) if linear else None, data, opt,
                      None if linear else [(m.u, m.z) for m in base.maneuvers])
@@ -204,7 +212,8 @@ def fourier_regression(problem: Problem, options: FDOptions | None = None) -> Es
                        converged=reg.converged, stop_reason=reason, history_values=[base.values, reg.values],
                        history_cost=[np.nan, float(np.prod(sigma2))], outputs=outputs,
                        R=np.full(base.model.ny, np.nan),
-                       settings={**asdict(opt), "equations": reg.equations, "equation_power": sigma2.tolist(),
+                       settings={**asdict(opt), **interpolation_setting(opt, base.maneuvers),
+                                 "equations": reg.equations, "equation_power": sigma2.tolist(),
                                  "frequencies": [[float(d.omega[0] / (2 * np.pi)), float(d.omega[-1] / (2 * np.pi)),
                                                   int(d.omega.size)] for d in data],
                                  "std_white": white, "not_estimated": reg.not_estimated})
@@ -262,8 +271,9 @@ class RecursiveFourierRegression:
             raise InputError(f"recursive Fourier-transform regression needs a linear model (named A, B, C, D "
                              f"entries); model '{model.name}' is nonlinear")
         self.dt = float(dt)
-        self._u = RunningTransform(omega, dt, model.nu, self.options.input_interpolation)
-        self._uf = None if self.options.input_interpolation == "cubic" else RunningTransform(omega, dt, model.nu)
+        interp = input_interpolation(self.options, self.problem.maneuvers[0])  # the template maneuver's rule
+        self._u = RunningTransform(omega, dt, model.nu, interp)
+        self._uf = None if interp == "cubic" else RunningTransform(omega, dt, model.nu)
         self._z = RunningTransform(omega, dt, model.ny)
         self._one = RunningTransform(omega, dt, 1)
         self._z0: np.ndarray | None = None

@@ -8,7 +8,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from toolkit.estimation.frequency.common import FDOptions, FDProblem
+from toolkit.estimation.frequency.common import FDOptions, FDProblem, interpolation_setting
 from toolkit.estimation.frequency.fourier import Spectra
 from toolkit.estimation.result import EstimationResult, make_result
 
@@ -86,7 +86,8 @@ def _result(fd: FDProblem, method: str, values: np.ndarray, M: np.ndarray, cost:
         outputs.append(y)
     bands = [(float(d.omega[0] / (2 * np.pi)), float(d.omega[-1] / (2 * np.pi)), int(d.omega.size))
              for d in fd.data]
-    settings = {**asdict(opt), "frequencies": [list(b) for b in bands], "spectral_power": Svv.tolist(),
+    settings = {**asdict(opt), **interpolation_setting(opt, prob.maneuvers), "frequencies": [list(b) for b in bands],
+                "spectral_power": Svv.tolist(),
                 "not_estimated": dropped, **extra}
     return make_result(prob, method, values, M, cost=cost, iterations=it, converged=converged, stop_reason=reason,
                        history_values=hist_v, history_cost=hist_c, outputs=outputs, R=Svv, settings=settings)
