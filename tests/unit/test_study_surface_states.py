@@ -168,3 +168,19 @@ def test_the_filter_error_estimate_in_the_plain_layout_validates_on_the_plain_mo
     rep = validation.validate(res, prob, [man])
     assert {m.mode for m in rep.matches} == {"open-loop", "filter"}
     assert all(m.output_names == ("p",) for m in rep.matches)
+
+
+def test_a_warm_start_carries_the_chains_process_noise() -> None:
+    """A Monte Carlo run starts where the study flight converged (experiment.warm_starts), the chain's F too: it
+    started at F_START whatever the study flight had found; an F_-keyed entry names the state as a plain one does."""
+    from toolkit.study.experiment import warm_starts
+
+    s, _, fe = _sensed_fit(0)
+    warm = {n: float(v) for n, v, f in zip(fe.result.names, fe.result.values, fe.result.free, strict=True) if f}
+    assert "F_da_rate" in warm and "F_da_pos" not in warm  # order 2: the position's noise is held at 0
+    _, noise = warm_starts(s, SimpleNamespace(prediction={}), warm)
+    assert noise["da_rate"] == {"start": warm["F_da_rate"], "lower": 0.0} and noise["p"]["start"] == warm["F_p"]
+    table = surface_states.process_noise(noise, s.sensed)
+    assert table["da_rate"]["start"] == warm["F_da_rate"] and table["da_pos"] == {"start": 0.0, "free": False}
+    keyed = surface_states.process_noise({"F_da_rate": 2.5}, s.sensed)
+    assert keyed["F_da_rate"] == 2.5 and "da_rate" not in keyed

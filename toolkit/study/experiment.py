@@ -245,6 +245,7 @@ def warm_starts(structure: Structure, ctx: StudyContext, warm: Mapping[str, floa
         elif name in warm and not isinstance(entry, Mapping):
             entry = float(warm[name])
         noise[key] = entry
+    noise.update(surface_states.warm_noise(structure.sensed, warm))  # the filter error's surface chains (F ≥ 0)
     return starts, noise
 
 

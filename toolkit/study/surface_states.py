@@ -130,12 +130,25 @@ def process_noise(base: Mapping[str, Any], names: Sequence[str], order: int | No
     noise takes a servo's kink, an acceleration noise a smooth input's curvature) unless ``base`` already states it
     (a warm start)."""
     out = dict(base)
+
+    def put(state: str, entry: dict[str, Any]) -> None:
+        if state not in out and f"F_{state}" not in out:  # either key names the state (build_problem)
+            out[state] = entry
+
     for n in names:
         pos, *derivatives = surface_state_names(n, order)
-        out.setdefault(pos, {"start": 0.0, "free": False} if derivatives else {"start": F_START[0], "lower": 0.0})
+        put(pos, {"start": 0.0, "free": False} if derivatives else {"start": F_START[0], "lower": 0.0})
         for j, s in enumerate(derivatives, start=1):
-            out.setdefault(s, {"start": F_START[j], "lower": 0.0})
+            put(s, {"start": F_START[j], "lower": 0.0})
     return out
+
+
+def warm_noise(names: Sequence[str], warm: Mapping[str, float], order: int | None = None) -> dict[str, Any]:
+    """The chains' process-noise entries of a warm start (``experiment.warm_starts``): each F_<chain state> that the
+    converged estimate ``warm`` holds (its free entries) as the start value, free and ≥ 0 as ``process_noise``'s;
+    ``process_noise`` keeps them, so the Monte Carlo run's chain starts where the study flight's converged too."""
+    return {s: {"start": float(warm[f"F_{s}"]), "lower": 0.0}
+            for n in names for s in surface_state_names(n, order) if f"F_{s}" in warm}
 
 
 def for_filter_error(structure: Any, segments: Sequence[Maneuver], noise: Mapping[str, Any],
