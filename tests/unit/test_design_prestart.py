@@ -56,3 +56,27 @@ def test_dask_workers_warm_up_ahead_of_the_runs(tmp_path: Path) -> None:
         runner.discard_prestarted()
         assert not runner._dask_started
     assert [r["result"]["warm"] for r in warm.results] == [True] * 4
+
+
+def test_a_dask_warm_up_that_fails_midway_leaves_no_client_open(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The client is registered before the warm-up is submitted: the caller's ``discard_prestarted`` (compare's
+    ``finally``) closes it when the cluster fails in between (it stayed open, unreferenced, before)."""
+    closed: list[bool] = []
+
+    class Client:
+        def scheduler_info(self) -> dict:
+            raise OSError("the scheduler went away")
+
+        def cancel(self, futs: list) -> None:
+            pass
+
+        def close(self) -> None:
+            closed.append(True)
+
+    monkeypatch.setattr(runner, "_dask_client", lambda scheduler: Client())
+    try:
+        with pytest.raises(OSError):
+            runner.prestart(0, mark_warm, "tcp://127.0.0.1:1")
+    finally:
+        runner.discard_prestarted()
+    assert closed == [True] and not runner._dask_started

@@ -353,8 +353,8 @@ def _run_extra(plant: Plant) -> dict[str, Any]:
 def compare(cfg: CompareConfig, run_dir: str | Path | None = None, *, scheduler: str | None = None,
             workers: int | None = None, progress: bool = True) -> dict[str, Any]:
     """The comparison table (JSON form of issue 4) for one normalization; Monte Carlo when cfg.runs > 0."""
-    _prestart(cfg, run_dir, scheduler, cfg.workers if workers is None else workers)
-    try:
+    try:  # the prestarted workers are stopped however the comparison ends, their own start-up failing included
+        _prestart(cfg, run_dir, scheduler, cfg.workers if workers is None else workers)
         return _compare(cfg, run_dir, scheduler=scheduler, workers=workers, progress=progress)
     finally:
         discard_prestarted()

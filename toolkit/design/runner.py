@@ -183,16 +183,16 @@ def prestart(workers: int, warm: Callable[[], Any] | None = None, scheduler: str
         if warm is None or scheduler in _dask_started:
             return
         client = _dask_client(scheduler)
-        futs = [client.submit(_warm_here, warm, workers=[w], allow_other_workers=False, pure=False,
-                              key=f"warm-{w}-{os.getpid()}") for w in client.scheduler_info()["workers"]]
-        _dask_started[scheduler] = (client, futs)
+        futs: list = []
+        _dask_started[scheduler] = (client, futs)  # registered first: discard_prestarted closes it if a step fails
+        futs.extend(client.submit(_warm_here, warm, workers=[w], allow_other_workers=False, pure=False,
+                                  key=f"warm-{w}-{os.getpid()}") for w in client.scheduler_info()["workers"])
         return
     if workers <= 0 or workers in _started:
         return
-    pool = _new_pool(workers, warm)
+    pool = _started[workers] = _new_pool(workers, warm)  # registered first, as the client above
     for _ in range(workers):  # one submission per worker: each starts a process (the pool spawns on demand)
         pool.submit(int)
-    _started[workers] = pool
 
 
 def discard_prestarted() -> None:
