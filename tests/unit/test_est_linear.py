@@ -62,8 +62,22 @@ def _problem(seed: int = 1):
     return build_problem(m, [man], start, process_noise={"w": 0.05, "q": 0.01})
 
 
-def test_analytic_sensitivities_match_finite_differences() -> None:
+def _smooth_cubic_problem():
+    """``_problem`` on a smooth input under the cubic rule: its mid-step inputs leave the chord (a doublet's do not:
+    the limited cubic gives the linear rule's values next to steps), so the parabola block's τ² term is exercised."""
+    from toolkit.estimation.input_rule import midpoints
+
     p = _problem()
+    m = p.maneuvers[0]
+    u = 0.05 * np.sin(2.0 * m.time)[:, None]
+    cubic = replace(m, u=u, input_rule="cubic")
+    assert np.max(np.abs(cubic.u_mid - midpoints(u))) > 1e-6
+    return replace(p, maneuvers=(cubic,))
+
+
+@pytest.mark.parametrize("cubic", [False, True])
+def test_analytic_sensitivities_match_finite_differences(cubic: bool) -> None:
+    p = _smooth_cubic_problem() if cubic else _problem()
     fe = LinearFilterError(p, FEMOptions())
     values = p.values
     RI = 1.0 / fe.evaluate(values, None).R
