@@ -165,6 +165,10 @@ def test_the_filter_error_estimate_in_the_plain_layout_validates_on_the_plain_mo
     assert all(np.shape(k) == (1, 1) for k in res.K) and res.outputs[0].shape == (man.time.size, 1)
     for n in ("Lp", "Lda", "F_p"):
         assert res.value(n) == fe.result.value(n)
+    # the plain entries' information with the chain's estimated beside them: its inverse is the covariance block
+    keep = [fe.result.free_names.index(n) for n in res.free_names]
+    cov = np.linalg.inv(fe.result.information)[np.ix_(keep, keep)]
+    np.testing.assert_allclose(np.linalg.inv(res.information), cov, rtol=1e-8, atol=0)
     rep = validation.validate(res, prob, [man])
     assert {m.mode for m in rep.matches} == {"open-loop", "filter"}
     assert all(m.output_names == ("p",) for m in rep.matches)

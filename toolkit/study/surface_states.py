@@ -185,7 +185,7 @@ def plain_result(result: EstimationResult, plain: Model) -> EstimationResult:
         kinds=tuple(k for k, m in zip(result.kinds, keep, strict=True) if m),
         free_names=tuple(result.free_names[i] for i in free_keep),
         correlation=result.correlation[np.ix_(free_keep, free_keep)],
-        information=result.information[np.ix_(free_keep, free_keep)], history_values=result.history_values[:, keep],
+        information=_marginal_information(result.information, free_keep), history_values=result.history_values[:, keep],
         output_names=tuple(result.output_names[i] for i in oi), state_names=tuple(result.state_names[i] for i in si),
         outputs=tuple(y[:, oi] for y in result.outputs), measured=tuple(z[:, oi] for z in result.measured),
         R=R[oi] if R.ndim == 1 else R[np.ix_(oi, oi)],
@@ -208,3 +208,16 @@ def plain_problem(result: EstimationResult, problem: Problem, structure: Any) ->
     table = {n: {"start": value[n], "free": free[n]} for n in plain.parameters}
     noise = {s: {"start": value[f"F_{s}"], "free": free[f"F_{s}"]} for s in plain.states}
     return build_problem(plain, segments, table, process_noise=noise)
+
+
+def _marginal_information(info: np.ndarray, keep: Sequence[int]) -> np.ndarray:
+    """The information of the entries ``keep`` with the others estimated beside them (the Schur complement
+    I_kk − I_kd I_dd⁺ I_dk, the inverse of the covariance's kk block): the kk block alone would be their information
+    with the chain's entries known, its inverse smaller than the σ the result reports."""
+    info = np.asarray(info, float)
+    drop = [i for i in range(info.shape[0]) if i not in set(keep)]
+    kk = info[np.ix_(keep, keep)]
+    if not drop:
+        return kk
+    kd = info[np.ix_(keep, drop)]
+    return kk - kd @ np.linalg.pinv(info[np.ix_(drop, drop)]) @ kd.T
