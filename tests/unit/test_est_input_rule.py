@@ -239,6 +239,9 @@ def test_study_spec_takes_the_cubic_rule_unless_it_asks(tmp_path: Path) -> None:
         p.write_text(text.replace('start = "eem"\n', f'start = "eem"\ninput_rule = "{rule}"\n', 1), encoding="utf-8")
         if ok:
             assert load_study_spec(p).estimation.input_rule == rule
+            # the linear rule (what a spec written before the key ran) hashes as that spec did; the cubic default
+            # gives other numbers and another hash
+            assert load_study_spec(p).sha256 != load_study_spec(src).sha256
         else:
             with pytest.raises(SpecError, match="input_rule"):
                 load_study_spec(p)
@@ -256,3 +259,11 @@ def test_result_states_the_rule() -> None:
         res = output_error(build_problem(model, [replace(m, z=z)], {"a": -2.5, "b": 1.5}))
         assert res.settings["input_rule"] == rule
         assert np.allclose([res.value("a"), res.value("b")], [-3.0, 2.0], rtol=1e-6)  # its own rule: exact
+
+
+def test_spec_hash_leaves_out_the_linear_rule_only() -> None:
+    from toolkit.study.spec import _hashed
+
+    est = {"start": "eem", "max_iterations": 30}
+    assert _hashed({"estimation": {**est, "input_rule": "linear"}}) == {"estimation": est}
+    assert _hashed({"estimation": {**est, "input_rule": "cubic"}}) == {"estimation": {**est, "input_rule": "cubic"}}

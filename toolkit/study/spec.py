@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from toolkit.errors import InputError, SpecError
+from toolkit.estimation.input_rule import LINEAR
 from toolkit.manifest import spec_hash
 from toolkit.sensors import load_suite
 from toolkit.study import catalog
@@ -524,13 +525,19 @@ def _checked(col: Collector, doc: Mapping[str, Any], clean: dict[str, Any], path
 
 
 def _hashed(clean: dict[str, Any]) -> dict[str, Any]:
-    """The validated content the spec hash covers: an empty ``candidates``, a false ``choose_amplitude`` and the
-    default ``[actuator]`` are left out, so a spec written before the keys existed keeps its hash."""
+    """The validated content the spec hash covers: an empty ``candidates``, a false ``choose_amplitude``, the
+    default ``[actuator]`` and ``input_rule = "linear"`` are left out, so a spec written before the keys existed keeps
+    its hash (with the linear rule it ran: the cubic default changes its numbers, and its hash)."""
     models = [{k: v for k, v in m.items() if not (k in ("candidates", "choose_amplitude") and not v)}
               for m in clean.get("models", [])]
     out = {**clean, "models": models} if "models" in clean else dict(clean)
     if out.get("actuator") == {k: key.default for k, key in SCHEMA["actuator"].items()}:
         del out["actuator"]  # the default [actuator] (issue 19) leaves the hash of a spec written before it
+    est = out.get("estimation")
+    if isinstance(est, dict) and est.get("input_rule") == LINEAR:
+        # the linear rule is what a spec written before [estimation] input_rule ran: its hash is that spec's; the
+        # cubic rule (the default since) gives other numbers, and another hash
+        out["estimation"] = {k: v for k, v in est.items() if k != "input_rule"}
     return out
 
 
