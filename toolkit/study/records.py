@@ -56,7 +56,10 @@ def zoh_inputs(u: np.ndarray, held: np.ndarray | None = None) -> np.ndarray:
     The half-sample shift puts the first moment of each step back at t_k. The study's cubic rule between samples
     (``toolkit.estimation.input_rule``, limited at steps) bends the two half-steps' ramps (mid values 0.22, 0.78 of
     the step instead of 0.25, 0.75) with the same integral over the two (RK4's Simpson weights: 0.229 + 0.771 against
-    0.25 + 0.75), so the step keeps its time. A continuous signal used as an input
+    0.25 + 0.75), so the step keeps its time. Where a held input reverses (a pulse of any length, up then down: the
+shifted samples turn, and the limiter lets the cubic through) the interval at the turn gains 1/24 of the step's
+height·Δt in area (a one-sample pulse 1.0417 for 1, two samples 2.0417 for 2); monotone steps keep theirs exactly.
+A continuous signal used as an input
     (v = V·sin β, V, thrust) is already right at its sample times: shifting it would delay it by half a sample
     (5 ms at 100 Hz: a 1.3° phase lag of β in the Dutch roll, which biased Nr, Nδa, Yr by 6-13 %).
     """
