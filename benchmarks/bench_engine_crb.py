@@ -26,6 +26,7 @@ SHOWN = ("CD0", "CDalpha", "CLalpha", "Cmalpha", "Cmq", "Cmde", "kT", "nV", "ndt
 def _doublet(man, model, theta, throttle0):
     from dataclasses import replace
 
+    from toolkit.estimation.input_rule import midpoints
     from toolkit.estimation.simulate import simulate_outputs
 
     u = man.u.copy()
@@ -34,7 +35,7 @@ def _doublet(man, model, theta, throttle0):
     step = np.where((t >= 1.0) & (t < 1.0 + DOUBLET_S), 1.0, 0.0) - np.where(
         (t >= 1.0 + DOUBLET_S) & (t < 1.0 + 2 * DOUBLET_S), 1.0, 0.0)
     u[:, i_thr] += DOUBLET_FRAC * throttle0 * step
-    y = simulate_outputs(model, t, u, man.x0, theta[None])[0]
+    y = simulate_outputs(model, t, u, man.x0, theta[None], midpoints(u, man.input_rule))[0]  # the segment's rule
     u[:, i_v] = y[:, model.outputs.index("V")]
     return replace(man, u=u)
 
@@ -54,7 +55,7 @@ def main() -> None:
     structure = catalog.build(model_spec.structure, trim, spec.scenario(), tuple(records[names[0]].measured.names)
                               ).with_priors(model_spec.priors)
     m = structure.model
-    segs = [structure.segment(records[n], trim) for n in names]
+    segs = [structure.segment(records[n], trim, spec.estimation.input_rule) for n in names]
     x = np.concatenate([np.log(records[n].true["V"]) for n in names])
     y = np.concatenate([np.log(records[n].true["thrust"]) for n in names])
     nv = float(np.polyfit(x - x.mean(), y, 1)[0])
