@@ -130,12 +130,25 @@ def process_noise(base: Mapping[str, Any], names: Sequence[str], order: int | No
     noise takes a servo's kink, an acceleration noise a smooth input's curvature) unless ``base`` already states it
     (a warm start)."""
     out = dict(base)
+
+    def put(state: str, entry: dict[str, Any]) -> None:
+        if state not in out and f"F_{state}" not in out:  # either key names the state (build_problem)
+            out[state] = entry
+
     for n in names:
         pos, *derivatives = surface_state_names(n, order)
-        out.setdefault(pos, {"start": 0.0, "free": False} if derivatives else {"start": F_START[0], "lower": 0.0})
+        put(pos, {"start": 0.0, "free": False} if derivatives else {"start": F_START[0], "lower": 0.0})
         for j, s in enumerate(derivatives, start=1):
-            out.setdefault(s, {"start": F_START[j], "lower": 0.0})
+            put(s, {"start": F_START[j], "lower": 0.0})
     return out
+
+
+def warm_noise(names: Sequence[str], warm: Mapping[str, float], order: int | None = None) -> dict[str, Any]:
+    """The chains' process-noise entries of a warm start (``experiment.warm_starts``): each F_<chain state> that the
+    converged estimate ``warm`` holds (its free entries) as the start value, free and ≥ 0 as ``process_noise``'s;
+    ``process_noise`` keeps them, so the Monte Carlo run's chain starts where the study flight's converged too."""
+    return {s: {"start": float(warm[f"F_{s}"]), "lower": 0.0}
+            for n in names for s in surface_state_names(n, order) if f"F_{s}" in warm}
 
 
 def for_filter_error(structure: Any, segments: Sequence[Maneuver], noise: Mapping[str, Any],
@@ -172,7 +185,7 @@ def plain_result(result: EstimationResult, plain: Model) -> EstimationResult:
         kinds=tuple(k for k, m in zip(result.kinds, keep, strict=True) if m),
         free_names=tuple(result.free_names[i] for i in free_keep),
         correlation=result.correlation[np.ix_(free_keep, free_keep)],
-        information=result.information[np.ix_(free_keep, free_keep)], history_values=result.history_values[:, keep],
+        information=_marginal_information(result.information, free_keep), history_values=result.history_values[:, keep],
         output_names=tuple(result.output_names[i] for i in oi), state_names=tuple(result.state_names[i] for i in si),
         outputs=tuple(y[:, oi] for y in result.outputs), measured=tuple(z[:, oi] for z in result.measured),
         R=R[oi] if R.ndim == 1 else R[np.ix_(oi, oi)],
@@ -195,3 +208,16 @@ def plain_problem(result: EstimationResult, problem: Problem, structure: Any) ->
     table = {n: {"start": value[n], "free": free[n]} for n in plain.parameters}
     noise = {s: {"start": value[f"F_{s}"], "free": free[f"F_{s}"]} for s in plain.states}
     return build_problem(plain, segments, table, process_noise=noise)
+
+
+def _marginal_information(info: np.ndarray, keep: Sequence[int]) -> np.ndarray:
+    """The information of the entries ``keep`` with the others estimated beside them (the Schur complement
+    I_kk − I_kd I_dd⁺ I_dk, the inverse of the covariance's kk block): the kk block alone would be their information
+    with the chain's entries known, its inverse smaller than the σ the result reports."""
+    info = np.asarray(info, float)
+    drop = [i for i in range(info.shape[0]) if i not in set(keep)]
+    kk = info[np.ix_(keep, keep)]
+    if not drop:
+        return kk
+    kd = info[np.ix_(keep, drop)]
+    return kk - kd @ np.linalg.pinv(info[np.ix_(drop, drop)]) @ kd.T
