@@ -43,8 +43,90 @@ PLANT = {"base": {"priors": "prediction"}, "draw": {}, "priortruth": {"priors": 
          "white": {"priors": "prediction", "sensors": "fti_white"},
          "nobias": {"priors": "prediction", "sensors": "fti_nobias"},
          "nofilt": {"priors": "prediction", "sensors": "fti_nofilt"}, "fftalign": {"priors": "prediction"},
-         "linear": {"priors": "prediction"}}
-OWN_FLIGHT = ("hz4800", "v22", "white", "nobias", "nofilt", "fftalign")  # the others estimate the base's flight
+         "linear": {"priors": "prediction"},
+         # the draw's priors (the shipped comparison) with the fti suite's parts taken out one at a time
+         "white_d": {"sensors": "fti_white"}, "nobias_d": {"sensors": "fti_nobias"},
+         "nofilt_d": {"sensors": "fti_nofilt"}, "nolat_d": {"sensors": "fti_nolat"},
+         "noaa_d": {"sensors": "fti_noaa"}, "deconv": {}}
+OWN_FLIGHT = ("hz4800", "v22", "white", "nobias", "nofilt", "fftalign", "white_d", "nobias_d", "nofilt_d",
+              "nolat_d", "noaa_d", "deconv")  # the others estimate the base's flight
+# the oracle variants: the base's flight estimated with the simulator's own gusts as known inputs (oracle_structure)
+ORACLES = {"oracle": "all", "oracle_tr": "translational", "oracle_rot": "rotary"}
+PLANT.update({v: {} for v in ORACLES})
+ORACLE_GUSTS = ("oracle_ug", "oracle_vg", "oracle_wg", "oracle_pg", "oracle_qg", "oracle_rg")
+
+
+def oracle_structure(pl: Any, measured: tuple[str, ...], known: str = "all") -> Any:
+    """The plant's ``lon_gust`` structure with JSBSim's own gust record as known inputs instead of gust states (the
+    brief's oracle): states u, w, θ, q; the body gusts of rec.true (ug, vg, wg, pg, qg, rg) turned into the six gust
+    states of ``lon_gust`` (all carried) at each evaluation, exactly (the same rotation by the state θ and the
+    measured φ, ψ, the same √(V/V0) scale), so the structure's aerodynamics is unchanged and only the gust model is
+    replaced by the truth. ``known``: "translational" keeps the rotary gusts at 0, "rotary" the translational ones,
+    "none" both.
+    Process noise: calm air's small free F on u, w (``lon_gust`` without turbulence)."""
+    from toolkit import milspec
+    from toolkit.design.study_plant import _study
+    from toolkit.estimation import Model, pack, unpack
+    from toolkit.study.blocks import F_START
+    from toolkit.study.catalog import EngineSetting, structure_class, with_engine
+    from toolkit.study.lon_gust import GUST_STATES
+
+    spec, mspec, _, ctx = _study(pl.key)
+    cond = spec.maneuvers[0].condition
+    trim, scenario = ctx.trims[cond], spec.scenario(cond)
+    cls = type("LonGustOracle", (structure_class(mspec.structure),), {"carried_gusts": GUST_STATES})
+    s6 = with_engine(cls(trim, scenario, measured).build(), trim, EngineSetting.of(scenario.thrust),
+                     scenario.sensor_suite).with_priors(mspec.priors)
+    m6 = s6.model
+    if m6.states[4:] != GUST_STATES or float(getattr(trim, "wind_azimuth_rad", 0.0)) != 0.0:
+        raise SystemExit(f"oracle: states {m6.states}, wind azimuth {getattr(trim, 'wind_azimuth_rad', 0.0)}")
+    n_in, i_phi, i_psi = len(m6.inputs), m6.inputs.index("phi"), m6.inputs.index("psi")
+    v0, b = float(trim.state["V"]), float(trim.geometry["b_m"])
+    k_q, k_r = milspec.pitch_gust_wavenumber(b), milspec.yaw_gust_wavenumber(b)
+    if known not in ("all", "translational", "rotary", "none"):
+        raise ValueError(f"oracle: known = {known!r}")
+    use_tr, use_rot = known in ("all", "translational"), known in ("all", "rotary")
+
+    def full(x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        ui, wi, the, q = unpack(x)
+        uu = unpack(u)
+        bx, by, bz, bp, bq, br = uu[n_in:]
+        phi, psi = uu[i_phi], uu[i_psi]
+        st, ct, sf, cf, sp, cp = np.sin(the), np.cos(the), np.sin(phi), np.cos(phi), np.sin(psi), np.cos(psi)
+        rx, ry, rz = ((ct * cp, ct * sp, -st), (sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct),
+                      (cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct))  # NED -> body rows
+
+        def ned(a: Any, b_: Any, c: Any) -> tuple[Any, Any, Any]:  # body -> NED: the transpose
+            return tuple(rx[i] * a + ry[i] * b_ + rz[i] * c for i in range(3))
+
+        scale = np.sqrt(np.sqrt(ui * ui + wi * wi) / v0)
+        gn, ge, gd = ned(bx, by, bz) if use_tr else (0.0 * ui, 0.0 * ui, 0.0 * ui)
+        pn, qn, rn = ned(bp, bq, br) if use_rot else (0.0 * ui, 0.0 * ui, 0.0 * ui)
+        x6 = pack(ui, wi, the, q, gn / scale, ge / scale, gd / scale, pn / scale, qn - k_q * gd, rn - k_r * ge)
+        return x6, pack(*uu[:n_in])
+
+    def f(t: Any, x: np.ndarray, u: np.ndarray, th: np.ndarray) -> np.ndarray:
+        x6, u6 = full(x, u)
+        return pack(*unpack(m6.f(t, x6, u6, th))[:4])
+
+    def g(t: Any, x: np.ndarray, u: np.ndarray, th: np.ndarray) -> np.ndarray:
+        x6, u6 = full(x, u)
+        return m6.g(t, x6, u6, th)
+
+    model = dataclasses.replace(m6, name=m6.name + "_oracle", states=m6.states[:4],
+                                inputs=(*m6.inputs, *ORACLE_GUSTS), f=f, g=g, linear=None)
+    assert isinstance(model, Model)
+
+    def channel(rec: Any, name: str) -> np.ndarray:
+        if name in ORACLE_GUSTS:
+            meas = rec.aligned if rec.aligned is not None else rec.measured
+            return np.interp(meas.time, rec.true.time, rec.true[name[len("oracle_"):]])
+        return s6.channel(rec, name)
+
+    noise = {"u": {"start": F_START, "lower": 0.0}, "w": {"start": F_START, "lower": 0.0},
+             "theta": {"start": 0.0, "free": False}, "q": {"start": 0.0, "free": False}}
+    return dataclasses.replace(s6, model=model, channel=channel, x0=lambda rec: s6.x0(rec)[:4],
+                               process_noise=noise, fem_options={})
 
 
 def _suites(folder: Path) -> None:
@@ -58,6 +140,9 @@ def _suites(folder: Path) -> None:
                                             .replace('name = "fti"', 'name = "fti_nobias"'), encoding="utf-8")
     (folder / "fti_nofilt.toml").write_text(re.sub(r"^(latency_s|antialias_hz) = .*\n", "", fti, flags=re.M)
                                             .replace('name = "fti"', 'name = "fti_nofilt"'), encoding="utf-8")
+    for tag, key in (("nolat", "latency_s"), ("noaa", "antialias_hz")):  # one of the two taken out
+        (folder / f"fti_{tag}.toml").write_text(re.sub(rf"^{key} = .*\n", "", fti, flags=re.M)
+                                                .replace('name = "fti"', f'name = "fti_{tag}"'), encoding="utf-8")
     ts.SUITES_DIR = folder
 
 
@@ -72,6 +157,22 @@ def _fft_align(th: Any, delays: dict[str, float]) -> Any:
             f = np.fft.rfftfreq(ext.size, dt)
             new[n] = np.fft.irfft(np.fft.rfft(ext) * np.exp(2j * np.pi * f * delays[n]), ext.size)[: x.size]
     return th.with_channels(new, {n: th.units[n] for n in new}).with_meta(time_aligned_s=dict(delays))
+
+
+def _deconv_align(th: Any, chains: Any) -> Any:
+    """The exact phase of each chain removed and the anti-alias filter's gain divided out of the filtered channels
+    (``alignment.align(..., matched_gain=False)`` then 1/|B|): every channel then estimates the unfiltered signal at
+    the grid instead of all carrying |B| (the shipped matched gain); at 30 Hz on a 100 Hz grid 1/|B| is at most 2.9
+    (the Nyquist frequency)."""
+    from toolkit.study import alignment as al
+
+    out = al.align(th, chains, matched_gain=False)
+    f = np.fft.rfftfreq(2 * th.n, al._step(th))
+    new = {n: al._filtered(np.asarray(out[n], float), (1.0 / np.abs(al.butterworth_response(f, c.antialias_hz)))
+                           .astype(complex))
+           for n, c in chains.items() if isinstance(c, al.Acquisition) and c.antialias_hz and not c.hold_s
+           and n in out}
+    return out.with_channels(new, {n: out.units[n] for n in new})
 
 
 def run(design: str, variants: list[str], seeds: range, out: Path | None) -> list[dict[str, Any]]:
@@ -101,7 +202,7 @@ def run(design: str, variants: list[str], seeds: range, out: Path | None) -> lis
             c0 = time.process_time()
             fv = v if v in OWN_FLIGHT else "base"
             if fv not in flights:
-                stages.align = _fft_align if v == "fftalign" else linear  # type: ignore[assignment]
+                stages.align = {"fftalign": _fft_align, "deconv": _deconv_align}.get(v, linear)  # type: ignore[assignment]
                 flights[fv] = fly(run_spec, ctx, run_seed(cfg.seed, k), pl.settings)
                 stages.align = linear
                 if true_surfaces:
@@ -114,7 +215,9 @@ def run(design: str, variants: list[str], seeds: range, out: Path | None) -> lis
             rec, truth = flights[fv], pl.truth()
             if v == "priortruth":
                 ctx = dataclasses.replace(ctx, prediction={**ctx.prediction, **{n: truth[n] for n in PRIMARY[4:]}})
-            structure = comparison_priors(pl._structure(rec.measured.names), ctx.prediction, truth, pl.prior_source,
+            built = (oracle_structure(pl, tuple(rec.measured.names), ORACLES[v]) if v in ORACLES
+                     else pl._structure(rec.measured.names))
+            structure = comparison_priors(built, ctx.prediction, truth, pl.prior_source,
                                           run_seed(cfg.seed, k))
             r = identify(run_spec, ctx, rec, (method,), structure, None, pl.estimation, truth)[method]
             row = {"seed": k, "variant": v, "cpu_s": time.process_time() - c0, "truth": truth}
