@@ -13,7 +13,12 @@ realisation, so its shift is not paired), ``v22`` (trim at 22 m/s), ``white`` (s
 suite folder), ``fftalign`` (the time-skew correction by a band-limited FFT shift instead of linear interpolation),
 ``linear`` (the base's flight estimated with the textbook's linear input rule between samples instead of the
 study's ``cubic``, ``toolkit.estimation.input_rule``). ``SYSID_BENCH_CALM=1`` flies every variant in calm air,
-``SYSID_BENCH_TRUE_SURFACES=1`` has the estimator read the simulator's elevator on the sensor grid,
+``SYSID_BENCH_TRUE_SURFACES=1`` has the estimator read the simulator's elevator on the sensor grid
+(``SYSID_BENCH_TRUE_INPUTS=1``: also φ, ψ, p, r, β), ``oracle`` (``oracle_tr``, ``oracle_rot``) the base's flight
+estimated with JSBSim's own gusts (their translational, rotary part) as known inputs instead of gust states
+(``oracle_structure``), ``white_d``, ``nobias_d``, ``nofilt_d``, ``nolat_d`` (no latencies), ``noaa_d`` (no anti-alias
+filters) the sensor variants with the draw's priors, ``deconv`` the alignment dividing the anti-alias gain out
+(``_deconv_align``),
 ``SYSID_BENCH_SENSORS`` replaces every variant's sensor suite, ``SYSID_BENCH_METHOD=oem`` estimates by output error.
 CPU per run 0.6-1.4 s (FE), ``hz4800`` +0.4 s, ``ekf`` 2.6 s.
 
@@ -190,7 +195,10 @@ def run(design: str, variants: list[str], seeds: range, out: Path | None) -> lis
     if os.environ.get("SYSID_BENCH_SENSORS"):
         calm["sensors"] = os.environ["SYSID_BENCH_SENSORS"]
     method = os.environ.get("SYSID_BENCH_METHOD", "fem")
-    true_surfaces = os.environ.get("SYSID_BENCH_TRUE_SURFACES") == "1"
+    all_inputs = os.environ.get("SYSID_BENCH_TRUE_INPUTS") == "1"
+    true_surfaces = os.environ.get("SYSID_BENCH_TRUE_SURFACES") == "1" or all_inputs
+    # with all_inputs also the measured inputs the longitudinal structures take besides the elevator (LON_GUST_INPUTS)
+    true_inputs = ("de", "phi", "psi", "p", "r", "beta") if all_inputs else ("de",)
     plants = {v: plant_from_mapping({**cfg.plant, **PLANT[v], **calm}, cfg.dt) for v in variants}
     linear = stages.align
     rows = []
@@ -207,8 +215,10 @@ def run(design: str, variants: list[str], seeds: range, out: Path | None) -> lis
                 stages.align = linear
                 if true_surfaces:
                     r0 = flights[fv]
-                    new = {"de": np.interp(r0.aligned.time, r0.true.time, r0.true["de"])}
-                    flights[fv] = dataclasses.replace(r0, aligned=r0.aligned.with_channels(new, {"de": "rad"}))
+                    new = {n: np.interp(r0.aligned.time, r0.true.time, r0.true[n]) for n in true_inputs
+                           if n in r0.aligned.names}
+                    flights[fv] = dataclasses.replace(r0, aligned=r0.aligned.with_channels(
+                        new, {n: r0.aligned.units[n] for n in new}))
             if v == "linear":
                 run_spec = dataclasses.replace(run_spec, estimation=dataclasses.replace(run_spec.estimation,
                                                                                         input_rule="linear"))
