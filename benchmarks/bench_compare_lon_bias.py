@@ -17,8 +17,8 @@ study's ``cubic``, ``toolkit.estimation.input_rule``). ``SYSID_BENCH_CALM=1`` fl
 (``SYSID_BENCH_TRUE_INPUTS=1``: also φ, ψ, p, r, β), ``oracle`` (``oracle_tr``, ``oracle_rot``) the base's flight
 estimated with JSBSim's own gusts (their translational, rotary part) as known inputs instead of gust states
 (``oracle_structure``), ``white_d``, ``nobias_d``, ``nofilt_d``, ``nolat_d`` (no latencies), ``noaa_d`` (no anti-alias
-filters) the sensor variants with the draw's priors, ``deconv`` the alignment dividing the anti-alias gain out
-(``_deconv_align``),
+filters), ``rate200_d`` (fti sampled at 200 Hz) the sensor variants with the draw's priors, ``deconv`` the
+alignment dividing the anti-alias gain out (``_deconv_align``),
 ``SYSID_BENCH_SENSORS`` replaces every variant's sensor suite, ``SYSID_BENCH_METHOD=oem`` estimates by output error.
 CPU per run 0.6-1.4 s (FE), ``hz4800`` +0.4 s, ``ekf`` 2.6 s.
 
@@ -52,9 +52,10 @@ PLANT = {"base": {"priors": "prediction"}, "draw": {}, "priortruth": {"priors": 
          # the draw's priors (the shipped comparison) with the fti suite's parts taken out one at a time
          "white_d": {"sensors": "fti_white"}, "nobias_d": {"sensors": "fti_nobias"},
          "nofilt_d": {"sensors": "fti_nofilt"}, "nolat_d": {"sensors": "fti_nolat"},
-         "noaa_d": {"sensors": "fti_noaa"}, "deconv": {}}
+         "noaa_d": {"sensors": "fti_noaa"}, "deconv": {},
+         "rate200_d": {"sensors": "fti_200"}, "aamodel": {}}
 OWN_FLIGHT = ("hz4800", "v22", "white", "nobias", "nofilt", "fftalign", "white_d", "nobias_d", "nofilt_d",
-              "nolat_d", "noaa_d", "deconv")  # the others estimate the base's flight
+              "nolat_d", "noaa_d", "deconv", "rate200_d", "aamodel")  # the others estimate the base's flight
 # the oracle variants: the base's flight estimated with the simulator's own gusts as known inputs (oracle_structure)
 ORACLES = {"oracle": "all", "oracle_tr": "translational", "oracle_rot": "rotary"}
 PLANT.update({v: {} for v in ORACLES})
@@ -148,6 +149,8 @@ def _suites(folder: Path) -> None:
     for tag, key in (("nolat", "latency_s"), ("noaa", "antialias_hz")):  # one of the two taken out
         (folder / f"fti_{tag}.toml").write_text(re.sub(rf"^{key} = .*\n", "", fti, flags=re.M)
                                                 .replace('name = "fti"', f'name = "fti_{tag}"'), encoding="utf-8")
+    (folder / "fti_200.toml").write_text(fti.replace("rate_hz = 100.0", "rate_hz = 200.0")
+                                         .replace('name = "fti"', 'name = "fti_200"'), encoding="utf-8")
     ts.SUITES_DIR = folder
 
 
@@ -180,6 +183,60 @@ def _deconv_align(th: Any, chains: Any) -> Any:
     return out.with_channels(new, {n: out.units[n] for n in new})
 
 
+def _latency_align(th: Any, chains: Any) -> Any:
+    """The latencies (and holds) alone removed: the anti-alias filters are left in the data for ``filtered_structure``
+    to model."""
+    from toolkit.study import alignment as al
+
+    lat = {n: al.Acquisition(latency_s=c.latency_s, hold_s=c.hold_s) if isinstance(c, al.Acquisition) else c
+           for n, c in chains.items()}
+    return al.align(th, {n: c for n, c in lat.items() if c}, matched_gain=False)
+
+
+def filtered_structure(built: Any, suite: str) -> Any:
+    """``built`` with the suite's 2nd-order Butterworth anti-alias filters in its measurement model (the prototype of
+    the fix the bisection points to): per filtered output two states, ÿ + √2ωc·ẏ + ωc²·y = ωc²·g(x, u), and the
+    output is y; for records aligned by ``_latency_align`` (the filters' phase and gain left in the data)."""
+    from toolkit.estimation import pack, unpack
+    from toolkit.study.stages import channel_delays
+
+    m = built.model
+    acq = channel_delays(suite)
+    filt = [(j, 2.0 * math.pi * acq[n].antialias_hz) for j, n in enumerate(m.outputs)
+            if n in acq and acq[n].antialias_hz]
+    nx = len(m.states)
+    names = tuple(f"{pre}_{m.outputs[j]}" for j, _ in filt for pre in ("yf", "ydf"))
+
+    def f(t: Any, x: np.ndarray, u: np.ndarray, th: np.ndarray) -> np.ndarray:
+        xs = unpack(x)
+        xb = pack(*xs[:nx])
+        yb = unpack(m.g(t, xb, u, th))
+        rates = list(unpack(m.f(t, xb, u, th)))
+        for i, (j, wc) in enumerate(filt):
+            y, yd = xs[nx + 2 * i], xs[nx + 2 * i + 1]
+            rates += [yd, wc * wc * (yb[j] - y) - math.sqrt(2.0) * wc * yd]
+        return pack(*rates)
+
+    def g(t: Any, x: np.ndarray, u: np.ndarray, th: np.ndarray) -> np.ndarray:
+        xs = unpack(x)
+        yb = list(unpack(m.g(t, pack(*xs[:nx]), u, th)))
+        for i, (j, _) in enumerate(filt):
+            yb[j] = xs[nx + 2 * i]
+        return pack(*yb)
+
+    model = dataclasses.replace(m, name=m.name + "_aa", states=(*m.states, *names), f=f, g=g, linear=None)
+
+    def x0(rec: Any) -> np.ndarray:
+        xb = built.x0(rec)
+        u0 = np.array([built.channel(rec, n)[0] for n in m.inputs])
+        th = np.array([built.defaults.get(n, 0.0) for n in m.parameters])
+        y0 = unpack(m.g(0.0, xb, u0, th))
+        return np.concatenate([xb, *([y0[j], 0.0] for j, _ in filt)])
+
+    noise = {**built.process_noise, **{n: {"start": 0.0, "free": False} for n in names}}
+    return dataclasses.replace(built, model=model, x0=x0, process_noise=noise)
+
+
 def run(design: str, variants: list[str], seeds: range, out: Path | None) -> list[dict[str, Any]]:
     from toolkit.design.compare import prepare
     from toolkit.design.plants import plant_from_mapping
@@ -210,7 +267,8 @@ def run(design: str, variants: list[str], seeds: range, out: Path | None) -> lis
             c0 = time.process_time()
             fv = v if v in OWN_FLIGHT else "base"
             if fv not in flights:
-                stages.align = {"fftalign": _fft_align, "deconv": _deconv_align}.get(v, linear)  # type: ignore[assignment]
+                stages.align = {"fftalign": _fft_align, "deconv": _deconv_align,
+                                "aamodel": _latency_align}.get(v, linear)  # type: ignore[assignment]
                 flights[fv] = fly(run_spec, ctx, run_seed(cfg.seed, k), pl.settings)
                 stages.align = linear
                 if true_surfaces:
@@ -227,6 +285,8 @@ def run(design: str, variants: list[str], seeds: range, out: Path | None) -> lis
                 ctx = dataclasses.replace(ctx, prediction={**ctx.prediction, **{n: truth[n] for n in PRIMARY[4:]}})
             built = (oracle_structure(pl, tuple(rec.measured.names), ORACLES[v]) if v in ORACLES
                      else pl._structure(rec.measured.names))
+            if v == "aamodel":
+                built = filtered_structure(built, pl._ctx()[0].sensor_suite)
             structure = comparison_priors(built, ctx.prediction, truth, pl.prior_source,
                                           run_seed(cfg.seed, k))
             r = identify(run_spec, ctx, rec, (method,), structure, None, pl.estimation, truth)[method]

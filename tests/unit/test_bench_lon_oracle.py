@@ -45,3 +45,25 @@ def test_oracle_reproduces_the_true_record() -> None:
     for c, e in errors["all"].items():
         assert e < 0.05, (c, errors)
         assert e < 0.2 * errors["none"][c], (c, errors)
+
+
+def test_filtered_structure_delays_a_ramp_by_the_butterworth_delay() -> None:
+    """The anti-alias prototype: the filtered output of a ramp lags by √2/(2π·fc), the unfiltered one not."""
+    from benchmarks.bench_compare_lon_bias import filtered_structure
+    from toolkit.estimation import Model, pack, unpack
+    from toolkit.estimation.simulate import simulate_outputs
+    from toolkit.study.alignment import butterworth_delay_s
+    from toolkit.study.registry import Structure
+    from toolkit.study.stages import channel_delays
+
+    model = Model(name="ramp", states=("x",), inputs=("u",), outputs=("q", "theta"), parameters=("k",),
+                  f=lambda t, x, u, th: pack(unpack(th)[0] * unpack(u)[0]),
+                  g=lambda t, x, u, th: pack(unpack(x)[0], unpack(x)[0]))
+    built = Structure(model, lambda rec, n: np.ones(3), lambda rec: np.zeros(1), {"x": {"start": 0.0}}, {"k": 1.0})
+    st = filtered_structure(built, "fti")
+    assert st.model.states == ("x", "yf_q", "ydf_q") and "yf_q" in st.process_noise
+    t = np.arange(0.0, 0.2, 0.001)
+    y = simulate_outputs(st.model, t, np.ones((t.size, 1)), st.x0(None), np.array([[1.0]]))[0]
+    lag = t[-1] - y[-1, 0]
+    assert abs(lag - butterworth_delay_s(channel_delays("fti")["q"].antialias_hz)) < 1e-4
+    assert abs(y[-1, 1] - t[-1]) < 1e-9
