@@ -81,6 +81,12 @@ def quiet_mean(record: Any, name: str, seconds: float = 0.5) -> float:
     return float(np.mean(v[:n]))
 
 
+def sample_interval(record: Any) -> float:
+    """The measured record's sample interval [s] (the median step of its time grid)."""
+    meas: TimeHistory = record.aligned if record.aligned is not None else record.measured
+    return float(np.median(np.diff(meas.time)))
+
+
 def binomial_smooth(x: np.ndarray, noise_std: float | None = None) -> np.ndarray:
     """One pass of the zero-phase [1, 2, 1]/4 smoother (ends kept): white-noise variance × 0.375.
 

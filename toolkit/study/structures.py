@@ -40,7 +40,9 @@ from toolkit.study.blocks import (
     pick,
     pitch_coefficient,
     quiet_mean,
+    sample_interval,
 )
+from toolkit.study.irw_smoother import rts_smooth
 from toolkit.study.registry import ModelStructure, Structure
 
 # With multistep elevator inputs the α̇ terms can hardly be told from the q terms (α̇ ≈ q in the short period) and
@@ -75,6 +77,11 @@ LAT_GUST_FEM_OPTIONS = {"riccati": "discrete", "formulation": "exact"}
 # [1, 2, 1]/4 smoother it replaces (SMOOTHED_SURFACES, empty) attenuated a multisine by cos²(πfΔt): Lδa +1.35 %.
 SENSED_SURFACES = ("da",)
 SMOOTHED_SURFACES: tuple[str, ...] = ()
+# Surfaces whose noisy reading is smoothed once by the RTS smoother of the same integrated random walk, its intensity
+# from the reading's likelihood, and then taken as a plain input (toolkit.study.irw_smoother; docs/inputs.md, "The
+# aileron reading smoothed by the RTS smoother"): the non-causal alternative to SENSED_SURFACES, measured, not the
+# default (empty).
+RTS_SURFACES: tuple[str, ...] = ()
 
 
 class LonHooks:
@@ -354,12 +361,17 @@ class LatGust(ModelStructure):
                       description="lateral-directional, sideslip and rotary gusts as states")
         trims = {"da": trim.controls.get("da", 0.0), "dr": trim.controls.get("dr", 0.0)}
         smooth = {n: scenario.noise_std[n] for n in SMOOTHED_SURFACES if scenario.noise_std.get(n, 0.0) > 0}
-        sensed = tuple(n for n in SENSED_SURFACES if scenario.noise_std.get(n, 0.0) > 0 and n not in smooth)
+        rts = {n: scenario.noise_std[n] for n in RTS_SURFACES
+               if scenario.noise_std.get(n, 0.0) > 0 and n not in smooth}
+        sensed = tuple(n for n in SENSED_SURFACES
+                       if scenario.noise_std.get(n, 0.0) > 0 and n not in smooth and n not in rts)
 
         def channel(rec: Any, name: str) -> np.ndarray:
             v = pick(rec, name)
             if name in trims:
                 v = v - trims[name]
+                if name in rts:
+                    return rts_smooth(v, sample_interval(rec), rts[name])[0]
                 return binomial_smooth(v, smooth[name]) if name in smooth else v
             return v
 
