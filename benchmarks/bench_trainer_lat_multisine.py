@@ -4,13 +4,14 @@ bias (docs/inputs.md, "The lateral multisine's Lδa bias and the non-converged l
 
 Environment: ``SYSID_LATMS_DESIGN`` the design (``multisine``, default; ``spec``, ``3211``, ``doublet``),
 ``SYSID_LATMS_SEEDS`` the comparison's seed indices as ``first:end`` (default ``0:20``), ``SYSID_LATMS_VARIANT`` a
-comma list of: ``calm`` (no turbulence), ``fti_white`` (the fti suite's white noise only),
-``r4800`` (JSBSim at 4800 Hz, its default integrators), ``half`` (half the amplitude), ``unsmoothed`` (the aileron
-reading a plain input: ``SENSED_SURFACES`` and ``SMOOTHED_SURFACES`` empty), ``rts`` (the reading an input smoothed
-once by the RTS smoother of the integrated random walk, ``structures.RTS_SURFACES``, instead of the surface a filter
-state), ``smoothed`` (session 13's: the reading an input smoothed by ``blocks.binomial_smooth``), ``rudder_sensed``
-(the rudder reading a measurement too), ``true_surfaces`` (the estimator reads the simulator's surface positions on
-the sensor grid, no potentiometer noise), ``free_fp`` (F_p free), ``ned`` (the structure ``lat_gust_ned``).
+comma list of: ``calm`` (no turbulence), ``fti_white`` (the fti suite's white noise only), ``r4800`` (JSBSim at 4800
+Hz, its default integrators), ``half`` (half the amplitude), ``unsmoothed`` (the aileron reading a plain input:
+``SENSED_SURFACES`` and ``SMOOTHED_SURFACES`` empty), ``rts`` (the reading an input smoothed once by the RTS smoother
+of the integrated random walk, ``structures.RTS_SURFACES``, instead of the surface a filter state; with ``rts_gauss``
+without its kinks, ``RTS_KINKS`` off), ``smoothed`` (session 13's: the reading an input smoothed by
+``blocks.binomial_smooth``), ``rudder_sensed`` (the rudder reading a measurement too), ``true_surfaces`` (the
+estimator reads the simulator's surface positions on the sensor grid, no potentiometer noise), ``free_fp`` (F_p free),
+``ned`` (the structure ``lat_gust_ned``).
 ``SYSID_LATMS_ORDER``: the states per sensed surface (``surface_states.ORDER``); ``SYSID_LATMS_TAUP_SCALE``: the
 structure's roll-gust τp times this; ``SYSID_LATMS_GUSTS=1``: print how JSBSim's body roll gust is made on each
 record (``_gust_frame``).
@@ -32,8 +33,8 @@ from typing import Any
 import numpy as np
 
 PRIMARY = ("Lp", "Lda", "Nv", "Ndr")
-VARIANTS = ("calm", "fti_white", "r4800", "half", "unsmoothed", "rts", "smoothed", "rudder_sensed", "true_surfaces",
-            "free_fp", "ned")
+VARIANTS = ("calm", "fti_white", "r4800", "half", "unsmoothed", "rts", "rts_gauss", "smoothed", "rudder_sensed",
+            "true_surfaces", "free_fp", "ned")
 
 
 def _setup(design: str, variants: set[str]) -> tuple[Any, np.ndarray, Any]:
@@ -54,6 +55,7 @@ def _setup(design: str, variants: set[str]) -> tuple[Any, np.ndarray, Any]:
         st.SENSED_SURFACES = st.SMOOTHED_SURFACES = ()
     if "rts" in variants:
         st.SENSED_SURFACES, st.RTS_SURFACES = (), ("da",)
+        st.RTS_KINKS = "rts_gauss" not in variants
     if "smoothed" in variants:
         st.SMOOTHED_SURFACES = ("da",)
     if "rudder_sensed" in variants:

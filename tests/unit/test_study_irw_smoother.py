@@ -76,3 +76,26 @@ def test_no_noise_or_short_record_is_returned_unchanged() -> None:
     z = np.array([0.0, 1.0, 0.0, 2.0])
     assert np.array_equal(rts_smooth(z, DT, 0.0)[0], z)
     assert np.array_equal(rts_smooth(z[:2], DT, SIGMA)[0], z[:2])
+
+
+def test_kinks_keep_a_servo_step_sharp() -> None:
+    """A doublet behind a 50 ms first-order servo (rate jumps at its steps) read with the fti noise: allowing kinks
+    cuts the smoothed error near the steps by more than 30 % and lowers it elsewhere (the base intensity no longer
+    set by them)."""
+    t = _t()
+    cmd = 0.015 * ((t >= 5.0) & (t < 6.0)) - 0.015 * ((t >= 6.0) & (t < 7.0))
+    x = np.zeros_like(t)
+    a = math.exp(-DT / 0.05)
+    for k in range(1, t.size):  # exact zero-order-hold response: the rate jumps at each step
+        x[k] = a * x[k - 1] + (1.0 - a) * cmd[k - 1]
+    near = (np.abs(t - 5.0) < 0.1) | (np.abs(t - 6.0) < 0.1) | (np.abs(t - 7.0) < 0.1)
+    rng = np.random.default_rng(1)
+    rms: dict[bool, list[tuple[float, float]]] = {False: [], True: []}
+    for _ in range(4):
+        z = x + rng.normal(0.0, SIGMA, N)
+        for kinks in (False, True):
+            e = rts_smooth(z, DT, SIGMA, kinks=kinks)[0] - x
+            rms[kinks].append((float(np.sqrt(np.mean(e[near] ** 2))), float(np.sqrt(np.mean(e[~near] ** 2)))))
+    gauss, kinked = np.mean(rms[False], axis=0), np.mean(rms[True], axis=0)
+    assert kinked[0] < 0.7 * gauss[0]
+    assert kinked[1] < gauss[1]

@@ -80,8 +80,9 @@ SMOOTHED_SURFACES: tuple[str, ...] = ()
 # Surfaces whose noisy reading is smoothed once by the RTS smoother of the same integrated random walk, its intensity
 # from the reading's likelihood, and then taken as a plain input (toolkit.study.irw_smoother; docs/inputs.md, "The
 # aileron reading smoothed by the RTS smoother"): the non-causal alternative to SENSED_SURFACES, measured, not the
-# default (empty).
+# default (empty). RTS_KINKS: the smoother allows a servo's kinks (rate jumps: irw_smoother.rts_smooth(kinks=True)).
 RTS_SURFACES: tuple[str, ...] = ()
+RTS_KINKS = True
 
 
 class LonHooks:
@@ -371,7 +372,7 @@ class LatGust(ModelStructure):
             if name in trims:
                 v = v - trims[name]
                 if name in rts:
-                    return rts_smooth(v, sample_interval(rec), rts[name])[0]
+                    return rts_smooth(v, sample_interval(rec), rts[name], kinks=RTS_KINKS)[0]
                 return binomial_smooth(v, smooth[name]) if name in smooth else v
             return v
 
