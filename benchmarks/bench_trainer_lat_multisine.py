@@ -7,8 +7,8 @@ Environment: ``SYSID_LATMS_DESIGN`` the design (``multisine``, default; ``spec``
 comma list of: ``calm`` (no turbulence), ``fti_white`` (the fti suite's white noise only), ``r4800`` (JSBSim at 4800
 Hz, its default integrators), ``half`` (half the amplitude), ``unsmoothed`` (the aileron reading a plain input:
 ``SENSED_SURFACES`` and ``SMOOTHED_SURFACES`` empty), ``rts`` (the reading an input smoothed once by the RTS smoother
-of the integrated random walk, ``structures.RTS_SURFACES``, instead of the surface a filter state; with ``rts_gauss``
-without its kinks, ``RTS_KINKS`` off), ``smoothed`` (session 13's: the reading an input smoothed by
+of the integrated random walk, ``structures.RTS_SURFACES``, instead of the surface a filter state; with ``rts_kinks``
+kinks allowed, ``RTS_KINKS`` on), ``smoothed`` (session 13's: the reading an input smoothed by
 ``blocks.binomial_smooth``), ``rudder_sensed`` (the rudder reading a measurement too), ``true_surfaces`` (the
 estimator reads the simulator's surface positions on the sensor grid, no potentiometer noise), ``free_fp`` (F_p free),
 ``ned`` (the structure ``lat_gust_ned``).
@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 
 PRIMARY = ("Lp", "Lda", "Nv", "Ndr")
-VARIANTS = ("calm", "fti_white", "r4800", "half", "unsmoothed", "rts", "rts_gauss", "smoothed", "rudder_sensed",
+VARIANTS = ("calm", "fti_white", "r4800", "half", "unsmoothed", "rts", "rts_kinks", "smoothed", "rudder_sensed",
             "true_surfaces", "free_fp", "ned")
 
 
@@ -53,9 +53,9 @@ def _setup(design: str, variants: set[str]) -> tuple[Any, np.ndarray, Any]:
 
     if "unsmoothed" in variants:  # read when the structure is built (below, once per process)
         st.SENSED_SURFACES = st.SMOOTHED_SURFACES = ()
-    if "rts" in variants:
+    if variants & {"rts", "rts_kinks"}:
         st.SENSED_SURFACES, st.RTS_SURFACES = (), ("da",)
-        st.RTS_KINKS = "rts_gauss" not in variants
+        st.RTS_KINKS = "rts_kinks" in variants
     if "smoothed" in variants:
         st.SMOOTHED_SURFACES = ("da",)
     if "rudder_sensed" in variants:

@@ -168,3 +168,24 @@ def test_the_filter_error_estimate_in_the_plain_layout_validates_on_the_plain_mo
     rep = validation.validate(res, prob, [man])
     assert {m.mode for m in rep.matches} == {"open-loop", "filter"}
     assert all(m.output_names == ("p",) for m in rep.matches)
+
+
+def test_lat_gust_with_the_rts_alternative_takes_the_smoothed_reading_as_its_input(monkeypatch: Any) -> None:
+    """``structures.RTS_SURFACES`` (the measured alternative, docs/inputs.md): the aileron a plain input again, its
+    reading about the trim smoothed once by ``irw_smoother.rts_smooth`` with the suite's σ."""
+    from toolkit.study import structures
+    from toolkit.study.irw_smoother import rts_smooth
+    from toolkit.timehistory import TimeHistory
+
+    monkeypatch.setattr(structures, "RTS_SURFACES", ("da",))
+    s = _lat_gust()
+    assert s.sensed == ()
+    spec = load_study_spec(ROOT / "maneuvers" / "trainer.toml")
+    sigma = spec.scenario().noise_std["da"]
+    t = np.arange(801) * 0.01
+    rng = np.random.default_rng(5)
+    da = 0.02 * np.sin(2.0 * np.pi * 1.3 * t) + rng.normal(0.0, sigma, t.size)
+    rec = SimpleNamespace(aligned=TimeHistory(t, {"da": da}, {"da": "rad"}, {}), maneuver="m")
+    dt = float(np.median(np.diff(t)))  # the record's grid, as the structure reads it
+    assert np.array_equal(s.channel(rec, "da"), rts_smooth(da, dt, sigma)[0])
+    assert np.std(s.channel(rec, "da") - 0.02 * np.sin(2.0 * np.pi * 1.3 * t)) < 0.8 * sigma

@@ -80,9 +80,11 @@ SMOOTHED_SURFACES: tuple[str, ...] = ()
 # Surfaces whose noisy reading is smoothed once by the RTS smoother of the same integrated random walk, its intensity
 # from the reading's likelihood, and then taken as a plain input (toolkit.study.irw_smoother; docs/inputs.md, "The
 # aileron reading smoothed by the RTS smoother"): the non-causal alternative to SENSED_SURFACES, measured, not the
-# default (empty). RTS_KINKS: the smoother allows a servo's kinks (rate jumps: irw_smoother.rts_smooth(kinks=True)).
+# default (empty): on the trainer's doublets in turbulence it biased Lδa −1.0 % against the state approach's −0.37 %.
+# RTS_KINKS: the smoother allows a servo's kinks (rate jumps: irw_smoother.rts_smooth(kinks=True)); off, since there
+# it gave Lδa −2.3 %.
 RTS_SURFACES: tuple[str, ...] = ()
-RTS_KINKS = True
+RTS_KINKS = False
 
 
 class LonHooks:
