@@ -10,6 +10,9 @@ Särkkä 2013, *Bayesian Filtering and Smoothing*, Sect. 8.2): a cubic smoothing
 1983) whose smoothing λ = R/q is set by the noise, not by hand: R the sensor's σ², q the maximum of the reading's
 likelihood (prediction-error decomposition of the Kalman filter, Särkkä 2013 Sect. 12.3.1), a 1-D search on log q.
 The estimator then takes the smoothed surface as a plain input (with the study's cubic rule between samples).
+Measured against the state approach and not the default (``structures.RTS_SURFACES`` empty): cheaper, better on the
+trainer multisine's Lδa, worse on its Lp and on the doublets' Lδa, where the rule between samples at the servo's
+kinks sets the bias of any plain aileron input. ``rts_smooth(kinks=True)`` lets the jerk intensity jump at a kink.
 
 Exact discretisation of the IRW over a sample interval Δt: Φ = [[1, Δt], [0, 1]], Qd = q·[[Δt³/3, Δt²/2],
 [Δt²/2, Δt]]. The recursions run on Python floats (2 states, 3 covariance entries: a few µs per sample).
