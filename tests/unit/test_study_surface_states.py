@@ -188,3 +188,24 @@ def test_a_warm_start_carries_the_chains_process_noise() -> None:
     assert table["da_rate"]["start"] == warm["F_da_rate"] and table["da_pos"] == {"start": 0.0, "free": False}
     keyed = surface_states.process_noise({"F_da_rate": 2.5}, s.sensed)
     assert keyed["F_da_rate"] == 2.5 and "da_rate" not in keyed
+
+
+def test_lat_gust_with_the_rts_alternative_takes_the_smoothed_reading_as_its_input(monkeypatch: Any) -> None:
+    """``structures.RTS_SURFACES`` (the measured alternative, docs/inputs.md): the aileron a plain input again, its
+    reading about the trim smoothed once by ``irw_smoother.rts_smooth`` with the suite's σ."""
+    from toolkit.study import structures
+    from toolkit.study.irw_smoother import rts_smooth
+    from toolkit.timehistory import TimeHistory
+
+    monkeypatch.setattr(structures, "RTS_SURFACES", ("da",))
+    s = _lat_gust()
+    assert s.sensed == ()
+    spec = load_study_spec(ROOT / "maneuvers" / "trainer.toml")
+    sigma = spec.scenario().noise_std["da"]
+    t = np.arange(801) * 0.01
+    rng = np.random.default_rng(5)
+    da = 0.02 * np.sin(2.0 * np.pi * 1.3 * t) + rng.normal(0.0, sigma, t.size)
+    rec = SimpleNamespace(aligned=TimeHistory(t, {"da": da}, {"da": "rad"}, {}), maneuver="m")
+    dt = float(np.median(np.diff(t)))  # the record's grid, as the structure reads it
+    assert np.array_equal(s.channel(rec, "da"), rts_smooth(da, dt, sigma)[0])
+    assert np.std(s.channel(rec, "da") - 0.02 * np.sin(2.0 * np.pi * 1.3 * t)) < 0.8 * sigma
