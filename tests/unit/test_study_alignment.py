@@ -99,6 +99,23 @@ def test_matched_gain_filters_the_unfiltered_channels_with_the_suites_gain() -> 
     assert stages.matched_surfaces(meas, {}, held) is meas
 
 
+
+def test_a_sensed_surface_reading_keeps_its_white_noise() -> None:
+    """The reading the filter error takes as a measurement of a surface state (structures.SENSED_SURFACES: the
+    aileron) is left without the matched gain, so its noise stays the white noise the measurement model assumes;
+    every other unfiltered channel gets the gain."""
+    from toolkit.study.structures import SENSED_SURFACES
+
+    meas, _ = _measured(0.0, 30.0)
+    sensed = SENSED_SURFACES[0]
+    rec = meas.with_channels({sensed: meas["u"]}, {sensed: "rad"})
+    chains = {"y": Acquisition(0.0, 30.0)}
+    out = stages.align(rec, chains)
+    np.testing.assert_array_equal(out[sensed], rec[sensed])
+    assert not np.array_equal(out["u"], rec["u"])
+    np.testing.assert_array_equal(out["u"], alignment.align(rec, chains)["u"])
+
+
 def _trim() -> SimpleNamespace:
     return SimpleNamespace(state={"V": 17.9, "beta": 0.0, "alpha": 0.05, "theta": 0.05, "h": 100.0, "u": 17.88,
                                   "w": 0.9}, mass_kg=2.3,

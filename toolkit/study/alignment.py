@@ -28,7 +28,7 @@ not a band-limited signal: a band-limited shift would ring at every step. It is 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -66,10 +66,13 @@ def butterworth_response(f: np.ndarray, cutoff_hz: float) -> np.ndarray:
     return 1.0 / (1.0 + math.sqrt(2.0) * s + s * s)
 
 
-def align(th: TimeHistory, chains: Mapping[str, float | Acquisition], matched_gain: bool = True) -> TimeHistory:
+def align(th: TimeHistory, chains: Mapping[str, float | Acquisition], matched_gain: bool = True,
+          white: Collection[str] = ()) -> TimeHistory:
     """Every channel of ``chains`` corrected for its chain (module docstring); a number is a pure latency [s].
     ``matched_gain``: every channel at the grid rate carries the gain of all the suite's filters (module docstring);
-    False: the phase alone is corrected."""
+    False: the phase alone is corrected. ``white``: channels left without the matched gain — readings the estimator
+    takes as measurements with white noise (the sensed surfaces of ``toolkit.study.surface_states``), whose noise
+    the gain would colour (trainer study flight, lateral filter error: Lδa −3.99σ with the gain, within 3σ without)."""
     acq = {n: (c if isinstance(c, Acquisition) else Acquisition(latency_s=float(c))) for n, c in chains.items()}
     f = np.fft.rfftfreq(2 * th.n, _step(th))
     new = {}
@@ -78,7 +81,7 @@ def align(th: TimeHistory, chains: Mapping[str, float | Acquisition], matched_ga
         if a.hold_s > 0:
             new[n] = np.interp(th.time + a.delay_s, th.time, th[n])
             continue
-        gain = _matched_gain(f, acq, th, a.antialias_hz) if matched_gain else np.ones(f.size)
+        gain = _matched_gain(f, acq, th, a.antialias_hz) if matched_gain and n not in white else np.ones(f.size)
         phase = 2.0 * math.pi * f * a.latency_s
         if a.antialias_hz:
             phase = phase - np.angle(butterworth_response(f, a.antialias_hz))

@@ -319,8 +319,12 @@ def align(th: TimeHistory, delays: Mapping[str, float | Acquisition]) -> TimeHis
     """Time-skew correction (data compatibility, Jategaonkar 2015, Sect. 10.2): every channel corrected for its known
     acquisition chain (``channel_delays``; a number is a pure latency [s]) by ``alignment.align``: the exact phase of
     the latency and the anti-alias filter on the grid's channels, each of them with the gain of all the suite's
-    filters (so all share it), the held channels by linear interpolation."""
-    return alignment.align(th, delays)
+    filters (so all share it) but the surface readings the filter error takes as measurements
+    (``structures.SENSED_SURFACES``: their noise stays white, as the filter error's measurement model has it), the
+    held channels by linear interpolation."""
+    from toolkit.study.structures import SENSED_SURFACES
+
+    return alignment.align(th, delays, white=SENSED_SURFACES)
 
 
 def matched_surfaces(th: TimeHistory, lags: Mapping[str, float], delays: Mapping[str, float | Acquisition]
