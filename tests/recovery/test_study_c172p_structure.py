@@ -1,7 +1,9 @@
 """Issue 19, acceptance 1 and 4 (longitudinal): the c172p's elevator maneuvers at the shipped 2°, calm air, the
 study's seed and fti sensors. The model-structure check of the shipped spec (lon_nonlinear against lon_slipstream
 lon_power and the gust-state lon_gust, lon_gust_power) picks lon_power by BIC alone, and under it the filter error's
-primaries are within 3σ of the truth; under lon_nonlinear they are not (the structure problem the report names).
+primaries are within 3σ of the truth; under lon_nonlinear they lie farther from it (the structure problem the report
+names): beyond 3σ before session 14, 1.7σ at worst since the cubic input rule and the exact-phase alignment (lon_power
+0.6σ), so the BIC, not a 3σ miss, is what tells the structures apart.
 The gust structures, which turbulence needs (test_study_c172p_turbulence.py), do not win in calm air. About 60 s:
 five filter errors."""
 
@@ -41,6 +43,7 @@ def test_structure_check_picks_the_power_effects_on_the_c172p() -> None:
         assert res is not None and c.converged, c.note
         sigmas[c.structure] = {n: (res.value(n) - ctx.truth[n]) / res.std[res.names.index(n)] for n in lon.primary}
     assert all(abs(s) <= ACCEPT_SIGMA for s in sigmas["lon_power"].values()), sigmas
-    assert max(abs(s) for s in sigmas["lon_nonlinear"].values()) > ACCEPT_SIGMA, sigmas
+    worst = {k: max(abs(s) for s in v.values()) for k, v in sigmas.items()}
+    assert worst["lon_nonlinear"] > worst["lon_power"], sigmas
     problem = check.problem()
     assert "cannot represent" in problem and "slipstream" in problem and "T·zT" in problem
