@@ -58,8 +58,10 @@ def _setup(design: str, variants: set[str]) -> tuple[Any, np.ndarray, Any]:
         st.RTS_KINKS = "rts_kinks" in variants
     if "smoothed" in variants:
         st.SMOOTHED_SURFACES = ("da",)
+    if "sensed" in variants:  # the aileron reading as a measurement (the option; the default is the smoother)
+        st.SENSED_SURFACES, st.SMOOTHED_SURFACES = ("da",), ()
     if "rudder_sensed" in variants:
-        st.SENSED_SURFACES = ("da", "dr")
+        st.SENSED_SURFACES, st.SMOOTHED_SURFACES = ("da", "dr"), ()
     if os.environ.get("SYSID_LATMS_TAUP_SCALE"):  # the structure's roll-gust time constant scaled (bisection only)
         from toolkit import milspec
 

@@ -100,14 +100,15 @@ def test_matched_gain_filters_the_unfiltered_channels_with_the_suites_gain() -> 
 
 
 
-def test_a_sensed_surface_reading_keeps_its_white_noise() -> None:
-    """The reading the filter error takes as a measurement of a surface state (structures.SENSED_SURFACES: the
-    aileron) is left without the matched gain, so its noise stays the white noise the measurement model assumes;
+def test_a_sensed_surface_reading_keeps_its_white_noise(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The reading the filter error takes as a measurement of a surface state (structures.SENSED_SURFACES, an option:
+    the aileron) is left without the matched gain, so its noise stays the white noise the measurement model assumes;
     every other unfiltered channel gets the gain."""
-    from toolkit.study.structures import SENSED_SURFACES
+    from toolkit.study import structures
 
+    monkeypatch.setattr(structures, "SENSED_SURFACES", ("da",))
     meas, _ = _measured(0.0, 30.0)
-    sensed = SENSED_SURFACES[0]
+    sensed = "da"
     rec = meas.with_channels({sensed: meas["u"]}, {sensed: "rad"})
     chains = {"y": Acquisition(0.0, 30.0)}
     out = stages.align(rec, chains)

@@ -45,6 +45,16 @@ def _trim() -> SimpleNamespace:
                            geometry={"b_m": 1.575}, controls={"da": 0.0, "dr": 0.0})
 
 
+
+@pytest.fixture(autouse=True)
+def _sensed_aileron(monkeypatch: pytest.MonkeyPatch) -> None:
+    """These tests are of the option (structures.SENSED_SURFACES, not the default since session 14): the aileron
+    read as a measurement, no smoother."""
+    from toolkit.study import structures
+
+    monkeypatch.setattr(structures, "SENSED_SURFACES", ("da",))
+    monkeypatch.setattr(structures, "SMOOTHED_SURFACES", ())
+
 def _lat_gust(turbulence: str = "light") -> object:
     spec = load_study_spec(ROOT / "maneuvers" / "trainer.toml")
     return LatGust(_trim(), dataclasses.replace(spec, turbulence_level=turbulence).scenario()).build()

@@ -73,10 +73,14 @@ LAT_GUST_FEM_OPTIONS = {"riccati": "discrete", "formulation": "exact"}
 # (also in calm air with a sensed surface: on the synthetic roll case of tests/unit/test_study_surface_states.py the
 # textbook relaxation estimated F_p 0.43 for the true 0.02, the exact likelihood 0.021; docs/inputs.md)
 # Surfaces whose noisy potentiometer reading the filter error takes as a measurement, the surface a state
-# (toolkit.study.surface_states: errors in variables; docs/inputs.md, "The aileron reading as a measurement"). The
-# [1, 2, 1]/4 smoother it replaces (SMOOTHED_SURFACES, empty) attenuated a multisine by cos²(πfΔt): Lδa +1.35 %.
-SENSED_SURFACES = ("da",)
-SMOOTHED_SURFACES: tuple[str, ...] = ()
+# (toolkit.study.surface_states: errors in variables; docs/inputs.md, "The aileron reading as a measurement"). An
+# option, not the default: on the trainer's comparison it takes the multisine's Lδa from +3.0 to −1.3 σ_emp, but the
+# t6texan2's light-turbulence study flight then diverges (lateral FE stopped after 10 step halvings, F_pg 210, Lp
+# +12.6σ) and with the matched anti-alias gain on the reading instead the trainer's study flight misses Lδa by −4.0σ
+# (session 14). The default stays the [1, 2, 1]/4 smoother of the reading (SMOOTHED_SURFACES), which attenuates a
+# multisine by cos²(πfΔt) (Lδa +1.35 %) and cancels the doublets' errors-in-variables bias by accident.
+SENSED_SURFACES: tuple[str, ...] = ()
+SMOOTHED_SURFACES = ("da",)
 # Surfaces whose noisy reading is smoothed once by the RTS smoother of the same integrated random walk, its intensity
 # from the reading's likelihood, and then taken as a plain input (toolkit.study.irw_smoother; docs/inputs.md, "The
 # aileron reading smoothed by the RTS smoother"): the non-causal alternative to SENSED_SURFACES, measured, not the
