@@ -23,7 +23,6 @@ benchmarks.bench_compare_lon_acq`` (``SYSID_BENCH_AXIS=lateral``: the lateral co
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import os
 import time
@@ -95,6 +94,7 @@ def _config(axis: str) -> Any:
 
 def run(design: str, variants: list[str], seeds: range, out: Path | None, axis: str = "longitudinal"
         ) -> list[dict[str, Any]]:
+    from benchmarks.bench_compare_lon_bias import keep
     from toolkit.design import study_plant
     from toolkit.design.compare import prepare
     from toolkit.design.plants import plant_from_mapping
@@ -120,13 +120,7 @@ def run(design: str, variants: list[str], seeds: range, out: Path | None, axis: 
                 r = identify(run_spec, ctx, rec, ("fem",), structure, None, pl.estimation, truth)["fem"]
             row = {"seed": k, "variant": v, "cpu_s": time.process_time() - c0, "truth": truth, "design": design,
                    "axis": axis}
-            if not isinstance(r, str):
-                row.update(values=dict(zip(r.names, map(float, r.values), strict=True)),
-                           std=dict(zip(r.names, map(float, r.std), strict=True)), converged=bool(r.converged))
-            rows.append(row)
-            if out:
-                with out.open("a", encoding="utf-8") as fh:
-                    fh.write(json.dumps(row) + "\n")
+            keep(rows, row, r, out)
             print(f"   {design} run {k} {v}: CPU {row['cpu_s']:.2f} s (load {os.getloadavg()[0]:.1f})", flush=True)
     return rows
 

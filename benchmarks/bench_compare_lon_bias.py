@@ -291,15 +291,21 @@ def run(design: str, variants: list[str], seeds: range, out: Path | None) -> lis
                                           run_seed(cfg.seed, k))
             r = identify(run_spec, ctx, rec, (method,), structure, None, pl.estimation, truth)[method]
             row = {"seed": k, "variant": v, "cpu_s": time.process_time() - c0, "truth": truth}
-            if not isinstance(r, str):
-                row.update(values=dict(zip(r.names, map(float, r.values), strict=True)),
-                           std=dict(zip(r.names, map(float, r.std), strict=True)), converged=bool(r.converged))
-            rows.append(row)
-            if out:
-                with out.open("a", encoding="utf-8") as fh:
-                    fh.write(json.dumps(row) + "\n")
+            keep(rows, row, r, out)
             print(f"   run {k} {v}: CPU {row['cpu_s']:.2f} s (load {os.getloadavg()[0]:.1f})", flush=True)
     return rows
+
+
+def keep(rows: list[dict[str, Any]], row: dict[str, Any], r: Any, out: Path | None) -> None:
+    """``row`` with the estimate ``r`` (values, σ, converged; an error string leaves them out) appended to ``rows``
+    and, with ``out``, to that JSON-lines file."""
+    if not isinstance(r, str):
+        row.update(values=dict(zip(r.names, map(float, r.values), strict=True)),
+                   std=dict(zip(r.names, map(float, r.std), strict=True)), converged=bool(r.converged))
+    rows.append(row)
+    if out:
+        with out.open("a", encoding="utf-8") as fh:
+            fh.write(json.dumps(row) + "\n")
 
 
 def summary(rows: list[dict[str, Any]], names: tuple[str, ...] = PRIMARY) -> None:
